@@ -15,14 +15,25 @@ from app.errors import InvalidInput
 from app.human.keypoints import INDEX_MCP, LITTLE_MCP, MIDDLE_MCP, WRIST
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a × b for (T, 3) arrays; np.cross spends ~40 µs per call on axis bookkeeping at T = 1."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt((v * v).sum(-1))
+
+
 def estimate_R_world_wrist(p_world: np.ndarray, hand: Literal["right", "left"]) -> np.ndarray:
     """p_world: (T, 21, 3) any right-handed frame → R_world_wrist (T, 3, 3), columns = wrist axes."""
     z = p_world[:, MIDDLE_MCP] - p_world[:, WRIST]
     across = p_world[:, INDEX_MCP] - p_world[:, LITTLE_MCP]  # little → index
-    x = np.cross(across, z)
+    x = _cross(across, z)
     if hand == "left":
         x = -x
-    nz, na, nx = (np.linalg.norm(v, axis=-1) for v in (z, across, x))
+    nz, na, nx = _norm(z), _norm(across), _norm(x)
     bad = (nz < 1e-9) | (na < 1e-9) | (nx < 1e-6 * na * nz)  # sin(angle) < 1e-6: no plane
     if bad.any():
         raise InvalidInput(
@@ -31,12 +42,12 @@ def estimate_R_world_wrist(p_world: np.ndarray, hand: Literal["right", "left"]) 
         )
     z = z / nz[:, None]
     x = x - (x * z).sum(-1, keepdims=True) * z
-    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
-    y = np.cross(z, x)
+    x = x / _norm(x)[:, None]
+    y = _cross(z, x)
     return np.stack([x, y, z], axis=-1)
 
 
 def to_wrist_frame(p_world: np.ndarray, hand: Literal["right", "left"]) -> np.ndarray:
     """p_world (T, 21, 3) → p_wrist (T, 21, 3): the same points in the estimated wrist frame."""
     R_world_wrist = estimate_R_world_wrist(p_world, hand)
-    return np.einsum("tji,tkj->tki", R_world_wrist, p_world - p_world[:, WRIST : WRIST + 1])
+    return (p_world - p_world[:, WRIST : WRIST + 1]) @ R_world_wrist  # rows: p_k·R = (Rᵀ p_k)ᵀ

@@ -76,19 +76,12 @@ def build_targets(p_wrist_keypoints, vectors: VectorSet, params: ObjectiveParams
     direction = r_star / d.clip(min=1e-12)[..., None]
     s1_active = vectors.is_s1 & (d <= params.epsilon)
     s2_active = vectors.is_s2 & s1_active[:, vectors.s2_fingers[:, 0]] & s1_active[:, vectors.s2_fingers[:, 1]]
-    length = xp.where(
-        s2_active,
-        xp.full_like(d, params.eta),
-        xp.where(s1_active, sigmoid_scale(d, params) * d, params.beta * d),
-    )
-    weight = xp.where(
-        s2_active,
-        xp.full_like(d, params.w_s2),
-        xp.where(s1_active, xp.full_like(d, params.w_s1), xp.full_like(d, params.w_default)),
-    )
+    length = xp.where(s2_active, params.eta, xp.where(s1_active, sigmoid_scale(d, params) * d, params.beta * d))
+    ones = xp.ones_like(d)  # torch.where of two Python floats would answer in float32
+    weight = xp.where(s2_active, params.w_s2, xp.where(s1_active, params.w_s1, params.w_default * ones))
     # A pinch drives its vector toward zero length, where the direction means nothing and the angle's
     # curvature grows as 1/‖r‖²: the angle term is dropped on active S1/S2 vectors.
-    angle_weight = xp.where(s1_active | s2_active, xp.zeros_like(d), xp.full_like(d, params.lam))
+    angle_weight = xp.where(s1_active | s2_active, 0.0, params.lam * ones)
     return Targets(
         target=direction * length[..., None],
         weight=weight,
