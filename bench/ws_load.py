@@ -239,14 +239,16 @@ async def load(url: str, args, messages: list, rss: RssWatch) -> dict:
 
 async def latency(url: str, jpegs: list[bytes], measure_local: bool) -> dict:
     """One client, one frame at a time: each round trip is one frame's whole JPEG → qpos path. With
-    ``measure_local``, each frame is also decoded and run through a MediaPipe detector of this process just
-    before it is sent, so the two timings alternate frame by frame under the same machine load."""
+    ``measure_local``, each frame is also decoded (by the server's own decode function, at the same reduced
+    scale) and run through a MediaPipe detector of this process just before it is sent, so the timings
+    alternate frame by frame under the same machine load."""
     import websockets
 
     local = None
     if measure_local:
+        from app.server.pipeline import read_image
         from app.vision import make_detector
-        from app.vision.images import decode_image
+        from app.vision.images import MAX_PIXELS
 
         local = make_detector("mediapipe", static_image_mode=False)
     rtt, srv, decode, detect, hands = [], [], [], [], 0
@@ -255,7 +257,7 @@ async def latency(url: str, jpegs: list[bytes], measure_local: bool) -> dict:
             for data in jpegs:
                 if local is not None:
                     t0 = time.perf_counter()
-                    rgb = decode_image(data)
+                    rgb, _ = read_image(data, MAX_PIXELS)  # the server's own decode (reduced scale)
                     t1 = time.perf_counter()
                     local.detect(rgb)
                     decode.append((t1 - t0) * 1e3)
@@ -313,6 +315,10 @@ def main() -> int:
                 "overhead_over_mediapipe_ms_p50": round(rtt_p50 - mp_p50, 3),
                 "overhead_over_decode_plus_mediapipe_ms_p50": round(
                     rtt_p50 - float(np.median(np.add(run["decode"], run["detect"]))), 3
+                ),
+                "paired_overhead_over_mediapipe_ms_p50": pct(np.subtract(run["rtt"], run["detect"]).tolist(), 50),
+                "paired_overhead_over_decode_plus_mediapipe_ms_p50": pct(
+                    np.subtract(run["rtt"], np.add(run["decode"], run["detect"])).tolist(), 50
                 ),
                 "server_peak_rss_mib": None if rss.peak_mib() is None else round(rss.peak_mib(), 1),
             }

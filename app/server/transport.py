@@ -16,11 +16,13 @@ Wire format (JSON text messages, every one an object with a ``type``):
 
 from __future__ import annotations
 
+import asyncio
 import json
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, fields, replace
 from typing import Annotated, Any, ClassVar, Generic, TypeVar
 
 import anyio
@@ -43,9 +45,10 @@ class Message:
 
     def to_json(self) -> str:
         body = {"type": self.type}
-        for k, v in asdict(self).items():
-            if v is not None or k in self._keep_null:
-                body[k] = v
+        for f in fields(self):  # shallow: values are already JSON types (asdict's deep copy cost 0.5 ms)
+            v = getattr(self, f.name)
+            if v is not None or f.name in self._keep_null:
+                body[f.name] = v
         return json.dumps(body, allow_nan=False, separators=(",", ":"))
 
 
@@ -254,6 +257,17 @@ def _stamp(reply: Message, message: Message | None, seq: int | None, received_at
     return replace(reply, **{k: v for k, v in values.items() if k in names})
 
 
+_SOLVERS = ThreadPoolExecutor(thread_name_prefix="handretarget-solve")
+
+
+async def _in_worker(fn: Callable[..., T], *args: Any) -> T:
+    """``fn(*args)`` in a worker thread. asyncio's executor hop costs ~0.1 ms where anyio.to_thread's costs
+    ~0.3 ms (measured on this 2-core machine), and a stream pays it on every frame. Shielded like
+    anyio.to_thread: a cancelled connection waits for its solve to end before it releases its state."""
+    with anyio.CancelScope(shield=True):
+        return await asyncio.get_running_loop().run_in_executor(_SOLVERS, fn, *args)
+
+
 async def pump(
     websocket: WebSocket,
     *,
@@ -279,7 +293,7 @@ async def pump(
     async def solve_loop() -> None:
         while (p := await slot.take()) is not None:
             try:
-                reply = await anyio.to_thread.run_sync(solve, p.message, p.payload)
+                reply = await _in_worker(solve, p.message, p.payload)
                 text = _stamp(reply, p.message, None, p.received_at, slot.dropped).to_json()
             except Exception as exc:  # to_json too: a reply that cannot be sent as JSON is an error reply
                 text = _stamp(on_error(exc), p.message, None, p.received_at, slot.dropped).to_json()
