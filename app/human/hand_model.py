@@ -265,7 +265,7 @@ def _fist_pose(model: HumanHandModel) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=16)
-def _pinch_pose(dip_coupling: float) -> np.ndarray:
+def pinch_pose(dip_coupling: float) -> np.ndarray:
     """(20,) thumb tip exactly on the index tip; there is no closed form, so it is solved numerically.
 
     The index is held in a nominal pinch (MCP 45, PIP 50 deg) and the thumb IP at 25 deg; the three
@@ -328,7 +328,7 @@ def pose_sequence(
     if kind == "open_close":
         q = q_open + _ease(t)[:, None] * (_fist_pose(model) - q_open)
     elif kind == "pinch":
-        q = q_open + _ease(t)[:, None] * (_pinch_pose(shape.dip_coupling) - q_open)
+        q = q_open + _ease(t)[:, None] * (pinch_pose(shape.dip_coupling) - q_open)
     else:
         q_curl = _fist_pose(model)
         q_curl[:4] = q_open[:4]  # the thumb stays put while the fingers wave

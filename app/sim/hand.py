@@ -8,9 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as pb
+from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError
 from app.sim.params import SimParams
+
+
+def _quaternion(R: np.ndarray) -> list[float]:
+    """(3, 3) rotation → PyBullet's (x, y, z, w)."""
+    return Rotation.from_matrix(R).as_quat().tolist()
 
 
 @dataclass(frozen=True)
@@ -21,15 +27,34 @@ class Collision:
 
 
 class SimHand:
-    """One hand, fixed base, in a private physics client (no window). Close it, or use it as a context."""
+    """One hand in a private physics client (no window). Close it, or use it as a context.
 
-    def __init__(self, urdf: str | Path, joint_names: Sequence[str], params: SimParams | None = None):
+    Without ``T_world_base`` the base is fixed at the origin and there is no gravity (a check of joint
+    commands). With it, the hand is a free body held by a stiff fixed constraint at that pose, under
+    gravity, and ``move_base`` drags it: a simple moving base for grasping, whose contacts push back.
+    """
+
+    def __init__(
+        self,
+        urdf: str | Path,
+        joint_names: Sequence[str],
+        params: SimParams | None = None,
+        T_world_base: np.ndarray | None = None,
+    ):
         self.params = params = params or SimParams()
         self.client = pb.connect(pb.DIRECT)
         pb.setTimeStep(params.timestep, physicsClientId=self.client)
         flags = pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+        self._base_constraint: int | None = None
+        pose = {}
+        if T_world_base is not None:
+            pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+            self._q_world_base = _quaternion(T_world_base[:3, :3])
+            pose = {"basePosition": T_world_base[:3, 3].tolist(), "baseOrientation": self._q_world_base}
         try:
-            self.body = pb.loadURDF(str(urdf), useFixedBase=True, flags=flags, physicsClientId=self.client)
+            self.body = pb.loadURDF(
+                str(urdf), useFixedBase=T_world_base is None, flags=flags, physicsClientId=self.client, **pose
+            )
         except pb.error as exc:
             self.close()
             raise ConfigError(f"urdf {str(urdf)!r}: PyBullet could not load it ({exc})") from exc
@@ -45,9 +70,7 @@ class SimHand:
         self.link_names = {-1: pb.getBodyInfo(self.body, physicsClientId=self.client)[0].decode()}
         self.link_names.update({info[0]: info[12].decode() for info in infos})
         parent = {info[0]: info[16] for info in infos}
-        has_shape = [
-            j for j in [-1, *range(n)] if pb.getCollisionShapeData(self.body, j, physicsClientId=self.client)
-        ]
+        has_shape = [j for j in [-1, *range(n)] if pb.getCollisionShapeData(self.body, j, physicsClientId=self.client)]
         # pairs joined by a joint touch by construction; every other pair of bodies is a candidate
         self.pairs = [
             (a, b)
@@ -57,6 +80,32 @@ class SimHand:
         ]
         for j in self.joint_index:  # PyBullet's default velocity motors would fight position control
             pb.setJointMotorControl2(self.body, j, pb.VELOCITY_CONTROL, force=0.0, physicsClientId=self.client)
+        if T_world_base is not None:
+            for link in self.link_names:
+                pb.changeDynamics(self.body, link, lateralFriction=params.friction, physicsClientId=self.client)
+            self._base_constraint = pb.createConstraint(
+                self.body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pose["basePosition"],
+                childFrameOrientation=self._q_world_base, physicsClientId=self.client,
+            )  # fmt: skip
+
+    def move_base(self, p_world_base: np.ndarray) -> None:
+        """Where the moving base pulls the hand to (orientation kept), from the next step on."""
+        if self._base_constraint is None:
+            raise RuntimeError("move_base: this hand has a fixed base")
+        pb.changeConstraint(
+            self._base_constraint, [float(x) for x in p_world_base], jointChildFrameOrientation=self._q_world_base,
+            maxForce=self.params.base_max_force, physicsClientId=self.client,
+        )  # fmt: skip
+
+    def link_position(self, name: str) -> np.ndarray:
+        """(3,) world position of a link frame at the current state."""
+        index = {v: k for k, v in self.link_names.items()}
+        if name not in index:
+            raise ConfigError(f"link: {name!r} is not in the hand; links: {sorted(index)}")
+        if index[name] == -1:
+            return np.array(pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0])
+        state = pb.getLinkState(self.body, index[name], computeForwardKinematics=True, physicsClientId=self.client)
+        return np.array(state[4])
 
     def reset(self, q: np.ndarray) -> None:
         """Put the joints at q (N,) instantly, at rest (no dynamics)."""

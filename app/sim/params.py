@@ -15,4 +15,8 @@ class SimParams(BaseModel):
     position_gain: float = Field(0.5, gt=0, description="Position-control gain (PyBullet positionGain).")
     velocity_gain: float = Field(1.0, ge=0, description="Velocity-control gain (PyBullet velocityGain).")
     max_force: float = Field(0.7, gt=0, description="Joint torque limit (N·m), about an Allegro motor's.")
+    friction: float = Field(
+        1.0, gt=0, description="Lateral friction of the hand's links (rubber pads), moving base only."
+    )
+    base_max_force: float = Field(500.0, gt=0, description="Force (N) with which the moving base holds its pose.")
     collision_margin: float = Field(0.0, ge=0, description="Link pairs closer than this (m) count as colliding.")

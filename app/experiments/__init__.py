@@ -1,0 +1,1 @@
+"""Experiments that reproduce the papers' tables on the simulated hand."""
