@@ -22,14 +22,7 @@ import numpy as np
 import pybullet as pb
 
 from app.errors import InvalidInput
-from app.human.grasp_demo import (
-    R_WORLD_WRIST,
-    SQUEEZE_M,
-    closed_pose,
-    closure_for,
-    grasp_demonstration,
-    open_pose,
-)
+from app.human.grasp_demo import R_WORLD_WRIST, grasp_demonstration, synergy
 from app.human.hand_model import HandShape, HumanHandModel
 from app.retarget.retargeter import Retargeter
 from app.sim.contacts import contacts_between
@@ -59,10 +52,20 @@ HAND_LENGTH_M = (0.165, 0.195)  # demonstrators' hand lengths, uniform
 POSITION_ERROR_M, YAW_ERROR_RAD = 0.004, np.radians(10.0)  # object pose error: per-axis std, uniform ±
 KEYPOINT_NOISE_M = 0.002
 NOMINAL_HAND_LENGTH_M = 0.18
+# Added to the planned grasp centre, base frame, per grasp type: found once on calibration objects that are
+# not in the suite (bench/grasp_calibration.py), the same for every object of a type.
+GRASP_OFFSETS_M = {"power": (0.0, 0.0, 0.0), "tripod": (0.0, 0.0, 0.0), "pinch": (0.0, 0.0, 0.0)}
+SQUEEZE_M = 0.015  # the robot's aperture closes this much past the object's width: the grip force
 _WORKING = {"power": ("index", "middle", "ring"), "tripod": ("index", "middle"), "pinch": ("index",)}
 PALM_FACE_X = 0.0117  # base frame: the palm's front face (the palm box's +x side)
 # R_world_base = R_world_wrist: the robot's wrist frame has the human wrist frame's axes (R_robot_human = I)
 R_WORLD_BASE = R_WORLD_WRIST
+
+
+def _first_at_most(values: np.ndarray, limit: float) -> int:
+    """Index of the first value ≤ limit, or the last index when none is."""
+    hits = np.nonzero(values <= limit)[0]
+    return int(hits[0]) if hits.size else len(values) - 1
 
 
 @dataclass(frozen=True)
@@ -87,53 +90,75 @@ def task_of(object_name: str) -> Task:
 class GraspSuite:
     """Runs trials on one retargeter (a right-hand config on the project's Allegro)."""
 
-    def __init__(self, retargeter: Retargeter):
+    def __init__(self, retargeter: Retargeter, offsets: dict[str, np.ndarray] | None = None):
         if retargeter.config.hand != "right":
             raise InvalidInput("grasp suite: the demonstrations are right hands; use a right-hand config")
         self.r = retargeter
+        self.offsets = {g: np.asarray(v, dtype=float) for g, v in (offsets or GRASP_OFFSETS_M).items()}
         self._urdf = retargeter.config.urdf
         self._tips = {v.name: v.links[1] for v in retargeter.config.vectors}
         wrist = retargeter.config.wrist_link
-        with SimHand(self._urdf, retargeter.joint_names) as kin:  # base at the origin, q = 0: fingers straight
+        with SimHand(self._urdf, retargeter.joint_names) as kin:  # base at the origin
             self.p_base_wrist = kin.link_position(wrist)
-            self.robot_hand_length = float(
-                np.linalg.norm(kin.link_position(self._tips["wrist_middle"]) - self.p_base_wrist)
-            )
-        self._grasp_points: dict[tuple[str, float], np.ndarray] = {}
+        self._closings: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def p_base_object(self, grasp: str, spec: ObjectSpec) -> np.ndarray:
-        """(3,) base frame: where the object's grasp centre goes when the hand closes: the mean of the robot's
-        thumb and working fingertips at the nominal demonstrator's final closure for this width (for a power
-        grasp, at their (y, z) but against the palm: its face plus half the width)."""
-        key = (grasp, spec.grasp_width)
-        if key not in self._grasp_points:
+    def _closing(self, grasp: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The robot closing the synergy, retargeted from the nominal demonstrator: closure (K,), robot
+        aperture (K,) m (the gap between the thumb's pad and the working fingers' mean pad, surface to
+        surface) and the midpoint of the pads' centres (K, 3), base frame."""
+        if grasp not in self._closings:
             model = HumanHandModel(HandShape(hand_length=NOMINAL_HAND_LENGTH_M))
-            gap = max(0.0, spec.grasp_width * NOMINAL_HAND_LENGTH_M / self.robot_hand_length - SQUEEZE_M)
-            c = closure_for(grasp, model, gap)
-            q_human = open_pose() + c * (closed_pose(grasp, model) - open_pose())
-            q = self.r.retarget(model.keypoints(q_human), frame="wrist").qpos
+            c = np.linspace(0.0, 1.0, 41)
+            q = self.r.retarget_batch(model.keypoints(synergy(grasp, model, c)), frame="wrist").qpos
+            links = [self._tips[f"wrist_{f}"] for f in ("thumb", *_WORKING[grasp])]
+            centres = []
             with SimHand(self._urdf, self.r.joint_names) as kin:
-                kin.reset(q)
-                tips = np.array([kin.link_position(self._tips[f"wrist_{f}"]) for f in ("thumb", *_WORKING[grasp])])
-            p = tips.mean(axis=0)
-            against_palm = PALM_FACE_X + spec.grasp_width / 2
-            p[0] = against_palm if grasp == "power" else max(p[0], against_palm)
-            self._grasp_points[key] = p
-        return self._grasp_points[key]
+                pads = [kin.pad(link) for link in links]
+                for qk in q:
+                    kin.reset(qk)
+                    centres.append([kin.link_position(link, p) for link, (p, _) in zip(links, pads, strict=True)])
+            centres = np.array(centres)  # (K, 1 + fingers, 3): the pad spheres' centres
+            fingers = centres[:, 1:].mean(axis=1)
+            gap = np.linalg.norm(centres[:, 0] - fingers, axis=-1) - pads[0][1] - pads[1][1]  # surface to surface
+            self._closings[grasp] = (c, gap, 0.5 * (centres[:, 0] + fingers))
+        return self._closings[grasp]
+
+    def plan(self, grasp: str, spec: ObjectSpec) -> tuple[float, np.ndarray]:
+        """(closure, p_base_object (3,)): the operator closes until the robot's aperture is the object's width
+        less a squeeze, and the object's grasp centre goes where the thumb and fingers touch it (the midpoint
+        at the closure whose aperture is the width), never into the palm."""
+        c, width, middle = self._closing(grasp)
+        touch = _first_at_most(width, spec.grasp_width)
+        closure = float(c[_first_at_most(width, spec.grasp_width - SQUEEZE_M)])
+        p = middle[touch] + self.offsets[grasp]
+        p[0] = max(p[0], PALM_FACE_X + spec.grasp_width / 2)
+        return closure, p
 
     def run_trial(self, object_name: str, seed: int, observer: Callable[[int, int], None] | None = None) -> TrialResult:
-        """One trial; ``observer(client, frame)``, if given, is called after each frame (to render it)."""
+        """One trial of a suite object; ``observer(client, frame)``, if given, runs after each frame."""
         spec, task = object_spec(object_name), task_of(object_name)
         rng = np.random.default_rng([seed, list(PAPER_SUCCESS).index(object_name)])
+        return self.trial(spec, task, rng, seed, observer)
+
+    def trial(
+        self,
+        spec: ObjectSpec,
+        task: Task,
+        rng: np.random.Generator,
+        seed: int = 0,
+        observer: Callable[[int, int], None] | None = None,
+    ) -> TrialResult:
+        """One trial of any object with any task's grasp (calibration objects too)."""
         hand_length = rng.uniform(*HAND_LENGTH_M)
         xy_error = rng.normal(0.0, POSITION_ERROR_M, 2)
         yaw = rng.uniform(-YAW_ERROR_RAD, YAW_ERROR_RAD)
         p_world_center = np.array([0.0, 0.0, spec.grasp_height])  # nominal: footprint at the origin
-        p_world_base = p_world_center - R_WORLD_BASE @ self.p_base_object(task.grasp, spec)
+        closure, p_base_object = self.plan(task.grasp, spec)
+        p_world_base = p_world_center - R_WORLD_BASE @ p_base_object
         p_world_wrist = p_world_base + R_WORLD_BASE @ self.p_base_wrist
         demo = grasp_demonstration(
-            task.grasp, spec.grasp_width, p_world_wrist_grasp=p_world_wrist,
-            robot_hand_length=self.robot_hand_length, hand_length=hand_length, noise=KEYPOINT_NOISE_M, rng=rng,
+            task.grasp, closure, p_world_wrist_grasp=p_world_wrist, hand_length=hand_length,
+            noise=KEYPOINT_NOISE_M, rng=rng,
         )  # fmt: skip
         T_world_base = np.eye(4)
         T_world_base[:3, :3], T_world_base[:3, 3] = (
@@ -170,4 +195,4 @@ class GraspSuite:
         success = bool((lifts[-n_hold:] >= SUCCESS_LIFT_M).all())
         reached = np.nonzero(lifts >= SUCCESS_LIFT_M)[0]
         time_s = float((reached[0] + 1) / demo.fps) if reached.size else None
-        return TrialResult(task.name, object_name, seed, success, time_s, float(lifts[-1]), hold_contacts, hold_force)
+        return TrialResult(task.name, spec.name, seed, success, time_s, float(lifts[-1]), hold_contacts, hold_force)

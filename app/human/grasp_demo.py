@@ -1,9 +1,8 @@
-"""Grasp demonstrations: a parametric human hand reaches, closes around an object of a given width and lifts.
+"""Grasp demonstrations: a parametric human hand reaches down, closes a grasp synergy, lifts and holds.
 
-One generator for every object: the object's width is its only input about the object. The operator mimes
-the grasp at the robot's scale (as a teleoperator watching the robot does): the hand closes until the gap
-between the thumb tip and the working fingertips equals ``width · hand_length / robot_hand_length`` less a
-fixed squeeze, so that the robot's fingers press into the object rather than stop at its surface.
+One generator for every object. How far the hand closes (``closure``, 0 open … 1 the synergy's end) is the
+caller's: a teleoperator closes until the *robot* holds the object, so the grasp suite derives it from the
+object's width through the robot's own closing geometry (``app/experiments/grasp.py``).
 
 Grasp types (the fingers that close; the others stay open):
 - ``power``: all five (four-finger tasks on a four-finger robot);
@@ -21,19 +20,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidInput
-from app.human.hand_model import TIP_KEYPOINTS, HandShape, HumanHandModel, pinch_pose
+from app.human.hand_model import HandShape, HumanHandModel, pinch_pose
 
 GRASPS = ("power", "tripod", "pinch")
 _DEG = np.pi / 180.0
-_WORKING = {"power": (1, 2, 3, 4), "tripod": (1, 2), "pinch": (1,)}  # digits besides the thumb (0)
 # Closed synergies (deg per digit: abd, then three flexions); open = all zero but a thumb abducted 15 deg.
 _CLOSED = {
-    "power": [[50, 30, 30, 30], *[[0, 70, 90, 0]] * 4],
+    "power": [[60, 0, 20, 20], *[[0, 65, 80, 0]] * 4],
     "tripod": [[45, 30, 25, 25], [0, 55, 60, 0], [0, 55, 60, 0], [0, 0, 0, 0], [0, 0, 0, 0]],
 }
 PHASES_S = {"reach": 1.0, "close": 0.8, "settle": 0.3, "lift": 1.0, "hold": 2.5}
 REACH_M, LIFT_M = 0.08, 0.12
-SQUEEZE_M = 0.02
 # Palm down, fingers along +x: columns are the wrist axes (x palm normal, y, z toward the fingers) in the world.
 R_WORLD_WRIST = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 
@@ -62,47 +59,31 @@ def closed_pose(grasp: str, model: HumanHandModel) -> np.ndarray:
     return model.couple(np.array(_CLOSED[grasp], dtype=float).ravel() * _DEG)
 
 
-def aperture(grasp: str, model: HumanHandModel, closure: np.ndarray) -> np.ndarray:
-    """(K,) closure → (K,) m: the size of what the hand holds at that closure. Tripod and pinch: thumb tip to
-    the mean of the working fingertips. Power (the thumb does not meet the fingertips in a fist): the mean
-    fingertip's distance to the palm's centre (the mean of the wrist and the four MCPs)."""
-    q = open_pose() + np.asarray(closure)[:, None] * (closed_pose(grasp, model) - open_pose())
-    p_wrist_kp = model.keypoints(q)  # (K, 21, 3)
-    tips = p_wrist_kp[:, list(TIP_KEYPOINTS)]  # (K, 5, 3)
-    working = tips[:, list(_WORKING[grasp])].mean(1)
-    other = p_wrist_kp[:, [0, 5, 9, 13, 17]].mean(1) if grasp == "power" else tips[:, 0]
-    return np.linalg.norm(working - other, axis=-1)
-
-
-def closure_for(grasp: str, model: HumanHandModel, gap: float) -> float:
-    """The least closure whose aperture is ≤ gap (1.0 when even the full synergy stays wider)."""
-    c = np.linspace(0.0, 1.0, 201)
-    a = aperture(grasp, model, c)
-    reached = np.nonzero(a <= gap)[0]
-    return float(c[reached[0]]) if reached.size else 1.0
+def synergy(grasp: str, model: HumanHandModel, closure) -> np.ndarray:
+    """(K,) closure → (K, 20) joint angles: open pose + closure · (closed pose − open pose)."""
+    c = np.atleast_1d(np.asarray(closure, dtype=float))
+    return open_pose() + c[:, None] * (closed_pose(grasp, model) - open_pose())
 
 
 def grasp_demonstration(
     grasp: str,
-    width: float,
+    closure: float,
     *,
     p_world_wrist_grasp: np.ndarray,
-    robot_hand_length: float,
     hand_length: float = 0.18,
     noise: float = 0.002,
     rng: np.random.Generator | None = None,
     fps: float = 30.0,
 ) -> GraspDemo:
-    """A reach-close-lift-hold sequence for an object ``width`` m across, the wrist at ``p_world_wrist_grasp``
-    (3,) when the hand closes."""
+    """A reach-close-lift-hold sequence closing to ``closure``, the wrist at ``p_world_wrist_grasp`` (3,) when
+    the hand closes."""
     if grasp not in GRASPS:
         raise InvalidInput(f"grasp: unknown {grasp!r}; valid: {', '.join(GRASPS)}")
-    if not (np.isfinite(width) and width >= 0):
-        raise InvalidInput(f"width: must be a finite number of metres >= 0, got {width!r}")
+    if not (isinstance(closure, (int, float)) and 0.0 <= closure <= 1.0):
+        raise InvalidInput(f"closure: must be a number in [0, 1], got {closure!r}")
     rng = rng or np.random.default_rng(0)
     model = HumanHandModel(HandShape(hand_length=hand_length))
-    gap = max(0.0, width * hand_length / robot_hand_length - SQUEEZE_M)
-    c_final = closure_for(grasp, model, gap)
+    c_final = float(closure)
     n = {k: max(1, round(v * fps)) for k, v in PHASES_S.items()}
     closure = np.concatenate(
         [
@@ -117,7 +98,7 @@ def grasp_demonstration(
         [REACH_M * (1 - ease), np.zeros(n["close"] + n["settle"]), LIFT_M * lift, np.full(n["hold"], LIFT_M)]
     )
     p_world_wrist = np.asarray(p_world_wrist_grasp, dtype=float) + height[:, None] * np.array([0.0, 0.0, 1.0])
-    q = open_pose() + closure[:, None] * (closed_pose(grasp, model) - open_pose())
+    q = synergy(grasp, model, closure)
     p_world_kp = model.keypoints(q) @ R_WORLD_WRIST.T + p_world_wrist[:, None, :]
     p_world_kp = p_world_kp + rng.normal(0.0, noise, p_world_kp.shape)
     starts, k = {}, 0

@@ -97,15 +97,30 @@ class SimHand:
             maxForce=self.params.base_max_force, physicsClientId=self.client,
         )  # fmt: skip
 
-    def link_position(self, name: str) -> np.ndarray:
-        """(3,) world position of a link frame at the current state."""
+    def _link_index(self, name: str) -> int:
         index = {v: k for k, v in self.link_names.items()}
         if name not in index:
             raise ConfigError(f"link: {name!r} is not in the hand; links: {sorted(index)}")
-        if index[name] == -1:
-            return np.array(pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0])
-        state = pb.getLinkState(self.body, index[name], computeForwardKinematics=True, physicsClientId=self.client)
-        return np.array(state[4])
+        return index[name]
+
+    def link_position(self, name: str, p_link: np.ndarray | None = None) -> np.ndarray:
+        """(3,) world position of a link's frame, or of the point ``p_link`` (3,) fixed in that frame."""
+        i = self._link_index(name)
+        if i == -1:
+            p, q = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        else:
+            state = pb.getLinkState(self.body, i, computeForwardKinematics=True, physicsClientId=self.client)
+            p, q = state[4], state[5]
+        if p_link is None:
+            return np.array(p)
+        return np.array(p) + np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3) @ np.asarray(p_link, dtype=float)
+
+    def pad(self, name: str) -> tuple[np.ndarray, float]:
+        """A fingertip's sphere: (centre (3,) in its link frame, radius), from the link's collision shape."""
+        for shape in pb.getCollisionShapeData(self.body, self._link_index(name), physicsClientId=self.client):
+            if shape[2] == pb.GEOM_SPHERE:
+                return np.array(shape[5]), float(shape[3][0])
+        raise ConfigError(f"link {name!r}: no sphere collision shape (a fingertip pad) to grasp with")
 
     def reset(self, q: np.ndarray) -> None:
         """Put the joints at q (N,) instantly, at rest (no dynamics)."""
