@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.experiments.grasp import TASKS, GraspSuite  # noqa: E402
-from app.retarget.retargeter import Retargeter  # noqa: E402
+from app.human import grasp_demo  # noqa: E402
 from app.sim.objects import ObjectSpec, Part  # noqa: E402
 
 CALIBRATION = {
@@ -38,14 +38,17 @@ def main() -> int:
     p.add_argument("--trials", type=int, default=3)
     p.add_argument("--step", type=float, default=0.01, help="grid step (m); offsets -step, 0, +step per axis")
     p.add_argument("--grasps", default="power,tripod,pinch")
+    p.add_argument("--synergy", help="power synergy to try, JSON 5×4 degrees (default: the generator's)")
     args = p.parse_args()
-    r = Retargeter.load("allegro_right")
+    base = GraspSuite.load()
+    if args.synergy:
+        grasp_demo.CLOSED["power"] = json.loads(args.synergy)
     report = {}
     for grasp in args.grasps.split(","):
         task = next(t for t in TASKS if t.grasp == grasp)
         rows = []
         for offset in itertools.product((-args.step, 0.0, args.step), repeat=3):
-            suite = GraspSuite(r, offsets={grasp: offset})
+            suite = GraspSuite(base.r, offsets={grasp: offset})
             wins = sum(
                 suite.trial(CALIBRATION[grasp], task, np.random.default_rng([seed, 99]), seed).success
                 for seed in range(args.trials)

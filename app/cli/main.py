@@ -10,7 +10,16 @@ import argparse
 import logging
 import sys
 
-from app.cli import bench_cmd, check_cmd, demo_cmd, render_cmd, retarget_cmd, serve_cmd, video_cmd
+from app.cli import (
+    bench_cmd,
+    check_cmd,
+    demo_cmd,
+    experiments_cmd,
+    render_cmd,
+    retarget_cmd,
+    serve_cmd,
+    video_cmd,
+)
 from app.errors import RetargetError
 
 EXIT_USAGE = 2
@@ -19,7 +28,7 @@ EXIT_USAGE = 2
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handretarget", description="Human hand keypoints → robot hand joints.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for command in (retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd):
+    for command in (retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, experiments_cmd):
         command.add_parser(sub)
     return parser
 

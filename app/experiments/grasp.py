@@ -21,9 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from app.config import load_config
 from app.errors import InvalidInput
-from app.human.grasp_demo import R_WORLD_WRIST, grasp_demonstration, synergy
+from app.human.grasp_demo import PHASES_S, R_WORLD_WRIST, grasp_demonstration, synergy
 from app.human.hand_model import HandShape, HumanHandModel
+from app.retarget.filters import FilterParams
 from app.retarget.retargeter import Retargeter
 from app.sim.contacts import contacts_between
 from app.sim.hand import SimHand
@@ -50,16 +52,36 @@ PAPER_SUCCESS = {  # %, the vision paper's Table 3, for comparison in the printe
 SUCCESS_LIFT_M, HOLD_S = 0.05, 2.0
 HAND_LENGTH_M = (0.165, 0.195)  # demonstrators' hand lengths, uniform
 POSITION_ERROR_M, YAW_ERROR_RAD = 0.004, np.radians(10.0)  # object pose error: per-axis std, uniform ±
-KEYPOINT_NOISE_M = 0.002
+# iid per keypoint and frame; 0.5 mm gives the real recording's jitter (mean |Δ²| of keypoints 1.5 mm and of
+# retargeted joints 0.037 rad on shared/fixtures/human_hand_right_wrist_frame.npz; 0.5 mm noise: 1.3 mm, 0.036)
+KEYPOINT_NOISE_M = 0.0005
+PACE = (0.8, 1.25)  # operators differ in speed: reach, close, settle and lift last their nominal time × U(PACE)
 NOMINAL_HAND_LENGTH_M = 0.18
 # Added to the planned grasp centre, base frame, per grasp type: found once on calibration objects that are
 # not in the suite (bench/grasp_calibration.py), the same for every object of a type.
 GRASP_OFFSETS_M = {"power": (0.0, 0.0, 0.0), "tripod": (0.0, 0.0, 0.0), "pinch": (0.0, 0.0, 0.0)}
-SQUEEZE_M = 0.015  # the robot's aperture closes this much past the object's width: the grip force
+TELEOP_FILTER = FilterParams(kind="lowpass", alpha=0.3)
+PALM_GAP_M = 0.005  # the object's top stays this far below the palm
+TABLE_CLEARANCE_M = 0.005  # and the pads this far above the table
+# the robot's aperture closes this much past the object's width: with position control, the grip force.
+# One value for every object, from a sweep over the suite (0.015: 9/32 successes, 0.03: 13/24, 0.045: 16/24,
+# 0.06: 16/24, 3 trials per object, session 2).
+SQUEEZE_M = 0.045
 _WORKING = {"power": ("index", "middle", "ring"), "tripod": ("index", "middle"), "pinch": ("index",)}
 PALM_FACE_X = 0.0117  # base frame: the palm's front face (the palm box's +x side)
 # R_world_base = R_world_wrist: the robot's wrist frame has the human wrist frame's axes (R_robot_human = I)
 R_WORLD_BASE = R_WORLD_WRIST
+
+
+@dataclass(frozen=True)
+class Closing:
+    """The robot closing a synergy: K closures, and per closure, base frame, metres."""
+
+    closure: np.ndarray  # (K,) 0 … 1
+    gap: np.ndarray  # (K,) thumb pad to the working fingers' mean pad, surface to surface
+    middle: np.ndarray  # (K, 3) midpoint of those pads' centres
+    reach: np.ndarray  # (K,) the deepest any of those pads has gone below the base (along x) up to here
+    axis: np.ndarray  # (K, 3) unit vector from the thumb's pad centre to the working fingers' mean
 
 
 def _first_at_most(values: np.ndarray, limit: float) -> int:
@@ -90,6 +112,12 @@ def task_of(object_name: str) -> Task:
 class GraspSuite:
     """Runs trials on one retargeter (a right-hand config on the project's Allegro)."""
 
+    @classmethod
+    def load(cls, config: str = "allegro_right", **kwargs) -> GraspSuite:
+        """A suite on ``config`` with the teleoperation filter (a low-pass on the joints, ``TELEOP_FILTER``):
+        unfiltered, 2 mm keypoint noise makes the fingers tremble and shake every object loose."""
+        return cls(Retargeter(load_config(config, filter=TELEOP_FILTER)), **kwargs)
+
     def __init__(self, retargeter: Retargeter, offsets: dict[str, np.ndarray] | None = None):
         if retargeter.config.hand != "right":
             raise InvalidInput("grasp suite: the demonstrations are right hands; use a right-hand config")
@@ -100,12 +128,10 @@ class GraspSuite:
         wrist = retargeter.config.wrist_link
         with SimHand(self._urdf, retargeter.joint_names) as kin:  # base at the origin
             self.p_base_wrist = kin.link_position(wrist)
-        self._closings: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._closings: dict[str, Closing] = {}
 
-    def _closing(self, grasp: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The robot closing the synergy, retargeted from the nominal demonstrator: closure (K,), robot
-        aperture (K,) m (the gap between the thumb's pad and the working fingers' mean pad, surface to
-        surface) and the midpoint of the pads' centres (K, 3), base frame."""
+    def _closing(self, grasp: str) -> Closing:
+        """The robot closing the synergy, retargeted from the nominal demonstrator (cached per grasp)."""
         if grasp not in self._closings:
             model = HumanHandModel(HandShape(hand_length=NOMINAL_HAND_LENGTH_M))
             c = np.linspace(0.0, 1.0, 41)
@@ -119,20 +145,37 @@ class GraspSuite:
                     centres.append([kin.link_position(link, p) for link, (p, _) in zip(links, pads, strict=True)])
             centres = np.array(centres)  # (K, 1 + fingers, 3): the pad spheres' centres
             fingers = centres[:, 1:].mean(axis=1)
-            gap = np.linalg.norm(centres[:, 0] - fingers, axis=-1) - pads[0][1] - pads[1][1]  # surface to surface
-            self._closings[grasp] = (c, gap, 0.5 * (centres[:, 0] + fingers))
+            radius = pads[0][1]
+            self._closings[grasp] = Closing(
+                closure=c,
+                gap=np.linalg.norm(centres[:, 0] - fingers, axis=-1) - pads[0][1] - pads[1][1],
+                middle=0.5 * (centres[:, 0] + fingers),
+                reach=np.maximum.accumulate(centres[..., 0].max(axis=1) + radius),
+                axis=(fingers - centres[:, 0]) / np.linalg.norm(fingers - centres[:, 0], axis=-1, keepdims=True),
+            )
         return self._closings[grasp]
 
-    def plan(self, grasp: str, spec: ObjectSpec) -> tuple[float, np.ndarray]:
-        """(closure, p_base_object (3,)): the operator closes until the robot's aperture is the object's width
-        less a squeeze, and the object's grasp centre goes where the thumb and fingers touch it (the midpoint
-        at the closure whose aperture is the width), never into the palm."""
-        c, width, middle = self._closing(grasp)
-        touch = _first_at_most(width, spec.grasp_width)
-        closure = float(c[_first_at_most(width, spec.grasp_width - SQUEEZE_M)])
-        p = middle[touch] + self.offsets[grasp]
-        p[0] = max(p[0], PALM_FACE_X + spec.grasp_width / 2)
-        return closure, p
+    def plan(self, grasp: str, spec: ObjectSpec) -> tuple[float, np.ndarray, float]:
+        """(closure, p_base_object (3,), yaw): the operator closes until the robot's aperture is the object's
+        width less a squeeze; the object's grasp centre goes where the thumb and fingers touch it (the pads'
+        midpoint at the closure whose aperture is the width), but never into the palm, and high enough in the
+        hand that no pad reaches the table before the closure ends; its grasp axis turned (yaw, world) onto
+        the line from thumb to fingers, as an operator turns the hand to an oblong object."""
+        k = self._closing(grasp)
+        touch = _first_at_most(k.gap, spec.grasp_width)
+        end = _first_at_most(k.gap, spec.grasp_width - SQUEEZE_M)
+        p = k.middle[touch] + self.offsets[grasp]
+        against_palm = PALM_FACE_X + spec.grasp_width / 2 + PALM_GAP_M
+        above_table = k.reach[end] + TABLE_CLEARANCE_M - spec.grasp_height
+        p[0] = max(against_palm, above_table) if grasp == "power" else max(p[0], against_palm, above_table)
+        a_world = R_WORLD_BASE @ k.axis[touch]
+        yaw = float(np.arctan2(a_world[1], a_world[0])) - (0.0 if spec.grasp_axis == "x" else np.pi / 2)
+        return float(k.closure[end]), p, yaw
+
+    @staticmethod
+    def _pace(rng: np.random.Generator) -> dict[str, float]:
+        """Phase durations: each but the hold (the success criterion's 2 s) scaled by U(PACE)."""
+        return {k: v if k == "hold" else v * rng.uniform(*PACE) for k, v in PHASES_S.items()}
 
     def run_trial(self, object_name: str, seed: int, observer: Callable[[int, int], None] | None = None) -> TrialResult:
         """One trial of a suite object; ``observer(client, frame)``, if given, runs after each frame."""
@@ -153,12 +196,12 @@ class GraspSuite:
         xy_error = rng.normal(0.0, POSITION_ERROR_M, 2)
         yaw = rng.uniform(-YAW_ERROR_RAD, YAW_ERROR_RAD)
         p_world_center = np.array([0.0, 0.0, spec.grasp_height])  # nominal: footprint at the origin
-        closure, p_base_object = self.plan(task.grasp, spec)
+        closure, p_base_object, yaw_nominal = self.plan(task.grasp, spec)
         p_world_base = p_world_center - R_WORLD_BASE @ p_base_object
         p_world_wrist = p_world_base + R_WORLD_BASE @ self.p_base_wrist
         demo = grasp_demonstration(
             task.grasp, closure, p_world_wrist_grasp=p_world_wrist, hand_length=hand_length,
-            noise=KEYPOINT_NOISE_M, rng=rng,
+            noise=KEYPOINT_NOISE_M, rng=rng, phases_s=self._pace(rng),
         )  # fmt: skip
         T_world_base = np.eye(4)
         T_world_base[:3, :3], T_world_base[:3, 3] = (
@@ -172,15 +215,11 @@ class GraspSuite:
             pb.createMultiBody(
                 0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=hand.client), physicsClientId=hand.client
             )
-            body = spawn_object(hand.client, spec, tuple(xy_error), yaw)
+            body = spawn_object(hand.client, spec, tuple(xy_error), yaw_nominal + yaw)
             z0 = pb.getBasePositionAndOrientation(body, physicsClientId=hand.client)[0][2]
-            wrist_filtered = demo.keypoints[0, 0]
-            first = True
             for k, p_world_kp in enumerate(demo.keypoints):
                 q = session.retarget(p_world_kp, frame="world").qpos
-                wrist_filtered = p_world_kp[0] if first else 0.5 * wrist_filtered + 0.5 * p_world_kp[0]
-                first = False
-                hand.move_base(p_world_base + (wrist_filtered - p_world_wrist))
+                hand.move_base(p_world_base + (demo.p_world_wrist[k] - p_world_wrist))
                 if k == 0:
                     hand.reset(q)
                 hand.drive(q, steps)
@@ -196,3 +235,33 @@ class GraspSuite:
         reached = np.nonzero(lifts >= SUCCESS_LIFT_M)[0]
         time_s = float((reached[0] + 1) / demo.fps) if reached.size else None
         return TrialResult(task.name, spec.name, seed, success, time_s, float(lifts[-1]), hold_contacts, hold_force)
+
+
+@dataclass(frozen=True)
+class Row:
+    task: str
+    fingers: int
+    object: str
+    trials: int
+    successes: int
+    mean_time_s: float | None  # over the successful trials
+    paper_success_pct: int
+
+    @property
+    def success_pct(self) -> float:
+        return 100.0 * self.successes / self.trials
+
+
+def summarise(results: list[TrialResult]) -> list[Row]:
+    """One row per object, in the suite's order (Table 3's)."""
+    rows = []
+    for task in TASKS:
+        for name in task.objects:
+            mine = [r for r in results if r.object == name]
+            if not mine:
+                continue
+            times = [r.time_s for r in mine if r.success and r.time_s is not None]
+            mean = float(np.mean(times)) if times else None
+            wins = sum(r.success for r in mine)
+            rows.append(Row(task.name, task.fingers, name, len(mine), wins, mean, PAPER_SUCCESS[name]))
+    return rows

@@ -25,8 +25,8 @@ from app.human.hand_model import HandShape, HumanHandModel, pinch_pose
 GRASPS = ("power", "tripod", "pinch")
 _DEG = np.pi / 180.0
 # Closed synergies (deg per digit: abd, then three flexions); open = all zero but a thumb abducted 15 deg.
-_CLOSED = {
-    "power": [[60, 0, 20, 20], *[[0, 65, 80, 0]] * 4],
+CLOSED = {
+    "power": [[45, 40, 20, 20], *[[0, 60, 70, 0]] * 4],
     "tripod": [[45, 30, 25, 25], [0, 55, 60, 0], [0, 55, 60, 0], [0, 0, 0, 0], [0, 0, 0, 0]],
 }
 PHASES_S = {"reach": 1.0, "close": 0.8, "settle": 0.3, "lift": 1.0, "hold": 2.5}
@@ -56,7 +56,7 @@ def closed_pose(grasp: str, model: HumanHandModel) -> np.ndarray:
     """(20,) the synergy's end pose: a full power grasp, a tripod, or thumb tip on index tip."""
     if grasp == "pinch":
         return pinch_pose(model.shape.dip_coupling)
-    return model.couple(np.array(_CLOSED[grasp], dtype=float).ravel() * _DEG)
+    return model.couple(np.array(CLOSED[grasp], dtype=float).ravel() * _DEG)
 
 
 def synergy(grasp: str, model: HumanHandModel, closure) -> np.ndarray:
@@ -74,9 +74,10 @@ def grasp_demonstration(
     noise: float = 0.002,
     rng: np.random.Generator | None = None,
     fps: float = 30.0,
+    phases_s: dict[str, float] | None = None,
 ) -> GraspDemo:
     """A reach-close-lift-hold sequence closing to ``closure``, the wrist at ``p_world_wrist_grasp`` (3,) when
-    the hand closes."""
+    the hand closes. ``phases_s`` replaces ``PHASES_S`` (every phase, seconds)."""
     if grasp not in GRASPS:
         raise InvalidInput(f"grasp: unknown {grasp!r}; valid: {', '.join(GRASPS)}")
     if not (isinstance(closure, (int, float)) and 0.0 <= closure <= 1.0):
@@ -84,7 +85,10 @@ def grasp_demonstration(
     rng = rng or np.random.default_rng(0)
     model = HumanHandModel(HandShape(hand_length=hand_length))
     c_final = float(closure)
-    n = {k: max(1, round(v * fps)) for k, v in PHASES_S.items()}
+    phases_s = PHASES_S if phases_s is None else phases_s
+    if set(phases_s) != set(PHASES_S) or not all(np.isfinite(v) and v > 0 for v in phases_s.values()):
+        raise InvalidInput(f"phases_s: a positive duration (s) for each of {list(PHASES_S)}, got {phases_s!r}")
+    n = {k: max(2, round(phases_s[k] * fps)) for k in PHASES_S}
     closure = np.concatenate(
         [
             np.zeros(n["reach"]),
@@ -102,7 +106,7 @@ def grasp_demonstration(
     p_world_kp = model.keypoints(q) @ R_WORLD_WRIST.T + p_world_wrist[:, None, :]
     p_world_kp = p_world_kp + rng.normal(0.0, noise, p_world_kp.shape)
     starts, k = {}, 0
-    for name in PHASES_S:
+    for name in PHASES_S:  # in phase order
         starts[name] = k
         k += n[name]
     return GraspDemo(p_world_kp, p_world_wrist, closure, c_final, fps, starts)

@@ -1,8 +1,8 @@
 """The grasp suite's objects: primitives and compounds with plausible sizes and masses, built in PyBullet.
 
 Every object rests on the table (z = 0) with its footprint centred on the given point. ``grasp_width`` is
-what a hand closes around (the demonstration generator's only input about the object), ``grasp_height`` the
-height above the table where the hand takes it.
+what a hand closes around, measured along the object's ``grasp_axis``; ``grasp_height`` is the height above
+the table where the hand takes it.
 
 Approximations, one per object that needs one:
 - mouse: a box whose two long top edges are rounded by cylinders;
@@ -45,6 +45,7 @@ class ObjectSpec:
     friction: float = 0.8
     soft: bool = False  # compliant contact (see module docstring)
     holder: tuple[Part, ...] = ()  # fixed parts around the object (the tissue box)
+    grasp_axis: str = "x"  # the object's own axis (x or y) along which ``grasp_width`` is measured
 
 
 def _hollow_cylinder(radius: float, height: float, wall: float, panels: int = 12) -> tuple[Part, ...]:
@@ -97,7 +98,7 @@ OBJECTS: dict[str, ObjectSpec] = {
         ObjectSpec(
             "plush_toy", (Part("sphere", (0.045,), (0.0, 0.0, 0.045)),), 0.06, 0.09, 0.045, friction=1.2, soft=True
         ),
-        ObjectSpec("banana", _banana(), 0.12, 0.036, 0.018),
+        ObjectSpec("banana", _banana(), 0.12, 0.036, 0.018, grasp_axis="y"),
         ObjectSpec(
             "water_bottle",
             (
@@ -116,6 +117,7 @@ OBJECTS: dict[str, ObjectSpec] = {
             0.002,
             _TISSUE_H - _TISSUE_SHOWING / 2,
             friction=1.0,
+            grasp_axis="y",
             holder=(
                 Part("box", (0.07, 0.03, _TISSUE_BOX_TOP / 2), (0.0, _SLOT / 2 + 0.03, _TISSUE_BOX_TOP / 2)),
                 Part("box", (0.07, 0.03, _TISSUE_BOX_TOP / 2), (0.0, -_SLOT / 2 - 0.03, _TISSUE_BOX_TOP / 2)),

@@ -1,0 +1,88 @@
+"""The grasp suite: planning from the robot's closing geometry, one trial per task type, the table."""
+
+import numpy as np
+import pytest
+
+from app.cli.main import main
+from app.errors import InvalidInput
+from app.experiments.grasp import (
+    PALM_FACE_X,
+    TASKS,
+    GraspSuite,
+    TrialResult,
+    object_spec,
+    summarise,
+    task_of,
+)
+from app.sim.objects import OBJECTS, ObjectSpec, Part
+
+
+@pytest.fixture(scope="module")
+def suite():
+    return GraspSuite.load()
+
+
+def _sphere(width: float) -> ObjectSpec:
+    return ObjectSpec(f"sphere_{width}", (Part("sphere", (width / 2,), (0, 0, width / 2)),), 0.1, width, width / 2)
+
+
+@pytest.mark.parametrize("grasp", [t.grasp for t in TASKS])
+def test_smaller_objects_are_grasped_tighter_and_never_inside_the_palm(suite, grasp):
+    plans = [suite.plan(grasp, _sphere(w)) for w in (0.09, 0.07, 0.05)]
+    closures = [c for c, _, _ in plans]
+    assert closures[0] <= closures[1] <= closures[2] and closures[0] < closures[2]
+    for w, (_, p, _) in zip((0.09, 0.07, 0.05), plans, strict=True):
+        assert p[0] - w / 2 >= PALM_FACE_X  # the object's top stays below the palm's face
+        # no pad goes below the table: the object's bottom is at p_x + height (palm-down, x is "down")
+        assert suite._closing(grasp).reach.max() <= p[0] + w / 2 + 1e-9
+
+
+def test_oblong_objects_are_turned_onto_the_grasp_axis(suite):
+    """The tissue's thin axis (its y) ends along the line from the thumb's pad to the index pad."""
+    spec = object_spec("tissue")
+    _, _, yaw = suite.plan("pinch", spec)
+    k = suite._closing("pinch")
+    touch = int(np.nonzero(k.gap <= spec.grasp_width)[0][0]) if (k.gap <= spec.grasp_width).any() else -1
+    a_world = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]) @ k.axis[touch]  # palm down
+    thin_axis = np.array([-np.sin(yaw), np.cos(yaw)])
+    horizontal = a_world[:2] / np.linalg.norm(a_world[:2])
+    assert abs(thin_axis @ horizontal) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(("name", "seed"), [("apple", 0), ("plush_toy", 0), ("water_bottle", 2)])  # one per task
+def test_one_trial_per_task_type(suite, name, seed):
+    r = suite.run_trial(name, seed)
+    assert r.task == task_of(name).name and r.object == name
+    assert r.success, r  # these seeds lift their object in the README's table
+    assert r.final_lift_m >= 0.05 and r.hold_contacts > 0 and r.hold_force_n > 0
+    assert 2.0 < r.time_s < 5.0  # reach, close, settle and part of the lift
+    again = suite.run_trial(name, seed)
+    assert again == r  # seeded: the same trial twice
+
+
+def test_unknown_object(suite):
+    with pytest.raises(InvalidInput, match="apple"):
+        suite.run_trial("pear", 0)
+
+
+def test_rows_count_successes_and_average_their_times():
+    results = [
+        TrialResult("four-finger grasp", "apple", 0, True, 2.0, 0.1, 3, 5.0),
+        TrialResult("four-finger grasp", "apple", 1, False, None, 0.0, 0, 0.0),
+        TrialResult("four-finger grasp", "apple", 2, True, 3.0, 0.1, 3, 5.0),
+        TrialResult("two-finger pinch", "tissue", 0, False, 2.5, 0.06, 1, 1.0),  # reached 5 cm, then fell
+    ]
+    rows = summarise(results)
+    assert [r.object for r in rows] == ["apple", "tissue"]  # Table 3's order
+    assert rows[0].successes == 2 and rows[0].success_pct == pytest.approx(200 / 3)
+    assert rows[0].mean_time_s == pytest.approx(2.5) and rows[1].mean_time_s is None
+    assert rows[0].fingers == 4 and rows[1].paper_success_pct == 60
+    assert set(OBJECTS) == {o for t in TASKS for o in t.objects}
+
+
+def test_experiments_command(capsys):
+    assert main(["experiments", "grasp", "--trials", "1", "--objects", "plush_toy"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out[0].startswith("| task |") and len(out) == 3
+    assert "plush toy" in out[2] and "(1/1)" in out[2]
+    assert main(["experiments", "grasp", "--objects", "pear"]) == 2
