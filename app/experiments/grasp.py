@@ -8,9 +8,8 @@ the object's *nominal* place; the object actually lies up to a few millimetres o
 real operator and camera make). Success: the object ends ≥ 5 cm above its start and stays ≥ 5 cm up for the
 last 2 s. Completion time: from the start of the trial until the object first reaches 5 cm.
 
-Where the hand closes, in the base frame, comes from the robot's own kinematics: the retargeted end pose of
-the grasp's synergy puts the working fingertips somewhere; the object's centre goes to their mean (power:
-their mean across the palm, at the palm's face plus half the object's width).
+How far the operator closes and where the object sits in the hand come from the robot's own kinematics,
+the same rule for every object (``GraspSuite.plan``): its width and grasp height are its only inputs.
 """
 
 from __future__ import annotations
@@ -57,15 +56,12 @@ POSITION_ERROR_M, YAW_ERROR_RAD = 0.004, np.radians(10.0)  # object pose error: 
 KEYPOINT_NOISE_M = 0.0005
 PACE = (0.8, 1.25)  # operators differ in speed: reach, close, settle and lift last their nominal time × U(PACE)
 NOMINAL_HAND_LENGTH_M = 0.18
-# Added to the planned grasp centre, base frame, per grasp type: found once on calibration objects that are
-# not in the suite (bench/grasp_calibration.py), the same for every object of a type.
-GRASP_OFFSETS_M = {"power": (0.0, 0.0, 0.0), "tripod": (0.0, 0.0, 0.0), "pinch": (0.0, 0.0, 0.0)}
 TELEOP_FILTER = FilterParams(kind="lowpass", alpha=0.3)
 PALM_GAP_M = 0.005  # the object's top stays this far below the palm
 TABLE_CLEARANCE_M = 0.005  # and the pads this far above the table
 # the robot's aperture closes this much past the object's width: with position control, the grip force.
-# One value for every object, from a sweep over the suite (0.015: 9/32 successes, 0.03: 13/24, 0.045: 16/24,
-# 0.06: 16/24, 3 trials per object, session 2).
+# One value for every object, from one sweep over the suite, 3 trials per object: 3 cm 13/24, 4.5 cm 16/24,
+# 6 cm 16/24 successes (an earlier 4-trial run at 1.5 cm: 9/32).
 SQUEEZE_M = 0.045
 _WORKING = {"power": ("index", "middle", "ring"), "tripod": ("index", "middle"), "pinch": ("index",)}
 PALM_FACE_X = 0.0117  # base frame: the palm's front face (the palm box's +x side)
@@ -118,11 +114,10 @@ class GraspSuite:
         unfiltered, 2 mm keypoint noise makes the fingers tremble and shake every object loose."""
         return cls(Retargeter(load_config(config, filter=TELEOP_FILTER)), **kwargs)
 
-    def __init__(self, retargeter: Retargeter, offsets: dict[str, np.ndarray] | None = None):
+    def __init__(self, retargeter: Retargeter):
         if retargeter.config.hand != "right":
             raise InvalidInput("grasp suite: the demonstrations are right hands; use a right-hand config")
         self.r = retargeter
-        self.offsets = {g: np.asarray(v, dtype=float) for g, v in (offsets or GRASP_OFFSETS_M).items()}
         self._urdf = retargeter.config.urdf
         self._tips = {v.name: v.links[1] for v in retargeter.config.vectors}
         wrist = retargeter.config.wrist_link
@@ -159,14 +154,15 @@ class GraspSuite:
         """(closure, p_base_object (3,), yaw): the operator closes until the robot's aperture is the object's
         width less a squeeze; the object's grasp centre goes where the thumb and fingers touch it (the pads'
         midpoint at the closure whose aperture is the width), but never into the palm, and high enough in the
-        hand that no pad reaches the table before the closure ends; its grasp axis turned (yaw, world) onto
-        the line from thumb to fingers, as an operator turns the hand to an oblong object."""
+        hand that no pad has reached the table by the time they touch it (after that the object stops them);
+        its grasp axis turned (yaw, world) onto the line from thumb to fingers, as an operator turns the hand
+        to an oblong object."""
         k = self._closing(grasp)
         touch = _first_at_most(k.gap, spec.grasp_width)
         end = _first_at_most(k.gap, spec.grasp_width - SQUEEZE_M)
-        p = k.middle[touch] + self.offsets[grasp]
+        p = k.middle[touch].copy()
         against_palm = PALM_FACE_X + spec.grasp_width / 2 + PALM_GAP_M
-        above_table = k.reach[end] + TABLE_CLEARANCE_M - spec.grasp_height
+        above_table = k.reach[touch] + TABLE_CLEARANCE_M - spec.grasp_height
         p[0] = max(against_palm, above_table) if grasp == "power" else max(p[0], against_palm, above_table)
         a_world = R_WORLD_BASE @ k.axis[touch]
         yaw = float(np.arctan2(a_world[1], a_world[0])) - (0.0 if spec.grasp_axis == "x" else np.pi / 2)

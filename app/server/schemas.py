@@ -29,11 +29,27 @@ Timestamp = Annotated[float, Field(allow_inf_nan=False, description="Client time
 
 # A right hand, open, in the human wrist frame (metres): fixtures/synthetic_sequences.npz, open_close[0].
 EXAMPLE_HAND = [
-    [0.0, 0.0, 0.0], [0.009, 0.029, 0.025], [0.02, 0.064, 0.051], [0.025, 0.086, 0.07], [0.031, 0.107, 0.084],
-    [0.0, 0.025, 0.09], [0.0, 0.031, 0.128], [0.001, 0.033, 0.149], [0.0, 0.036, 0.168],
-    [0.0, 0.0, 0.091], [-0.001, 0.0, 0.134], [0.0, 0.0, 0.16], [0.0, 0.0, 0.18],
-    [0.001, -0.02, 0.087], [0.001, -0.025, 0.126], [0.0, -0.028, 0.151], [0.001, -0.031, 0.171],
-    [-0.001, -0.034, 0.072], [-0.001, -0.045, 0.102], [0.0, -0.052, 0.118], [0.0, -0.058, 0.137],
+    [0.0, 0.0, 0.0],
+    [0.009, 0.029, 0.025],
+    [0.02, 0.064, 0.051],
+    [0.025, 0.086, 0.07],
+    [0.031, 0.107, 0.084],
+    [0.0, 0.025, 0.09],
+    [0.0, 0.031, 0.128],
+    [0.001, 0.033, 0.149],
+    [0.0, 0.036, 0.168],
+    [0.0, 0.0, 0.091],
+    [-0.001, 0.0, 0.134],
+    [0.0, 0.0, 0.16],
+    [0.0, 0.0, 0.18],
+    [0.001, -0.02, 0.087],
+    [0.001, -0.025, 0.126],
+    [0.0, -0.028, 0.151],
+    [0.001, -0.031, 0.171],
+    [-0.001, -0.034, 0.072],
+    [-0.001, -0.045, 0.102],
+    [0.0, -0.052, 0.118],
+    [0.0, -0.058, 0.137],
 ]
 EXAMPLE_JOINTS = [f"joint_{i}.0" for i in range(16)]
 EXAMPLE_QPOS = [0.0, 0.05, 0.0, 0.0, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.36, 0.2, 0.0, 0.1]
@@ -106,9 +122,7 @@ class ErrorDetail(BaseModel):
 class ErrorResponse(BaseModel):
     model_config = ConfigDict(
         json_schema_extra={
-            "examples": [
-                {"error": {"code": "unknown_robot", "message": "unknown robot config 'x': one of [...]"}}
-            ]
+            "examples": [{"error": {"code": "unknown_robot", "message": "unknown robot config 'x': one of [...]"}}]
         }
     )
 
@@ -238,8 +252,14 @@ class SessionResponse(BaseModel):
                 {
                     "session": "Zb3k0y1pQ2mW7f0d8QyVtA",
                     "robot": "allegro_right",
-                    "filter": {"kind": "none", "alpha": 0.5, "rate_hz": 30.0, "min_cutoff": 1.0, "beta": 0.3,
-                               "d_cutoff": 1.0},
+                    "filter": {
+                        "kind": "none",
+                        "alpha": 0.5,
+                        "rate_hz": 30.0,
+                        "min_cutoff": 1.0,
+                        "beta": 0.3,
+                        "d_cutoff": 1.0,
+                    },
                     "warm_start": True,
                     "mirrored": False,
                     "idle_timeout_s": 300.0,
@@ -278,6 +298,17 @@ class CheckRequest(_Request):
     qpos: Annotated[list[Annotated[list[Angle], Field(min_length=1, max_length=32)]], Field(
         min_length=1, max_length=MAX_CHECK_FRAMES
     )] = Field(description="(T, N) joint angles in the robot's joint_names order (GET /v1/robots).")  # fmt: skip
+    objects: list[CheckObject] = Field(
+        default_factory=list, max_length=8, description="Objects fixed around the hand: their contacts are reported."
+    )
+
+
+class CheckObject(_Request):
+    name: str = Field(description="A grasp-suite object: apple, peach, building_block, computer_mouse, plush_toy, "
+                      "banana, water_bottle, tissue.", examples=["building_block"])  # fmt: skip
+    position: Annotated[list[Annotated[float, Field(ge=-1.0, le=1.0, allow_inf_nan=False)]], Field(
+        min_length=3, max_length=3
+    )] = Field(description="Footprint centre (m) in the hand's base frame; the object is fixed there.")  # fmt: skip
 
 
 class CollisionOut(BaseModel):
@@ -285,6 +316,14 @@ class CollisionOut(BaseModel):
     link_a: str
     link_b: str
     depth_mm: float = Field(description="Penetration depth of the pair at the commanded pose.")
+
+
+class ContactOut(BaseModel):
+    frame: int
+    object: str
+    link: str
+    normal_force_n: float = Field(description="Normal force (N) the physics applied at this contact point.")
+    depth_mm: float
 
 
 class CheckResponse(BaseModel):
@@ -295,3 +334,4 @@ class CheckResponse(BaseModel):
     min_limit_margin_rad: float
     tracking_error_rad: dict[str, float] = Field(description="median and max |reached − commanded| (rad).")
     collisions: list[CollisionOut]
+    contacts: list[ContactOut] = Field(default_factory=list, description="Hand–object contacts, per frame.")

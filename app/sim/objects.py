@@ -161,15 +161,22 @@ def _shape(client: int, parts: tuple[Part, ...], visual: bool) -> int:
     )  # fmt: skip
 
 
-def spawn_object(client: int, spec: ObjectSpec, xy: tuple[float, float], yaw: float) -> int:
+def spawn_object(
+    client: int,
+    spec: ObjectSpec,
+    xy: tuple[float, float],
+    yaw: float,
+    *,
+    p_world: np.ndarray | None = None,
+    fixed: bool = False,
+) -> int:
     """Build ``spec`` on the table of ``client`` at footprint centre ``xy`` (m) turned by ``yaw`` (rad) →
-    the body id. Its holder, if any, is built as a fixed body in the same pose."""
-    pose = {
-        "basePosition": [float(xy[0]), float(xy[1]), 0.0],
-        "baseOrientation": pb.getQuaternionFromEuler((0, 0, yaw)),
-    }
+    the body id; ``p_world`` (3,) puts the footprint centre anywhere instead, ``fixed`` makes it immovable.
+    Its holder, if any, is built as a fixed body in the same pose."""
+    position = [float(xy[0]), float(xy[1]), 0.0] if p_world is None else [float(v) for v in p_world]
+    pose = {"basePosition": position, "baseOrientation": pb.getQuaternionFromEuler((0, 0, yaw))}
     body = pb.createMultiBody(
-        spec.mass,
+        0.0 if fixed else spec.mass,
         _shape(client, spec.parts, visual=False),
         _shape(client, spec.parts, visual=True),
         physicsClientId=client,

@@ -7,6 +7,7 @@ from app.cli.main import main
 from app.errors import InvalidInput
 from app.experiments.grasp import (
     PALM_FACE_X,
+    TABLE_CLEARANCE_M,
     TASKS,
     GraspSuite,
     TrialResult,
@@ -33,8 +34,10 @@ def test_smaller_objects_are_grasped_tighter_and_never_inside_the_palm(suite, gr
     assert closures[0] <= closures[1] <= closures[2] and closures[0] < closures[2]
     for w, (_, p, _) in zip((0.09, 0.07, 0.05), plans, strict=True):
         assert p[0] - w / 2 >= PALM_FACE_X  # the object's top stays below the palm's face
-        # no pad goes below the table: the object's bottom is at p_x + height (palm-down, x is "down")
-        assert suite._closing(grasp).reach.max() <= p[0] + w / 2 + 1e-9
+        # no pad has reached the table when they touch the object (its bottom is at p_x + w/2: x is "down")
+        k = suite._closing(grasp)
+        touch = np.nonzero(k.gap <= w)[0][0]
+        assert k.reach[touch] + TABLE_CLEARANCE_M <= p[0] + w / 2 + 1e-9
 
 
 def test_oblong_objects_are_turned_onto_the_grasp_axis(suite):

@@ -39,3 +39,21 @@ def test_check_refuses_bad_trajectories(client):
     assert nan.status_code == 422
     unknown = client.post("/v1/check", json={"robot": "nope", "qpos": [[0.0] * 16]})
     assert unknown.status_code == 404
+
+
+def test_check_reports_contacts_with_an_object(client, robots):
+    q0 = robots.get("allegro_right").q_rest[0].copy()
+    q0[1:4] = 0.0
+    q1 = q0.copy()
+    q1[1:4] = 1.2
+    qpos = [(q0 + s * (q1 - q0)).tolist() for s in np.linspace(0.0, 1.0, 20)]
+    block = {"name": "building_block", "position": [0.05, 0.045, 0.10]}
+    body = client.post("/v1/check", json={"qpos": qpos, "objects": [block]}).json()
+    assert body["contacts"], body
+    assert {c["object"] for c in body["contacts"]} == {"building_block"}
+    assert all(c["normal_force_n"] >= 0.0 and c["link"].startswith("link_") for c in body["contacts"])
+    assert max(c["frame"] for c in body["contacts"]) == 19 and min(c["frame"] for c in body["contacts"]) > 0
+    res = client.post("/v1/check", json={"qpos": qpos[:2], "objects": [{"name": "pear", "position": [0, 0, 0]}]})
+    assert res.status_code == 422 and "apple" in res.json()["error"]["message"]
+    res = client.post("/v1/check", json={"qpos": qpos[:2], "objects": [{"name": "apple", "position": [0, 0]}]})
+    assert res.status_code == 422

@@ -87,3 +87,30 @@ def test_check_command_refuses_other_joints(robot, tmp_path, capsys):
     np.savez(path, qpos=np.zeros((2, 16)), joint_names=np.array([f"j{i}" for i in range(16)]))
     assert main(["check", str(path)]) == 2
     assert "do not match config" in capsys.readouterr().err
+
+
+def test_contacts_with_an_object_and_their_normal_forces(robot):
+    """The index closes onto a block fixed under its fingertip's path: the report names the frames that touch
+    it and a normal force that the motor's torque limit bounds."""
+    from app.sim.objects import object_spec
+
+    q0 = robot.q_rest[0].copy()
+    q0[1:4] = 0.0
+    q1 = q0.copy()
+    q1[1:4] = [1.2, 1.2, 1.2]  # a full curl: blocked by the block on the way
+    s = (1 - np.cos(np.linspace(0, np.pi, 45))) / 2
+    qpos = q0 + s[:, None] * (q1 - q0)
+    lower, upper = robot.lower, robot.upper
+    block = (object_spec("building_block"), np.array([0.05, 0.045, 0.10]))  # below the straight index's tip
+    report = check_trajectory(robot.config.urdf, robot.joint_names, qpos, lower, upper, robot.config.sim, [block])
+    touched = report.summary()["object_contacts"]["building_block"]
+    assert 0 < touched["frames"] < len(qpos)  # not at the start (straight finger), then pressing
+    assert 0.0 < touched["max_normal_force_n"] < 200.0
+    links = {c.link for f in report.frames for c in f.contacts["building_block"]}
+    assert links and all(link.startswith(("link_1.0", "link_2.0", "link_3.0")) for link in links), links
+    assert (
+        "object_contacts"
+        not in check_trajectory(
+            robot.config.urdf, robot.joint_names, qpos[:3], lower, upper, robot.config.sim
+        ).summary()
+    )
