@@ -1,0 +1,175 @@
+"""handretarget next to dex-retargeting 0.5.0 on the same keypoints, in the same run: speed and quality.
+
+    bash bench/dex_setup.sh                              # once: dex-retargeting in bench/.venv-dex
+    .venv/bin/python bench/side_by_side.py [--rounds 3] [--json OUT.json]
+
+Inputs: ../shared/fixtures/human_hand_right_wrist_frame.npz (621 real frames, wrist frame) and the generated
+sequences of fixtures/synthetic_sequences.npz (open/close, pinch, wave; wrist frame). Each round runs ours,
+then dex-retargeting (bench/dex_side.py in its own venv: vector and DexPilot, low-pass on and off), so slow
+spells of this shared machine hit both; the table gives the median over rounds of each round's p50/p99.
+
+Ours: ``Retargeter.retarget`` streaming (warm-started, torch threads set to 2) and ``retarget_batch``
+(frames/s, one call over the whole input). dex-retargeting has no batch call: its frames/s is 1000 / mean
+streaming ms. Quality, for every output with one set of definitions (``app.quality.quality_metrics``):
+|robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
+a human pinch closing below 3 cm, the project's sigmoid-scaled length, which rewards closing the pinch);
+pinch kept (human tips < 2 cm → robot tips < 2 cm); jitter mean |Δ²q|; joint-limit violations against the
+URDF limits; self-collision frames from the PyBullet check on the reference URDF (its meshes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from app.cli.runs import run_stream  # noqa: E402
+from app.quality import quality_metrics  # noqa: E402
+from app.retarget.retargeter import Retargeter  # noqa: E402
+
+SHARED = REPO / ".." / "shared"
+RECORDING = SHARED / "fixtures" / "human_hand_right_wrist_frame.npz"
+REFERENCE_URDF = SHARED / "reference" / "allegro_hand" / "allegro_hand_right.urdf"
+SYNTHETIC = REPO / "fixtures" / "synthetic_sequences.npz"
+DEX_PYTHON = REPO / "bench" / ".venv-dex" / "bin" / "python"
+DEX_MODES = ("vector", "vector_lowpass", "dexpilot", "dexpilot_lowpass")
+
+
+def inputs() -> dict[str, np.ndarray]:
+    with np.load(SYNTHETIC) as d:
+        synthetic = np.concatenate([d[k] for k in ("open_close", "pinch", "wave")])
+    with np.load(RECORDING) as d:
+        return {"recording (621 real frames)": d["keypoints"], f"synthetic ({len(synthetic)} frames)": synthetic}
+
+
+def ours(r: Retargeter, keypoints: np.ndarray) -> dict:
+    r.retarget(keypoints[0], frame="wrist")  # warm-up: loads the compiled kernels of both paths
+    r.retarget_batch(keypoints[:2], frame="wrist")
+    stream, seconds = run_stream(r, keypoints, frame="wrist")
+    batch_s = []
+    for _ in range(3):  # as handretarget bench: the median of three
+        start = time.perf_counter()
+        r.retarget_batch(keypoints, frame="wrist")
+        batch_s.append(time.perf_counter() - start)
+    batch_s = float(np.median(batch_s))
+    ms = seconds * 1e3
+    return {"qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99), "fps": len(ms) / batch_s}
+
+
+def dex(keypoints: np.ndarray, workdir: Path) -> dict[str, dict]:
+    src, out = workdir / "keypoints.npz", workdir / "dex.npz"
+    np.savez(src, keypoints=keypoints)
+    cmd = [str(DEX_PYTHON), str(REPO / "bench" / "dex_side.py"), "--out", str(out), "--keypoints", str(src)]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    with np.load(out) as d:
+        runs = {}
+        for mode in DEX_MODES:
+            ms = d[f"{mode}_ms"]
+            runs[mode] = {
+                "qpos": d[f"{mode}_qpos"], "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99),
+                "fps": 1e3 / ms.mean(),
+            }  # fmt: skip
+        return runs
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """PyBullet's C++ importer prints a warning per massless link of the reference URDF straight to fd 1."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+def collision_frames(r: Retargeter, qpos: np.ndarray) -> int:
+    from app.sim.check import check_trajectory
+
+    lower = np.full(qpos.shape[1], -np.inf)  # limits are counted separately; here only the collisions matter
+    with _quiet_stdout():
+        report = check_trajectory(REFERENCE_URDF, r.joint_names, qpos, lower, -lower, r.config.sim)
+    return report.summary()["self_collision_frames"]
+
+
+def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray) -> dict:
+    m = quality_metrics(r, keypoints, qpos)
+    return {
+        "wrist_tip_mm": (m["wrist_tip_error_mm"]["mean"], m["wrist_tip_error_mm"]["p95"]),
+        "thumb_finger_mm": (m["thumb_finger_error_mm"]["mean"], m["thumb_finger_error_mm"]["p95"]),
+        "pinch": m["pinch_preserved"],
+        "jitter": m["jitter"],
+        "limit_violations": m["limit_violations"],
+        "self_collision_frames": collision_frames(r, qpos),
+    }
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--json", type=Path, help="also write every figure here")
+    args = p.parse_args()
+    for need, how in ((RECORDING, "the shared recording"), (REFERENCE_URDF, "the reference URDF")):
+        if not need.is_file():
+            sys.exit(f"side_by_side: {how} is missing: {need}")
+    if not DEX_PYTHON.is_file():
+        sys.exit(f"side_by_side: {DEX_PYTHON} is missing; run: bash bench/dex_setup.sh")
+    torch.set_num_threads(2)
+    r = Retargeter.load("allegro_right")
+    report = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, keypoints in inputs().items():
+            rounds = []
+            for i in range(args.rounds):
+                print(f"side_by_side: {name}, round {i + 1}/{args.rounds}", file=sys.stderr, flush=True)
+                rounds.append({"ours": ours(r, keypoints), **dex(keypoints, Path(tmp))})
+            rows = {}
+            for lib in rounds[0]:
+                rows[lib] = {
+                    k: float(np.median([rd[lib][k] for rd in rounds])) for k in ("p50", "p99", "fps")
+                } | quality(r, keypoints, rounds[-1][lib]["qpos"])
+            report[name] = rows
+    print(format_tables(report))
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2, default=float))
+    return 0
+
+
+def format_tables(report: dict) -> str:
+    out = []
+    for name, rows in report.items():
+        out += [
+            f"\n{name}: median of rounds; quality of the last round",
+            "",
+            "| | stream p50 ms | p99 ms | batch frames/s | wrist→tip err mm (mean/p95) | thumb→finger err mm "
+            "(mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for lib, v in rows.items():
+            pinch = v["pinch"]
+            kept = "—" if pinch["share"] is None else f"{100 * pinch['share']:.0f} % of {pinch['human_pinch_pairs']}"
+            out.append(
+                f"| {lib} | {v['p50']:.3f} | {v['p99']:.3f} | {v['fps']:,.0f} | {v['wrist_tip_mm'][0]:.1f} / "
+                f"{v['wrist_tip_mm'][1]:.1f} | {v['thumb_finger_mm'][0]:.1f} / {v['thumb_finger_mm'][1]:.1f} | "
+                f"{kept} | {v['jitter']:.4f} | {v['limit_violations']} | {v['self_collision_frames']} |"
+            )
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
