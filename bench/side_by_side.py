@@ -9,8 +9,9 @@ then dex-retargeting (bench/dex_side.py in its own venv: vector and DexPilot, lo
 spells of this shared machine hit both; the table gives the median over rounds of each round's p50/p99.
 
 Ours: ``Retargeter.retarget`` streaming (warm-started, torch threads set to 2) and ``retarget_batch``
-(frames/s, one call over the whole input). dex-retargeting has no batch call: its frames/s is 1000 / mean
-streaming ms. Quality, for every output with one set of definitions (``app.quality.quality_metrics``):
+(frames/s, one call over the whole input, median of three: independent cold frames, and ``sequence=True``).
+dex-retargeting has no batch call: its frames/s is 1000 / mean streaming ms. Quality, for every output with
+one set of definitions (``app.quality.quality_metrics``):
 |robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
 a human pinch closing below 3 cm, the project's sigmoid-scaled length, which rewards closing the pinch);
 pinch kept (human tips < 2 cm → robot tips < 2 cm); jitter mean |Δ²q|; joint-limit violations against the
@@ -58,14 +59,21 @@ def ours(r: Retargeter, keypoints: np.ndarray) -> dict:
     r.retarget(keypoints[0], frame="wrist")  # warm-up: loads the compiled kernels of both paths
     r.retarget_batch(keypoints[:2], frame="wrist")
     stream, seconds = run_stream(r, keypoints, frame="wrist")
-    batch_s = []
-    for _ in range(3):  # as handretarget bench: the median of three
-        start = time.perf_counter()
-        r.retarget_batch(keypoints, frame="wrist")
-        batch_s.append(time.perf_counter() - start)
-    batch_s = float(np.median(batch_s))
+    r.retarget_batch(keypoints[:2], frame="wrist", sequence=True)
+
+    def fps(**extra) -> float:  # as handretarget bench: the median of three
+        runs = []
+        for _ in range(3):
+            start = time.perf_counter()
+            r.retarget_batch(keypoints, frame="wrist", **extra)
+            runs.append(time.perf_counter() - start)
+        return len(keypoints) / float(np.median(runs))
+
     ms = seconds * 1e3
-    return {"qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99), "fps": len(ms) / batch_s}
+    return {
+        "qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99), "fps": fps(),
+        "fps_sequence": fps(sequence=True),
+    }  # fmt: skip
 
 
 def dex(keypoints: np.ndarray, workdir: Path) -> dict[str, dict]:
@@ -140,14 +148,20 @@ def main() -> int:
                 rounds.append({"ours": ours(r, keypoints), **dex(keypoints, Path(tmp))})
             rows = {}
             for lib in rounds[0]:
-                rows[lib] = {
-                    k: float(np.median([rd[lib][k] for rd in rounds])) for k in ("p50", "p99", "fps")
-                } | quality(r, keypoints, rounds[-1][lib]["qpos"])
+                keys = [k for k in ("p50", "p99", "fps", "fps_sequence") if k in rounds[0][lib]]
+                rows[lib] = {k: float(np.median([rd[lib][k] for rd in rounds])) for k in keys} | quality(
+                    r, keypoints, rounds[-1][lib]["qpos"]
+                )
             report[name] = rows
     print(format_tables(report))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))
     return 0
+
+
+def _fps(v: dict) -> str:
+    """Frames/s: independent frames, and (ours) the input as warm-started sequence runs."""
+    return f"{v['fps']:,.0f}" + (f" / {v['fps_sequence']:,.0f}" if "fps_sequence" in v else "")
 
 
 def format_tables(report: dict) -> str:
@@ -156,15 +170,15 @@ def format_tables(report: dict) -> str:
         out += [
             f"\n{name}: median of rounds; quality of the last round",
             "",
-            "| | stream p50 ms | p99 ms | batch frames/s | wrist→tip err mm (mean/p95) | thumb→finger err mm "
-            "(mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames |",
+            "| | stream p50 ms | p99 ms | batch frames/s (cold / sequence) | wrist→tip err mm (mean/p95) "
+            "| thumb→finger err mm (mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames |",
             "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for lib, v in rows.items():
             pinch = v["pinch"]
             kept = "—" if pinch["share"] is None else f"{100 * pinch['share']:.0f} % of {pinch['human_pinch_pairs']}"
             out.append(
-                f"| {lib} | {v['p50']:.3f} | {v['p99']:.3f} | {v['fps']:,.0f} | {v['wrist_tip_mm'][0]:.1f} / "
+                f"| {lib} | {v['p50']:.3f} | {v['p99']:.3f} | {_fps(v)} | {v['wrist_tip_mm'][0]:.1f} / "
                 f"{v['wrist_tip_mm'][1]:.1f} | {v['thumb_finger_mm'][0]:.1f} / {v['thumb_finger_mm'][1]:.1f} | "
                 f"{kept} | {v['jitter']:.4f} | {v['limit_violations']} | {v['self_collision_frames']} |"
             )

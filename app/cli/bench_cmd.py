@@ -23,8 +23,9 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "bench",
         help="time and score the retargeter; prints one JSON object",
-        description="Streaming per-frame latency (p50/p99), batch throughput (median of 3 runs) and quality "
-        "metrics for both paths, after one untimed warm-up solve per path. Default input: the shared "
+        description="Streaming per-frame latency (p50/p99), batch throughput (median of 3 runs; independent "
+        "frames, and the input as a sequence of warm-started runs) and quality metrics for the paths, after "
+        "one untimed warm-up solve per path. Default input: the shared "
         "recording, else the generated sequences.",
     )
     p.add_argument("--input", metavar="FILE", help="keypoints, .npz or .json (default: built-in input)")
@@ -48,12 +49,19 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
     # One untimed solve per path first: the first call loads the compiled kernels, a cost later frames never pay.
     r.retarget(keypoints[0], **kwargs)
     r.retarget_batch(keypoints[:1], **kwargs)
+    r.retarget_batch(keypoints[:2], sequence=True, **kwargs)
     stream, seconds = run_stream(r, keypoints, **kwargs)  # resets first, so the warm-up leaves no trace
-    batch_seconds = []
-    for _ in range(BATCH_RUNS):
-        start = time.perf_counter()
-        batch = r.retarget_batch(keypoints, **kwargs)
-        batch_seconds.append(time.perf_counter() - start)
+
+    def timed(**extra):
+        runs = []
+        for _ in range(BATCH_RUNS):
+            start = time.perf_counter()
+            out = r.retarget_batch(keypoints, **kwargs, **extra)
+            runs.append(time.perf_counter() - start)
+        return out, float(len(keypoints) / np.median(runs))
+
+    batch, batch_fps = timed()
+    sequence, sequence_fps = timed(sequence=True)
     ms = seconds * 1e3
     return {
         "stream": {
@@ -64,11 +72,18 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
             "sim": _sim_check(r, stream.qpos),
         },
         "batch": {
-            "frames_per_s": float(len(keypoints) / np.median(batch_seconds)),
+            "frames_per_s": batch_fps,
             "runs": BATCH_RUNS,
             "converged_share": float(batch.converged.mean()),
             "quality": quality_metrics(r, p_wrist, batch.qpos),
             "sim": _sim_check(r, batch.qpos),
+        },
+        "batch_sequence": {  # retarget_batch(sequence=True): the input as a recording, warm-started runs
+            "frames_per_s": sequence_fps,
+            "runs": BATCH_RUNS,
+            "mean_iterations": float(sequence.iterations.mean()),
+            "converged_share": float(sequence.converged.mean()),
+            "quality": quality_metrics(r, p_wrist, sequence.qpos),
         },
     }
 

@@ -406,6 +406,30 @@ def _solve_batch(
         conv_out[b] = ok
 
 
+@nb.njit(cache=True, nogil=True, parallel=True)
+def _solve_runs(
+    q0, bounds, ref_previous, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame,
+    p_fp, ancestor, upstream, head, tail, cols, ncols, target, weight, direction, q_ref, lam, gamma, delta,
+    mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
+):  # fmt: skip
+    """Runs ``bounds[r] .. bounds[r+1]`` in parallel; within a run each frame starts from the previous
+    frame's answer (the first from its q0 row) and, with ``ref_previous``, is regularised toward it: the
+    streaming session's arithmetic, frame for frame."""
+    for r in nb.prange(bounds.shape[0] - 1):
+        start = q0[bounds[r]]
+        for b in range(bounds[r], bounds[r + 1]):
+            ref = start if ref_previous else q_ref[b]
+            c, it, ok = _solve_frame(
+                start, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp,
+                ancestor, upstream, head, tail, cols, ncols, target[b], weight[b], direction[b], ref,
+                lam[b], gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
+            )  # fmt: skip
+            cost_out[b] = c
+            iters_out[b] = it
+            conv_out[b] = ok
+            start = q_out[b]
+
+
 def solve_compiled(
     packed: Packed,
     targets: Targets,
@@ -413,9 +437,12 @@ def solve_compiled(
     objective: ObjectiveParams,
     solver: SolverParams,
     max_iters: int,
+    runs: np.ndarray | None = None,
 ):
     """Solve B frames with numpy targets (``build_targets`` on numpy input); in parallel when B > 1, and
-    without the thread pool's start-up for a single (streaming) frame.
+    without the thread pool's start-up for a single (streaming) frame. ``runs`` (R + 1,) int: solve the
+    frames as R sequences ``runs[r] .. runs[r+1]``, each frame warm-started from the one before it (q0 is
+    used at each run's first frame; ``regularize: previous`` regularises toward the previous answer).
 
     q0 (B, N) → (q (B, N), cost (B,), iterations (B,), converged (B,)).
     """
@@ -427,7 +454,13 @@ def solve_compiled(
     cost, iters, conv = np.empty(B), np.empty(B, dtype=np.int64), np.empty(B, dtype=np.bool_)
     p, s = objective, solver
     settings = (p.gamma, p.angle_smoothing, s.mu0, s.mu_max, s.xtol, s.ftol, s.gtol, max_iters)
-    if B == 1:
+    if runs is not None:
+        bounds = np.ascontiguousarray(runs, dtype=np.int64)
+        _solve_runs(
+            q0, bounds, objective.regularize == "previous", packed.lower, packed.upper, *_model_args(packed),
+            *tg, *settings, q_out, cost, iters, conv,
+        )  # fmt: skip
+    elif B == 1:
         cost[0], iters[0], conv[0] = _solve_frame(
             q0[0], packed.lower, packed.upper, *_model_args(packed), *(x[0] for x in tg), *settings, q_out[0]
         )
