@@ -9,7 +9,8 @@ then dex-retargeting (bench/dex_side.py in its own venv: vector and DexPilot, lo
 spells of this shared machine hit both; the table gives the median over rounds of each round's p50/p99.
 
 Ours: ``Retargeter.retarget`` streaming (warm-started, torch threads set to 2) and ``retarget_batch``
-(frames/s, one call over the whole input, median of three: independent cold frames, and ``sequence=True``).
+(frames/s, one call over the whole input, median of three: independent cold frames, and ``sequence=True``),
+and the offline ``retarget_batch(trajectory=True)`` (a smoothness term coupling neighbouring frames).
 dex-retargeting has no batch call: its frames/s is 1000 / mean streaming ms. Quality, for every output with
 one set of definitions (``app.quality.quality_metrics``):
 |robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
@@ -74,6 +75,14 @@ def ours(r: Retargeter, keypoints: np.ndarray) -> dict:
         "qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99), "fps": fps(),
         "fps_sequence": fps(sequence=True),
     }  # fmt: skip
+
+
+def ours_trajectory(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
+    """``retarget_batch(trajectory=True)``: the offline mode, its frames/s from one call after a warm-up."""
+    r.retarget_batch(keypoints[:4], frame="wrist", trajectory=True)
+    start = time.perf_counter()
+    out = r.retarget_batch(keypoints, frame="wrist", trajectory=True)
+    return {"ours trajectory": {"qpos": out.qpos, "fps": len(keypoints) / (time.perf_counter() - start)}}
 
 
 def dex(keypoints: np.ndarray, workdir: Path) -> dict[str, dict]:
@@ -145,7 +154,9 @@ def main() -> int:
             rounds = []
             for i in range(args.rounds):
                 print(f"side_by_side: {name}, round {i + 1}/{args.rounds}", file=sys.stderr, flush=True)
-                rounds.append({"ours": ours(r, keypoints), **dex(keypoints, Path(tmp))})
+                rounds.append(
+                    {"ours": ours(r, keypoints), **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp))}
+                )
             rows = {}
             for lib in rounds[0]:
                 keys = [k for k in ("p50", "p99", "fps", "fps_sequence") if k in rounds[0][lib]]
@@ -157,6 +168,10 @@ def main() -> int:
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))
     return 0
+
+
+def _ms(v: dict, key: str) -> str:
+    return f"{v[key]:.3f}" if key in v else "—"  # the trajectory mode does not stream
 
 
 def _fps(v: dict) -> str:
@@ -178,7 +193,7 @@ def format_tables(report: dict) -> str:
             pinch = v["pinch"]
             kept = "—" if pinch["share"] is None else f"{100 * pinch['share']:.0f} % of {pinch['human_pinch_pairs']}"
             out.append(
-                f"| {lib} | {v['p50']:.3f} | {v['p99']:.3f} | {_fps(v)} | {v['wrist_tip_mm'][0]:.1f} / "
+                f"| {lib} | {_ms(v, 'p50')} | {_ms(v, 'p99')} | {_fps(v)} | {v['wrist_tip_mm'][0]:.1f} / "
                 f"{v['wrist_tip_mm'][1]:.1f} | {v['thumb_finger_mm'][0]:.1f} / {v['thumb_finger_mm'][1]:.1f} | "
                 f"{kept} | {v['jitter']:.4f} | {v['limit_violations']} | {v['self_collision_frames']} |"
             )

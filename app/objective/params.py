@@ -40,6 +40,10 @@ class ObjectiveParams(BaseModel):
     w_default: float = Field(1.0, gt=0, description="Weight of every vector outside an active pinch.")
     w_s1: float = Field(200.0, gt=0, description="Weight of a pinching finger→thumb vector (S1, d ≤ ε).")
     w_s2: float = Field(400.0, gt=0, description="Weight of a finger→finger vector whose fingers both pinch (S2).")
+    smoothness: float = Field(
+        3e-2, ge=0, description="retarget_batch(trajectory=True): weight s (m²/rad²) of s·Σ‖q_{t+1} − q_t‖²; "
+        "3e-2: 0.1 rad between frames costs as much as 17 mm of error on one vector.",
+    )
     regularize: Literal["zero", "previous"] = Field(
         "zero",
         description="Regularise toward q = 0 (the seed) or toward the previous frame's solution "

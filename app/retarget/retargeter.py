@@ -156,6 +156,7 @@ class Retargeter:
         self.model = model.to(dtype=dtype, device=self.device)
         self.vectors = _vector_set(config, link_names).to(dtype=dtype, device=self.device)
         self.objective = VectorObjective(self.model, self.vectors, config.objective)
+        self._objectives: dict[float, VectorObjective] = {}  # the same objective with another γ (trajectory)
         self._packed = pack(self.model, self.vectors) if self.backend == "compiled" else None
         self._vectors_np = self.vectors.numpy()
         self.lower = model.lower.numpy().copy()  # (N,) rad, joint_names order
@@ -195,6 +196,7 @@ class Retargeter:
         n_starts: int | None = None,
         sequence: bool = False,
         runs: int | None = None,
+        trajectory: bool = False,
     ) -> BatchResult:
         """T hands (T, 21, 3) → (T, N), all frames in one batched solve (independent, cold-started).
 
@@ -202,12 +204,19 @@ class Retargeter:
         pieces (default: one per CPU thread of the compiled backend, 1 on torch) solved side by side, each
         frame warm-started from the previous one's answer as a streaming session does (no output filter).
         On a smooth recording that halves the iterations (5.4 against 10.9 per frame on the shared one).
+
+        ``trajectory``: the frames are a recording, solved as one problem with a smoothness term coupling
+        neighbouring frames (``objective.smoothness``; see ``_trajectory``), for offline datasets.
         """
         p_wrist, _ = self.to_wrist_keypoints(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
         T = p_wrist.shape[0]
         K = self.config.solver.n_starts if n_starts is None else n_starts
         if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 1:
             raise InvalidInput(f"n_starts: must be a whole number ≥ 1, got {K!r}")
+        if trajectory:
+            if sequence or runs is not None or K != 1:
+                raise InvalidInput("trajectory: solves the whole sequence itself; no sequence, runs or n_starts > 1")
+            return self._trajectory(p_wrist)
         if sequence:
             return self._sequence(p_wrist, runs)
         if runs is not None:
@@ -252,6 +261,41 @@ class Retargeter:
         q, cost, iterations, converged = (np.concatenate([getattr(x, f) for x in parts]) for f in _Solution._fields)
         return BatchResult(qpos=q, cost=cost, iterations=iterations, converged=converged)
 
+    def _objective_with(self, gamma: float) -> VectorObjective:
+        if gamma not in self._objectives:
+            params = self.config.objective.model_copy(update={"gamma": gamma})
+            self._objectives[gamma] = VectorObjective(self.model, self.vectors, params)
+        return self._objectives[gamma]
+
+    def _trajectory(self, p_wrist: np.ndarray) -> BatchResult:
+        """``retarget_batch(trajectory=True)``: minimise Σ_t C_t(q_t) + s·Σ_t ‖q_{t+1} − q_t‖² over the whole
+        sequence, s = ``objective.smoothness``, by red–black block coordinate descent: starting from the
+        warm-started sequence solve, each sweep re-solves the even frames, then the odd ones (each half one
+        batched solve), with the neighbours held fixed. With them fixed, frame t's part of the sum is
+        C_t(q) + s·n_t·‖q − m_t‖² + const (m_t the neighbours' mean, n_t their number); the solver's
+        regularisation γ‖q − q_ref‖² carries it as γ' = γ + 2s, q_ref = (γ·q_ref⁰ + 2s·m_t) / γ' — an end
+        frame counts its one neighbour twice (γ stays one number for the batch)."""
+        start = self._sequence(p_wrist, nb.get_num_threads())  # the same runs on both backends
+        q = start.qpos.copy()
+        T = q.shape[0]
+        if T < 2:
+            return start
+        p = self.config.objective
+        s, g0 = p.smoothness, p.gamma
+        g = g0 + 2.0 * s
+        cost, iterations, converged = start.cost.copy(), start.iterations.copy(), start.converged.copy()
+        for _ in range(self.config.solver.trajectory_sweeps):
+            for parity in (0, 1):
+                idx = np.arange(parity, T, 2)
+                before, after = q[np.maximum(idx - 1, 0)], q[np.minimum(idx + 1, T - 1)]
+                before = np.where((idx == 0)[:, None], after, before)  # an end frame: its one neighbour twice
+                after = np.where((idx == T - 1)[:, None], before, after)
+                q_ref = (2.0 * s * 0.5 * (before + after)) / g  # q_ref⁰ = 0: regularised toward zero otherwise
+                sol = self._solve(p_wrist[idx], q[idx], q_ref, self.config.solver.max_iters_stream, gamma=g)
+                q[idx], cost[idx], converged[idx] = sol.q, sol.cost, sol.converged
+                iterations[idx] += sol.iterations
+        return BatchResult(qpos=q, cost=cost, iterations=iterations, converged=converged)
+
     def to_wrist_keypoints(self, keypoints, *, frame: Frame, landmarks: Landmarks, image_size=None):
         """Validate and convert to (T, 21, 3) float64 metres in the human wrist frame; and ``single``."""
         p, single = as_keypoints(keypoints)
@@ -277,15 +321,19 @@ class Retargeter:
         frac = np.linspace(0.15, 0.85, k - 1)[:, None]
         return np.concatenate([self.q_rest, self.lower + frac * (self.upper - self.lower)], 0)
 
-    def _solve(self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int) -> _Solution:
-        """p_wrist (B, 21, 3), q0 and q_ref (B or 1, N) → the solution, numpy, on the chosen backend."""
+    def _solve(
+        self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int, gamma: float | None = None
+    ) -> _Solution:
+        """p_wrist (B, 21, 3), q0 and q_ref (B or 1, N) → the solution, numpy, on the chosen backend; ``gamma``
+        replaces the regularisation weight (the trajectory mode's coupling)."""
+        objective = self.objective if gamma is None else self._objective_with(gamma)
         B = p_wrist.shape[0]
         q0 = np.broadcast_to(q0, (B, q0.shape[-1]))
         q_ref = np.broadcast_to(q_ref, (B, q0.shape[-1]))
         if self.backend == "compiled":
             targets = self.targets(p_wrist, q_ref)
             sol = _Solution(
-                *solve_compiled(self._packed, targets, q0, self.config.objective, self.config.solver, max_iters)
+                *solve_compiled(self._packed, targets, q0, objective.params, self.config.solver, max_iters)
             )
         else:
             def tensor(x):
@@ -293,7 +341,7 @@ class Retargeter:
 
             targets = self.targets(tensor(p_wrist), tensor(q_ref))
             res = solve(
-                lambda q: self.objective.derivatives(q, targets),
+                lambda q: objective.derivatives(q, targets),
                 tensor(q0),
                 self.model.lower,
                 self.model.upper,

@@ -15,6 +15,9 @@ class SolverParams(BaseModel):
     gtol: float = Field(1e-10, gt=0, description="Stop when the projected gradient is below this.")
     mu0: float = Field(1e-3, gt=0, description="Initial Marquardt damping, relative to diag(H).")
     mu_max: float = Field(1e6, gt=0, description="Damping at which no descent step is left: a stationary point.")
+    trajectory_sweeps: int = Field(
+        4, ge=1, description="retarget_batch(trajectory=True): red–black sweeps over the sequence."
+    )
     n_starts: int = Field(
         1, ge=1, description="Starts per frame in retarget_batch; the best cost wins. Extra starts are spread "
         "across the joint ranges.",

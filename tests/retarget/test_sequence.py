@@ -57,3 +57,39 @@ def test_runs_need_sequence(pair, sequence):
 def test_more_runs_than_frames(pair, sequence):
     out = pair[0].retarget_batch(sequence[:3], frame="wrist", sequence=True, runs=8)
     assert out.qpos.shape == (3, 16) and out.converged.all()
+
+
+# -- trajectory mode ---------------------------------------------------------------------------------------
+def _energy(r: Retargeter, p_wrist: np.ndarray, q: np.ndarray) -> float:
+    """Σ_t C_t(q_t) + s·Σ_t ‖q_{t+1} − q_t‖², the trajectory mode's objective (C_t as a batch solves it)."""
+    import torch
+
+    q_t = torch.as_tensor(q, dtype=torch.float64)
+    targets = r.targets(torch.as_tensor(p_wrist, dtype=torch.float64), torch.zeros_like(q_t))
+    frames = float(r.objective.cost(q_t, targets).sum())
+    return frames + r.config.objective.smoothness * float((np.diff(q, axis=0) ** 2).sum())
+
+
+def test_trajectory_lowers_the_coupled_objective_and_the_jitter(pair, sequence):
+    r = pair[0]
+    per_frame = r.retarget_batch(sequence, frame="wrist", sequence=True)
+    smooth = r.retarget_batch(sequence, frame="wrist", trajectory=True)
+    assert _energy(r, sequence, smooth.qpos) < _energy(r, sequence, per_frame.qpos)
+    jitter = [float(np.abs(np.diff(x.qpos, 2, axis=0)).mean()) for x in (per_frame, smooth)]
+    assert jitter[1] < 0.8 * jitter[0], jitter
+    assert (smooth.qpos >= r.lower - 1e-12).all() and (smooth.qpos <= r.upper + 1e-12).all()
+    assert smooth.converged.all()
+
+
+def test_trajectory_compiled_matches_torch(pair, sequence):
+    a = pair[0].retarget_batch(sequence[:30], frame="wrist", trajectory=True)
+    b = pair[1].retarget_batch(sequence[:30], frame="wrist", trajectory=True)
+    np.testing.assert_allclose(a.qpos, b.qpos, atol=1e-6)
+
+
+def test_trajectory_refuses_other_batch_options(pair, sequence):
+    for kw in ({"sequence": True}, {"runs": 2}, {"n_starts": 3}):
+        with pytest.raises(InvalidInput, match="trajectory"):
+            pair[0].retarget_batch(sequence, frame="wrist", trajectory=True, **kw)
+    one = pair[0].retarget_batch(sequence[:1], frame="wrist", trajectory=True)
+    assert one.qpos.shape == (1, 16)
