@@ -44,6 +44,7 @@ objective:
   w_s1: 200.0
   w_s2: 400.0
   regularize: zero
+  smoothness: 0.03
 solver:
   max_iters: 60
   max_iters_stream: 50
