@@ -161,6 +161,22 @@ def _shape(client: int, parts: tuple[Part, ...], visual: bool) -> int:
     )  # fmt: skip
 
 
+def _volume(p: Part) -> float:
+    if p.shape == "sphere":
+        return 4.0 / 3.0 * math.pi * p.size[0] ** 3
+    if p.shape == "box":
+        return 8.0 * p.size[0] * p.size[1] * p.size[2]
+    r, length = p.size
+    return math.pi * r * r * length + (4.0 / 3.0 * math.pi * r**3 if p.shape == "capsule" else 0.0)
+
+
+def centre_of_mass(spec: ObjectSpec) -> np.ndarray:
+    """(3,) in the object's frame: the parts' centres weighted by their volumes (uniform density; overlaps
+    counted twice, which moves it by millimetres)."""
+    volumes = np.array([_volume(p) for p in spec.parts])
+    return (volumes[:, None] * np.array([p.xyz for p in spec.parts])).sum(0) / volumes.sum()
+
+
 def spawn_object(
     client: int,
     spec: ObjectSpec,
@@ -179,6 +195,7 @@ def spawn_object(
         0.0 if fixed else spec.mass,
         _shape(client, spec.parts, visual=False),
         _shape(client, spec.parts, visual=True),
+        baseInertialFramePosition=centre_of_mass(spec).tolist(),  # PyBullet's default: the body's origin
         physicsClientId=client,
         **pose,
     )

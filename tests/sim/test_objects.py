@@ -50,3 +50,14 @@ def test_object_rests_on_the_table(table, name):
     if name not in ("tissue",):  # the sheet stands in its box, held by the slot, not the table
         forces = sum(c.normal_force for c in contacts_between(client, body, plane, {}))
         assert forces == pytest.approx(spec.mass * 9.81, rel=0.05)
+
+
+def test_mass_sits_at_the_shapes_centre_not_at_the_footprint(table):
+    """PyBullet puts a body's centre of mass at its origin unless told: here the origin is on the table."""
+    client, _ = table
+    for name in ("apple", "water_bottle", "banana"):
+        spec = OBJECTS[name]
+        body = spawn_object(client, spec, (0.0, 0.0), 0.0)
+        local_com = np.array(pb.getDynamicsInfo(body, -1, physicsClientId=client)[3])
+        lo, hi = pb.getAABB(body, physicsClientId=client)
+        assert local_com[2] == pytest.approx((lo[2] + hi[2]) / 2, abs=0.02 if name == "water_bottle" else 1e-3)
