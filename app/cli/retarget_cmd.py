@@ -22,10 +22,16 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT.npz", help="where to write the joint trajectory")
     add_config(p)
     add_keypoint_options(p)
-    p.add_argument(
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument(
         "--stream",
         action="store_true",
         help=f"warm-started streaming solve frame by frame (default: independent batched solves, {CHUNK} a chunk)",
+    )
+    mode.add_argument(
+        "--trajectory",
+        action="store_true",
+        help="the file as one recording: frames coupled by a smoothness term (objective.smoothness), for datasets",
     )
     p.set_defaults(run=run)
 
@@ -34,7 +40,12 @@ def run(args: argparse.Namespace) -> int:
     keypoints = read_keypoints(args.input)  # before loading the robot, so a bad file fails fast
     r = Retargeter.load(args.config)
     kwargs = keypoint_kwargs(args, args.frame)
-    result = run_stream(r, keypoints, **kwargs)[0] if args.stream else run_batch(r, keypoints, **kwargs)
+    if args.trajectory:
+        result = r.retarget_batch(keypoints, trajectory=True, **kwargs)
+    elif args.stream:
+        result = run_stream(r, keypoints, **kwargs)[0]
+    else:
+        result = run_batch(r, keypoints, **kwargs)
     path = write_result(args.output, r.joint_names, result)
     print(
         f"handretarget: {len(result.qpos)} frames, {result.converged.mean():.1%} converged, wrote {path}",

@@ -78,6 +78,14 @@ def test_stream_is_the_warm_started_session_from_a_reset(capsys, tmp_path, small
     np.testing.assert_allclose(np.load(out)["qpos"], expected, atol=1e-12)
 
 
+def test_trajectory_is_retarget_batch_trajectory(capsys, tmp_path, small_npz, retargeter):
+    out = tmp_path / "out.npz"
+    assert _retarget(capsys, small_npz, "-o", out, "--frame", "wrist", "--trajectory")[0] == 0
+    expected = retargeter.retarget_batch(np.load(small_npz)["keypoints"], frame="wrist", trajectory=True).qpos
+    np.testing.assert_allclose(np.load(out)["qpos"], expected, atol=1e-12)
+    assert _retarget(capsys, small_npz, "-o", out, "--stream", "--trajectory")[0] == 2  # one mode at a time
+
+
 def test_json_object_and_single_hand_list(capsys, tmp_path, keypoints):
     obj, single = tmp_path / "obj.json", tmp_path / "single.json"
     obj.write_text(json.dumps({"keypoints": keypoints[:2].tolist()}))
