@@ -109,10 +109,10 @@ class GraspSuite:
     """Runs trials on one retargeter (a right-hand config on the project's Allegro)."""
 
     @classmethod
-    def load(cls, config: str = "allegro_right", **kwargs) -> GraspSuite:
+    def load(cls, config: str = "allegro_right") -> GraspSuite:
         """A suite on ``config`` with the teleoperation filter (a low-pass on the joints, ``TELEOP_FILTER``):
-        unfiltered, 2 mm keypoint noise makes the fingers tremble and shake every object loose."""
-        return cls(Retargeter(load_config(config, filter=TELEOP_FILTER)), **kwargs)
+        unfiltered, keypoint noise makes the fingers tremble (with 2 mm of it every object was shaken loose)."""
+        return cls(Retargeter(load_config(config, filter=TELEOP_FILTER)))
 
     def __init__(self, retargeter: Retargeter):
         if retargeter.config.hand != "right":
@@ -187,7 +187,7 @@ class GraspSuite:
         seed: int = 0,
         observer: Callable[[int, int], None] | None = None,
     ) -> TrialResult:
-        """One trial of any object with any task's grasp (calibration objects too)."""
+        """One trial of any object spec with any task's grasp; ``seed`` only labels the result."""
         hand_length = rng.uniform(*HAND_LENGTH_M)
         xy_error = rng.normal(0.0, POSITION_ERROR_M, 2)
         yaw = rng.uniform(-YAW_ERROR_RAD, YAW_ERROR_RAD)
@@ -199,11 +199,9 @@ class GraspSuite:
             task.grasp, closure, p_world_wrist_grasp=p_world_wrist, hand_length=hand_length,
             noise=KEYPOINT_NOISE_M, rng=rng, phases_s=self._pace(rng),
         )  # fmt: skip
+        p_world_base_path = p_world_base + (demo.p_world_wrist - p_world_wrist)  # (T, 3): the base follows the wrist
         T_world_base = np.eye(4)
-        T_world_base[:3, :3], T_world_base[:3, 3] = (
-            R_WORLD_BASE,
-            p_world_base + [0.0, 0.0, demo.p_world_wrist[0, 2] - p_world_wrist[2]],
-        )
+        T_world_base[:3, :3], T_world_base[:3, 3] = R_WORLD_BASE, p_world_base_path[0]
         session = self.r.new_session()
         steps = max(1, round(1.0 / (demo.fps * self.r.config.sim.timestep)))
         lifts, hold_contacts, hold_force = [], 0, 0.0
@@ -215,7 +213,7 @@ class GraspSuite:
             z0 = pb.getBasePositionAndOrientation(body, physicsClientId=hand.client)[0][2]
             for k, p_world_kp in enumerate(demo.keypoints):
                 q = session.retarget(p_world_kp, frame="world").qpos
-                hand.move_base(p_world_base + (demo.p_world_wrist[k] - p_world_wrist))
+                hand.move_base(p_world_base_path[k])
                 if k == 0:
                     hand.reset(q)
                 hand.drive(q, steps)

@@ -248,8 +248,7 @@ class Retargeter:
                     self._packed, targets, q0, self.config.objective, self.config.solver, max_iters, runs=bounds
                 )
             )
-            # a frame's start is its predecessor's answer; the rest pose stands in for it here
-            q, cost, iterations, converged = _finite(sol, q0)
+            q, cost, iterations, converged = sol  # the kernel already keeps a non-finite frame's start
             return BatchResult(qpos=q, cost=cost, iterations=iterations, converged=converged)
         parts = []
         for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
@@ -290,7 +289,7 @@ class Retargeter:
                 before, after = q[np.maximum(idx - 1, 0)], q[np.minimum(idx + 1, T - 1)]
                 before = np.where((idx == 0)[:, None], after, before)  # an end frame: its one neighbour twice
                 after = np.where((idx == T - 1)[:, None], before, after)
-                q_ref = (2.0 * s * 0.5 * (before + after)) / g  # q_ref⁰ = 0: regularised toward zero otherwise
+                q_ref = s * (before + after) / g  # (γ·0 + 2s·m_t) / γ': batches regularise toward q = 0
                 sol = self._solve(p_wrist[idx], q[idx], q_ref, self.config.solver.max_iters_stream, gamma=g)
                 q[idx], cost[idx], converged[idx] = sol.q, sol.cost, sol.converged
                 iterations[idx] += sol.iterations

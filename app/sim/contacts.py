@@ -31,10 +31,3 @@ def contacts_between(client: int, hand: int, other: int, link_names: dict[int, s
     ]
     return sorted(found, key=lambda c: -c.normal_force)
 
-
-def force_by_link(contacts: list[Contact]) -> dict[str, float]:
-    """Total normal force (N) per hand link."""
-    out: dict[str, float] = {}
-    for c in contacts:
-        out[c.link] = out.get(c.link, 0.0) + c.normal_force
-    return out

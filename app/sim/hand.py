@@ -69,6 +69,7 @@ class SimHand:
         self.joint_index = [by_name[j] for j in joint_names]
         self.link_names = {-1: pb.getBodyInfo(self.body, physicsClientId=self.client)[0].decode()}
         self.link_names.update({info[0]: info[12].decode() for info in infos})
+        self._link_index_of = {name: i for i, name in self.link_names.items()}
         parent = {info[0]: info[16] for info in infos}
         has_shape = [j for j in [-1, *range(n)] if pb.getCollisionShapeData(self.body, j, physicsClientId=self.client)]
         # pairs joined by a joint touch by construction; every other pair of bodies is a candidate
@@ -98,10 +99,9 @@ class SimHand:
         )  # fmt: skip
 
     def _link_index(self, name: str) -> int:
-        index = {v: k for k, v in self.link_names.items()}
-        if name not in index:
-            raise ConfigError(f"link: {name!r} is not in the hand; links: {sorted(index)}")
-        return index[name]
+        if name not in self._link_index_of:
+            raise ConfigError(f"link: {name!r} is not in the hand; links: {sorted(self._link_index_of)}")
+        return self._link_index_of[name]
 
     def link_position(self, name: str, p_link: np.ndarray | None = None) -> np.ndarray:
         """(3,) world position of a link's frame, or of the point ``p_link`` (3,) fixed in that frame."""

@@ -424,10 +424,14 @@ def _solve_runs(
                 ancestor, upstream, head, tail, cols, ncols, target[b], weight[b], direction[b], ref,
                 lam[b], gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
             )  # fmt: skip
+            if np.isfinite(q_out[b]).all():
+                start = q_out[b]
+            else:  # as a streaming session: keep the start (the previous answer), marked failed
+                q_out[b, :] = start
+                ok = False
             cost_out[b] = c
             iters_out[b] = it
             conv_out[b] = ok
-            start = q_out[b]
 
 
 def solve_compiled(
