@@ -32,6 +32,7 @@ class VectorSpec(BaseModel):
     links: tuple[str, str]
     human: tuple[int, int]
     group: Literal["plain", "s1", "s2"] = "plain"
+    weight: float = Field(1.0, gt=0, description="Factor on this vector's distance and angle weights.")
 
     @model_validator(mode="after")
     def _check(self) -> VectorSpec:

@@ -43,7 +43,6 @@ objective:
   w_default: 1.0
   w_s1: 200.0
   w_s2: 400.0
-  regularize: zero
   smoothness: 0.03
 solver:
   max_iters: 60

@@ -13,11 +13,7 @@ CHUNK = 256  # frames per batched solve: bounds memory, and gives the progress b
 
 
 def run_batch(r: Retargeter, keypoints: np.ndarray, chunk: int | None = None, **kwargs) -> BatchResult:
-    """(T, 21, 3) → BatchResult, independent cold solves in chunks of ``CHUNK``; a bar on stderr when T > chunk.
-
-    With ``regularize: previous`` each chunk starts its own chain of references, so results equal one
-    unchunked ``retarget_batch`` only for the default ``zero``.
-    """
+    """(T, 21, 3) → BatchResult, independent cold solves in chunks of ``CHUNK``; a bar on stderr when T > chunk."""
     chunk = chunk or CHUNK  # read at call time, so tests can shrink it
     n_frames = keypoints.shape[0]
     parts = []

@@ -1,14 +1,12 @@
 """Parameters of the vision-retargeting objective, with the reason for each default.
 
-C(q) = Σ_i [ w(d_i)·‖r_i(q) − f(d_i)·r̂*_i‖² + λ·θ_δ(r_i(q), r*_i) ] + γ‖q − q_ref‖²
+C(q) = Σ_i [ w(d_i)·‖r_i(q) − f(d_i)·r̂*_i‖² + λ·θ_δ(r_i(q), r*_i) ] + γ‖q‖²  (+ the smoothness term below)
 
 Distances are metres on the human side (d_i = ‖r*_i‖), so ε, c and k are in human metres; η is a robot
 distance (it replaces the human one).
 """
 
 from __future__ import annotations
-
-from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -41,13 +39,11 @@ class ObjectiveParams(BaseModel):
     w_s1: float = Field(200.0, gt=0, description="Weight of a pinching finger→thumb vector (S1, d ≤ ε).")
     w_s2: float = Field(400.0, gt=0, description="Weight of a finger→finger vector whose fingers both pinch (S2).")
     smoothness: float = Field(
-        3e-2, ge=0, description="retarget_batch(trajectory=True): weight s (m²/rad²) of s·Σ‖q_{t+1} − q_t‖²; "
-        "3e-2: 0.1 rad between frames costs as much as 17 mm of error on one vector.",
-    )
-    regularize: Literal["zero", "previous"] = Field(
-        "zero",
-        description="Regularise toward q = 0 (the seed) or toward the previous frame's solution "
-        "(streaming: the last solve; batch: a second pass toward the first pass's previous frame).",
+        3e-2, ge=0, description="Weight s (m²/rad²) of the smoothness term: streaming (and "
+        "retarget_batch(sequence=True), whose runs stream) adds s·‖q_t − q_{t−1}‖² toward the previous answer; "
+        "retarget_batch(trajectory=True) minimises s·Σ‖q_{t+1} − q_t‖² over the whole sequence; independent "
+        "batch frames have no neighbours. 3e-2: 0.1 rad between frames costs as much as 17 mm of error on one "
+        "vector. 0: frames solved alone.",
     )
 
     @model_validator(mode="after")

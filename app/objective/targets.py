@@ -30,6 +30,7 @@ class VectorSet:
     is_s1: torch.Tensor  # (V,) bool
     is_s2: torch.Tensor  # (V,) bool
     s2_fingers: torch.Tensor  # (V, 2) long: the s1 vectors of an s2 vector's two fingers (0 elsewhere)
+    factor: torch.Tensor  # (V,) the config's per-vector weight, on both the distance and the angle weight
 
     def to(self, dtype=None, device=None) -> VectorSet:
         def cv(x):
@@ -82,6 +83,7 @@ def build_targets(p_wrist_keypoints, vectors: VectorSet, params: ObjectiveParams
     # A pinch drives its vector toward zero length, where the direction means nothing and the angle's
     # curvature grows as 1/‖r‖²: the angle term is dropped on active S1/S2 vectors.
     angle_weight = xp.where(s1_active | s2_active, 0.0, params.lam * ones)
+    weight, angle_weight = weight * vectors.factor, angle_weight * vectors.factor
     return Targets(
         target=direction * length[..., None],
         weight=weight,

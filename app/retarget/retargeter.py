@@ -86,6 +86,7 @@ def _vector_set(config: RobotConfig, link_names: list[str]) -> VectorSet:
         is_s1=torch.tensor([v.group == "s1" for v in config.vectors]),
         is_s2=torch.tensor([v.group == "s2" for v in config.vectors]),
         s2_fingers=s2_fingers,
+        factor=torch.tensor([v.weight for v in config.vectors], dtype=torch.float64),
     )
 
 
@@ -115,9 +116,7 @@ class Session:
         p_wrist, single = r.to_wrist_keypoints(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
         if not single:
             raise InvalidInput(f"keypoints: the streaming path takes one hand (21, 3), got {p_wrist.shape}")
-        q0 = r.q_rest if self._q_prev is None else self._q_prev
-        q_ref = q0 if r.config.objective.regularize == "previous" else np.zeros_like(q0)
-        sol = r._solve(p_wrist, q0, q_ref, r.config.solver.max_iters_stream)
+        sol = r._follow(p_wrist, self._q_prev)
         self._q_prev = sol.q
         q_raw = sol.q[0].copy()
         return RetargetResult(
@@ -225,9 +224,6 @@ class Retargeter:
         sol = self._solve(np.tile(p_wrist, (K, 1, 1)), q0, np.zeros_like(q0), self.config.solver.max_iters)
         pick = sol.cost.reshape(K, T).argmin(0) * T + np.arange(T)
         sol = _Solution(*(x[pick] for x in sol))
-        if self.config.objective.regularize == "previous":
-            q_ref = np.concatenate([sol.q[:1], sol.q[:-1]], 0)
-            sol = self._solve(p_wrist, sol.q, q_ref, self.config.solver.max_iters)
         return BatchResult(qpos=sol.q, cost=sol.cost, iterations=sol.iterations, converged=sol.converged)
 
     def _sequence(self, p_wrist: np.ndarray, runs: int | None) -> BatchResult:
@@ -238,7 +234,6 @@ class Retargeter:
         if isinstance(R, bool) or not isinstance(R, (int, np.integer)) or R < 1:
             raise InvalidInput(f"runs: must be a whole number ≥ 1, got {R!r}")
         bounds = np.linspace(0, T, min(R, T) + 1).round().astype(np.int64)
-        previous = self.config.objective.regularize == "previous"
         max_iters = self.config.solver.max_iters_stream
         if self.backend == "compiled":
             q0 = np.broadcast_to(self.q_rest, (T, self.q_rest.shape[-1]))
@@ -252,13 +247,25 @@ class Retargeter:
             return BatchResult(qpos=q, cost=cost, iterations=iterations, converged=converged)
         parts = []
         for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
-            q_prev = self.q_rest
+            q_prev = None
             for t in range(start, stop):
-                sol = self._solve(p_wrist[t : t + 1], q_prev, q_prev if previous else np.zeros_like(q_prev), max_iters)
+                sol = self._follow(p_wrist[t : t + 1], q_prev)
                 parts.append(sol)
                 q_prev = sol.q
         q, cost, iterations, converged = (np.concatenate([getattr(x, f) for x in parts]) for f in _Solution._fields)
         return BatchResult(qpos=q, cost=cost, iterations=iterations, converged=converged)
+
+    def _follow(self, p_wrist: np.ndarray, q_prev: np.ndarray | None) -> _Solution:
+        """One streamed frame (1, 21, 3), warm-started from the previous answer ``q_prev`` (1, N), or from the
+        rest pose when there is none. It minimises C(q) + s·‖q − q_prev‖² (s = ``objective.smoothness``, the
+        causal half of the trajectory mode's term), which the solver's γ‖q − q_ref‖² carries as γ' = γ + s,
+        q_ref = s·q_prev / γ' (γ regularises toward q = 0)."""
+        p, max_iters = self.config.objective, self.config.solver.max_iters_stream
+        if q_prev is None:
+            return self._solve(p_wrist, self.q_rest, np.zeros_like(self.q_rest), max_iters)
+        g = p.gamma + p.smoothness
+        q_ref = p.smoothness * q_prev / g if g > 0 else np.zeros_like(q_prev)
+        return self._solve(p_wrist, q_prev, q_ref, max_iters, gamma=g)
 
     def _objective_with(self, gamma: float) -> VectorObjective:
         if gamma not in self._objectives:

@@ -408,21 +408,28 @@ def _solve_batch(
 
 @nb.njit(cache=True, nogil=True, parallel=True)
 def _solve_runs(
-    q0, bounds, ref_previous, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame,
+    q0, bounds, smooth, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame,
     p_fp, ancestor, upstream, head, tail, cols, ncols, target, weight, direction, q_ref, lam, gamma, delta,
     mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
 ):  # fmt: skip
     """Runs ``bounds[r] .. bounds[r+1]`` in parallel; within a run each frame starts from the previous
-    frame's answer (the first from its q0 row) and, with ``ref_previous``, is regularised toward it: the
-    streaming session's arithmetic, frame for frame."""
+    frame's answer (the first from its q0 row) and is pulled toward it by ``smooth``·‖q − previous‖²,
+    carried as γ' = γ + smooth, q_ref' = (γ·q_ref + smooth·previous) / γ': the streaming session's arithmetic
+    (``Retargeter._follow``), frame for frame."""
+    g_next = gamma + smooth
     for r in nb.prange(bounds.shape[0] - 1):
         start = q0[bounds[r]]
+        ref = np.empty(q0.shape[1])
         for b in range(bounds[r], bounds[r + 1]):
-            ref = start if ref_previous else q_ref[b]
+            g = gamma
+            ref[:] = q_ref[b]
+            if b > bounds[r] and g_next > 0.0:
+                g = g_next
+                ref[:] = (gamma * q_ref[b] + smooth * start) / g_next
             c, it, ok = _solve_frame(
                 start, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp,
                 ancestor, upstream, head, tail, cols, ncols, target[b], weight[b], direction[b], ref,
-                lam[b], gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
+                lam[b], g, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
             )  # fmt: skip
             if np.isfinite(q_out[b]).all():
                 start = q_out[b]
@@ -446,7 +453,8 @@ def solve_compiled(
     """Solve B frames with numpy targets (``build_targets`` on numpy input); in parallel when B > 1, and
     without the thread pool's start-up for a single (streaming) frame. ``runs`` (R + 1,) int: solve the
     frames as R sequences ``runs[r] .. runs[r+1]``, each frame warm-started from the one before it (q0 is
-    used at each run's first frame; ``regularize: previous`` regularises toward the previous answer).
+    used at each run's first frame; from the second on, ``objective.smoothness`` pulls toward the previous
+    answer, as in a streaming session).
 
     q0 (B, N) → (q (B, N), cost (B,), iterations (B,), converged (B,)).
     """
@@ -461,7 +469,7 @@ def solve_compiled(
     if runs is not None:
         bounds = np.ascontiguousarray(runs, dtype=np.int64)
         _solve_runs(
-            q0, bounds, objective.regularize == "previous", packed.lower, packed.upper, *_model_args(packed),
+            q0, bounds, objective.smoothness, packed.lower, packed.upper, *_model_args(packed),
             *tg, *settings, q_out, cost, iters, conv,
         )  # fmt: skip
     elif B == 1:

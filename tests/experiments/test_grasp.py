@@ -52,7 +52,7 @@ def test_oblong_objects_are_turned_onto_the_grasp_axis(suite):
     assert abs(thin_axis @ horizontal) == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize(("name", "seed"), [("apple", 0), ("plush_toy", 0), ("water_bottle", 2)])  # one per task
+@pytest.mark.parametrize(("name", "seed"), [("apple", 1), ("plush_toy", 0), ("water_bottle", 2)])  # one per task
 def test_one_trial_per_task_type(suite, name, seed):
     r = suite.run_trial(name, seed)
     assert r.task == task_of(name).name and r.object == name

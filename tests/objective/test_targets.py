@@ -28,7 +28,7 @@ S2_FINGERS = {"index_middle": (1, 2), "index_ring": (1, 3)}
 V = {name: i for i, (name, *_) in enumerate(VECTORS)}
 
 
-def vector_set(R_robot_human: np.ndarray | None = None) -> VectorSet:
+def vector_set(R_robot_human: np.ndarray | None = None, factor: np.ndarray | None = None) -> VectorSet:
     D_human = torch.zeros(len(VECTORS), 21, dtype=torch.float64)
     for i, (_, tail, head, _) in enumerate(VECTORS):
         D_human[i, head], D_human[i, tail] = 1.0, -1.0
@@ -40,6 +40,7 @@ def vector_set(R_robot_human: np.ndarray | None = None) -> VectorSet:
         is_s1=torch.tensor([v[3] == "s1" for v in VECTORS]),
         is_s2=torch.tensor([v[3] == "s2" for v in VECTORS]),
         s2_fingers=torch.tensor([S2_FINGERS.get(v[0], (0, 0)) for v in VECTORS]),
+        factor=torch.tensor(np.ones(len(VECTORS)) if factor is None else factor, dtype=torch.float64),
     )
 
 
@@ -177,3 +178,13 @@ def test_numpy_and_torch_targets_agree() -> None:
     for name in ("target", "weight", "angle_weight", "direction", "human_distance", "s1_active", "s2_active"):
         np.testing.assert_allclose(getattr(t_np, name), getattr(t_torch, name).numpy(), rtol=1e-15, err_msg=name)
     assert t_np.s2_active.any()
+
+
+def test_per_vector_factor_scales_both_weights() -> None:
+    p = open_hand()[None]
+    factor = np.linspace(0.25, 2.0, len(VECTORS))
+    plain = build_targets(p, vector_set().numpy(), ObjectiveParams(), np.zeros((1, 16)))
+    scaled = build_targets(p, vector_set(factor=factor).numpy(), ObjectiveParams(), np.zeros((1, 16)))
+    np.testing.assert_allclose(scaled.weight, plain.weight * factor)
+    np.testing.assert_allclose(scaled.angle_weight, plain.angle_weight * factor)
+    np.testing.assert_array_equal(scaled.target, plain.target)

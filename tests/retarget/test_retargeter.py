@@ -411,21 +411,19 @@ def test_bad_config_raises_config_error(tmp_path: Path, edit, match: str) -> Non
         Retargeter.load(_write_config(tmp_path, edit))
 
 
-# -- regularisation toward the previous frame --------------------------------------------------------------
-def test_regularize_previous_is_no_jerkier_than_zero(synthetic_sequences, streamed_synthetic) -> None:
-    r = with_objective("allegro_right", regularize="previous")
-    streamed = {
+# -- streaming smoothness: s·‖q_t − q_{t−1}‖² toward the previous answer ---------------------------------
+def test_streaming_smoothness_is_smoother_than_none(synthetic_sequences, streamed_synthetic) -> None:
+    r = with_objective("allegro_right", smoothness=0.0)
+    alone = {
         kind: np.array([res.qpos for res in stream(r.new_session(), seq, frame="wrist")])
         for kind, seq in synthetic_sequences.items()
     }
-    zero = np.mean([jitter(q) for q in streamed_synthetic.values()])
-    previous = np.mean([jitter(q) for q in streamed.values()])
-    batch_previous = np.mean([jitter(r.retarget_batch(s, frame="wrist").qpos) for s in synthetic_sequences.values()])
-    print(f"streaming mean |Δ²q|: zero {zero:.5f}, previous {previous:.5f} rad; batch previous {batch_previous:.5f}")
-    for q in streamed.values():
+    smooth = np.mean([jitter(q) for q in streamed_synthetic.values()])
+    none = np.mean([jitter(q) for q in alone.values()])
+    print(f"streaming mean |Δ²q|: smoothness 0 {none:.5f}, default {smooth:.5f} rad")
+    for q in alone.values():
         assert within_limits(r, q)
-    assert previous <= zero
-    assert not np.array_equal(streamed["wave"], streamed_synthetic["wave"])  # the setting changed something
+    assert smooth < 0.8 * none
 
 
 # -- output filters ----------------------------------------------------------------------------------------
