@@ -10,7 +10,8 @@ spells of this shared machine hit both; the table gives the median over rounds o
 
 Ours: ``Retargeter.retarget`` streaming (warm-started, torch threads set to 2) and ``retarget_batch``
 (frames/s, one call over the whole input, median of three: independent cold frames, and ``sequence=True``),
-and the offline ``retarget_batch(trajectory=True)`` (a smoothness term coupling neighbouring frames).
+the same stream through dex-retargeting's low-pass (α 0.2, the ``ours lowpass`` row), and the offline
+``retarget_batch(trajectory=True)`` (a smoothness term coupling neighbouring frames).
 dex-retargeting has no batch call: its frames/s is 1000 / mean streaming ms. Quality, for every output with
 one set of definitions (``app.quality.quality_metrics``):
 |robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
@@ -38,7 +39,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from app.cli.runs import run_stream  # noqa: E402
+from app.config import load_config  # noqa: E402
 from app.quality import quality_metrics  # noqa: E402
+from app.retarget.filters import FilterParams  # noqa: E402
 from app.retarget.retargeter import Retargeter  # noqa: E402
 
 SHARED = REPO / ".." / "shared"
@@ -47,6 +50,7 @@ REFERENCE_URDF = SHARED / "reference" / "allegro_hand" / "allegro_hand_right.urd
 SYNTHETIC = REPO / "fixtures" / "synthetic_sequences.npz"
 DEX_PYTHON = REPO / "bench" / ".venv-dex" / "bin" / "python"
 DEX_MODES = ("vector", "vector_lowpass", "dexpilot", "dexpilot_lowpass")
+DEX_LOW_PASS = 0.2  # the low_pass_alpha of dex-retargeting's packaged Allegro configs: y += 0.2·(x − y), as ours
 
 
 def inputs() -> dict[str, np.ndarray]:
@@ -75,6 +79,13 @@ def ours(r: Retargeter, keypoints: np.ndarray) -> dict:
         "qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99), "fps": fps(),
         "fps_sequence": fps(sequence=True),
     }  # fmt: skip
+
+
+def ours_lowpass(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
+    """Our stream through the same low-pass as dex-retargeting's ``*_lowpass`` rows (quality only)."""
+    stream, seconds = run_stream(r, keypoints, frame="wrist")
+    ms = seconds * 1e3
+    return {"ours lowpass": {"qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99)}}
 
 
 def ours_trajectory(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
@@ -148,6 +159,7 @@ def main() -> int:
         sys.exit(f"side_by_side: {DEX_PYTHON} is missing; run: bash bench/dex_setup.sh")
     torch.set_num_threads(2)
     r = Retargeter.load("allegro_right")
+    r_lowpass = Retargeter(load_config("allegro_right", filter=FilterParams(kind="lowpass", alpha=DEX_LOW_PASS)))
     report = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, keypoints in inputs().items():
@@ -155,7 +167,10 @@ def main() -> int:
             for i in range(args.rounds):
                 print(f"side_by_side: {name}, round {i + 1}/{args.rounds}", file=sys.stderr, flush=True)
                 rounds.append(
-                    {"ours": ours(r, keypoints), **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp))}
+                    {
+                        "ours": ours(r, keypoints), **ours_lowpass(r_lowpass, keypoints),
+                        **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp)),
+                    }  # fmt: skip
                 )
             rows = {}
             for lib in rounds[0]:
@@ -176,6 +191,8 @@ def _ms(v: dict, key: str) -> str:
 
 def _fps(v: dict) -> str:
     """Frames/s: independent frames, and (ours) the input as warm-started sequence runs."""
+    if "fps" not in v:
+        return "—"  # the low-passed stream: the same solves as ours
     return f"{v['fps']:,.0f}" + (f" / {v['fps_sequence']:,.0f}" if "fps_sequence" in v else "")
 
 
