@@ -48,6 +48,7 @@ class RobotConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     name: str
+    mapper: Literal["vector"] = Field("vector", description="The vector-retargeting optimiser (this config).")
     urdf: Path
     hand: Literal["right", "left"]
     wrist_link: str
@@ -94,8 +95,9 @@ def available_configs() -> list[str]:
     return sorted(p.stem for p in MODELS_DIR.glob("*.yaml"))
 
 
-def load_config(name_or_path: str | os.PathLike, **overrides) -> RobotConfig:
-    """Load ``models/<name>.yaml`` or a YAML path; ``overrides`` replace top-level fields (tests, CLI)."""
+def read_config(name_or_path: str | os.PathLike, **overrides) -> tuple[Path, dict]:
+    """``models/<name>.yaml`` or a YAML path → (its path, its top-level mapping with ``overrides`` applied and
+    ``urdf`` made absolute): the part every mapper's config shares."""
     path = Path(name_or_path)
     if not path.suffix:
         path = MODELS_DIR / f"{name_or_path}.yaml"
@@ -112,7 +114,19 @@ def load_config(name_or_path: str | os.PathLike, **overrides) -> RobotConfig:
     raw.update(overrides)
     urdf = Path(raw.get("urdf", ""))
     raw["urdf"] = urdf if urdf.is_absolute() else (path.parent / urdf).resolve()
+    return path, raw
+
+
+def validate_config(model: type[BaseModel], path: Path, raw: dict):
+    """``model.model_validate(raw)``, a validation error turned into ConfigError naming the file."""
     try:
-        return RobotConfig.model_validate(raw)
+        return model.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(f"{path}: {exc}") from exc
+
+
+def load_config(name_or_path: str | os.PathLike, **overrides) -> RobotConfig:
+    """Load ``models/<name>.yaml`` or a YAML path as a vector-retargeting config; ``overrides`` replace
+    top-level fields (tests, CLI). ``app.retarget.mappers.load_mapper`` picks the config by its ``mapper``."""
+    path, raw = read_config(name_or_path, **overrides)
+    return validate_config(RobotConfig, path, raw)

@@ -12,7 +12,7 @@ from typing import Literal
 import numpy as np
 
 from app.errors import InvalidInput
-from app.human.keypoints import INDEX_MCP, LITTLE_MCP, MIDDLE_MCP, WRIST
+from app.human.keypoints import INDEX_MCP, LITTLE_MCP, MIDDLE_MCP, WRIST, as_keypoints, image_to_metric
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -51,3 +51,22 @@ def to_wrist_frame(p_world: np.ndarray, hand: Literal["right", "left"]) -> np.nd
     """p_world (T, 21, 3) → p_wrist (T, 21, 3): the same points in the estimated wrist frame."""
     R_world_wrist = estimate_R_world_wrist(p_world, hand)
     return (p_world - p_world[:, WRIST : WRIST + 1]) @ R_world_wrist  # rows: p_k·R = (Rᵀ p_k)ᵀ
+
+
+def read_hand(
+    keypoints, hand: Literal["right", "left"], *, frame: str = "world", landmarks: str = "world", image_size=None
+) -> tuple[np.ndarray, bool]:
+    """Any accepted hand input → (p_wrist (T, 21, 3) float64 metres in the human wrist frame, ``single``):
+    validated, image landmarks made metric, world keypoints turned into the estimated wrist frame."""
+    p, single = as_keypoints(keypoints)
+    if landmarks == "image":
+        if image_size is None:
+            raise InvalidInput("image_size: required with image landmarks (normalised x, y)")
+        p = image_to_metric(p, image_size)
+    elif landmarks != "world":
+        raise InvalidInput(f"landmarks: {landmarks!r} is not one of ['world', 'image']")
+    if frame == "world":
+        p = to_wrist_frame(p, hand)
+    elif frame != "wrist":
+        raise InvalidInput(f"frame: {frame!r} is not one of ['world', 'wrist']")
+    return p, single

@@ -16,8 +16,7 @@ import torch
 
 from app.config import RobotConfig, load_config
 from app.errors import InvalidInput
-from app.human.keypoints import as_keypoints, image_to_metric
-from app.human.wrist_frame import to_wrist_frame
+from app.human.wrist_frame import read_hand
 from app.objective.cost import VectorObjective
 from app.objective.targets import Targets, VectorSet, build_targets
 from app.retarget.filters import JointFilter
@@ -304,18 +303,7 @@ class Retargeter:
 
     def to_wrist_keypoints(self, keypoints, *, frame: Frame, landmarks: Landmarks, image_size=None):
         """Validate and convert to (T, 21, 3) float64 metres in the human wrist frame; and ``single``."""
-        p, single = as_keypoints(keypoints)
-        if landmarks == "image":
-            if image_size is None:
-                raise InvalidInput("image_size: required with image landmarks (normalised x, y)")
-            p = image_to_metric(p, image_size)
-        elif landmarks != "world":
-            raise InvalidInput(f"landmarks: {landmarks!r} is not one of ['world', 'image']")
-        if frame == "world":
-            p = to_wrist_frame(p, self.config.hand)
-        elif frame != "wrist":
-            raise InvalidInput(f"frame: {frame!r} is not one of ['world', 'wrist']")
-        return p, single
+        return read_hand(keypoints, self.config.hand, frame=frame, landmarks=landmarks, image_size=image_size)
 
     def targets(self, p_wrist, q_ref) -> Targets:
         """Targets for p_wrist (T, 21, 3) and q_ref (T, N), as numpy arrays or as tensors, like the input."""

@@ -1,4 +1,5 @@
-"""The robots the service can drive: one ``Retargeter`` per config in ``models/``, built on first use.
+"""The robots the service can drive: one mapper per config in ``models/`` (the vector ``Retargeter`` or the
+five-to-three mapper, as the config's ``mapper`` says), built on first use.
 
 Only config names are accepted, never paths: a request must not make the server read a file of its choosing.
 """
@@ -12,19 +13,19 @@ import numpy as np
 
 from app.config import available_configs
 from app.errors import UnknownRobot
-from app.retarget.retargeter import Retargeter
+from app.retarget.mappers import Mapper, load_mapper
 from app.server.schemas import EXAMPLE_HAND
 
-Loader = Callable[[str], Retargeter]
+Loader = Callable[[str], Mapper]
 
 
 class RobotRegistry:
     """Thread-safe: routes run in a thread pool, and two first requests for a robot must build it once."""
 
-    def __init__(self, names: list[str] | None = None, loader: Loader = Retargeter.load):
+    def __init__(self, names: list[str] | None = None, loader: Loader = load_mapper):
         self._names = sorted(available_configs() if names is None else names)
         self._loader = loader
-        self._built: dict[str, Retargeter] = {}
+        self._built: dict[str, Mapper] = {}
         self._lock = threading.Lock()
 
     def names(self) -> list[str]:
@@ -36,7 +37,7 @@ class RobotRegistry:
             raise UnknownRobot(f"robot: unknown config {name!r}; known: {self._names}")
         return name
 
-    def get(self, name: str) -> Retargeter:
+    def get(self, name: str) -> Mapper:
         self.check(name)
         with self._lock:
             if name not in self._built:

@@ -16,7 +16,8 @@ from dataclasses import replace
 import numpy as np
 
 from app.retarget.filters import FilterParams, JointFilter
-from app.retarget.retargeter import Retargeter, RetargetResult
+from app.retarget.mappers import Mapper
+from app.retarget.retargeter import RetargetResult
 from app.server.detectors import Detectors
 from app.server.errors import SessionConflict, TooManySessions, UnknownSession
 from app.server.registry import RobotRegistry
@@ -29,7 +30,7 @@ log = logging.getLogger(__name__)
 class RobotStream:
     """Warm start and output filter of one stream on one robot."""
 
-    def __init__(self, retargeter: Retargeter, filter_params: FilterParams | None, warm_start: bool):
+    def __init__(self, retargeter: Mapper, filter_params: FilterParams | None, warm_start: bool):
         self.retargeter = retargeter
         self._session = retargeter.new_session()
         self._filter = JointFilter(filter_params or retargeter.config.filter)

@@ -7,6 +7,11 @@ import time
 import numpy as np
 import pytest
 
+from app.retarget.mappers import load_mapper
+from app.server.schemas import EXAMPLE_HAND
+
+HAND = np.asarray(EXAMPLE_HAND)
+
 
 def test_health_and_openapi_docs(client):
     r = client.get("/health")
@@ -27,7 +32,7 @@ def test_health_and_openapi_docs(client):
 def test_robots_lists_configs_with_limits(client, robots):
     body = client.get("/v1/robots").json()
     assert body["default"] == "allegro_right"
-    assert [r["name"] for r in body["robots"]] == ["allegro_left", "allegro_right"]
+    assert [r["name"] for r in body["robots"]] == ["allegro_left", "allegro_right", "three_finger"]
     right = next(r for r in body["robots"] if r["name"] == "allegro_right")
     r = robots.get("allegro_right")
     assert right["hand"] == "right" and right["joint_names"] == r.joint_names
@@ -151,3 +156,12 @@ def test_session_robot_conflict_is_409(client, hand):
     sid = client.post("/v1/sessions", json={"robot": "allegro_left"}).json()["session"]
     r = client.post("/v1/retarget", json={"keypoints": hand.tolist(), "session": sid, "robot": "allegro_right"})
     assert r.status_code == 409 and r.json()["error"]["code"] == "session_conflict"
+
+
+def test_the_service_serves_the_three_finger_hand(client) -> None:
+    """``mapper: five_to_three`` configs go through the same routes (the mapper's own tests: tests/retarget)."""
+    body = client.post("/v1/retarget", json={"keypoints": HAND.tolist(), "robot": "three_finger", "frame": "wrist"})
+    assert body.status_code == 200, body.text
+    out = body.json()
+    assert out["joint_names"] == [f"finger{k}_joint{j}" for k in (1, 2, 3) for j in (1, 2, 3)]
+    np.testing.assert_allclose(out["qpos"], load_mapper("three_finger").retarget(HAND, frame="wrist").qpos)
