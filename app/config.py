@@ -44,6 +44,24 @@ class VectorSpec(BaseModel):
         return self
 
 
+class KeepApartSpec(BaseModel):
+    """Two robot points (link frames) kept at least ``distance`` apart by w·max(0, distance − ‖p_a − p_b‖)²:
+    the objective's stand-in for collision avoidance between fingers."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    links: tuple[str, str]
+    distance: float = Field(gt=0, description="Least distance (m) between the two link frames.")
+    weight: float = Field(100.0, gt=0, description="w (cost per m² of overlap); 100: 1 cm inside costs "
+                          "as much as a 10 cm error on one target vector.")  # fmt: skip
+
+    @model_validator(mode="after")
+    def _check(self) -> KeepApartSpec:
+        if self.links[0] == self.links[1]:
+            raise ValueError(f"keep_apart {list(self.links)}: its two links must differ")
+        return self
+
+
 class RobotConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -60,6 +78,7 @@ class RobotConfig(BaseModel):
         None, description="Start pose of a cold solve; default: zeros clipped into the limits."
     )
     vectors: tuple[VectorSpec, ...]
+    keep_apart: tuple[KeepApartSpec, ...] = ()
     objective: ObjectiveParams = ObjectiveParams()
     solver: SolverParams = SolverParams()
     filter: FilterParams = FilterParams()

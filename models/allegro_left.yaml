@@ -32,6 +32,107 @@ vectors:
   - {name: index_middle, links: [link_11.0_tip, link_7.0_tip], human: [8, 12], group: s2}
   - {name: index_ring, links: [link_11.0_tip, link_3.0_tip], human: [8, 16], group: s2}
   - {name: middle_ring, links: [link_7.0_tip, link_3.0_tip], human: [12, 16], group: s2}
+# keep_apart: pairs of points held at least `distance` apart by w·max(0, distance − ‖p_a − p_b‖)² (w 100,
+# the default: 300 and 1000 gave 21 and 19 frames and left 1–7 % of cold batch frames unconverged in 60
+# iterations): the objective's stand-in for collisions between fingers. Points along each finger: its PIP and
+# DIP joints, the middles of its middle and distal phalanges (`link@x,y,z`: a point in a link's frame) and its
+# tip; the thumb's proximal middle, IP joint, distal middle and tip. Pairs: the thumb against the middle and
+# ring fingers, and neighbouring fingers (the pairs PyBullet found colliding on the shared recording); not a
+# thumb tip against a fingertip, nor the thumb against the index (its pinch partner). A pair is off while the
+# human pinches those two fingers together (its S1 or S2 vector active). 3.6 cm between link axes: on the
+# shared recording (a throwaway sweep streaming it, PyBullet on the reference meshes) 2.4 / 2.8 / 3.6 / 4.2 /
+# 4.8 cm left 57 / 50 / 19 / 21 / 22 of 621 frames colliding at w 1000 (no pairs: 59; 3.6 cm at w 100: 19), every pinch kept, wrist→tip
+# error 43.6 ± 0.2 mm throughout: the links' meshes are wider than points on their axes suggest.
+# Left hand: the link_8–11 chain is the index finger's place, link_0–3 the ring's (see vectors).
+keep_apart:
+  - {links: ["link_14.0@0,0,0.026", link_6.0], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", link_7.0], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", link_7.0_tip], distance: 0.036}
+  - {links: [link_15.0, link_6.0], distance: 0.036}
+  - {links: [link_15.0, "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_15.0, link_7.0], distance: 0.036}
+  - {links: [link_15.0, "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_15.0, link_7.0_tip], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", link_6.0], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", link_7.0], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", link_7.0_tip], distance: 0.036}
+  - {links: [link_15.0_tip, link_6.0], distance: 0.036}
+  - {links: [link_15.0_tip, "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_15.0_tip, link_7.0], distance: 0.036}
+  - {links: [link_15.0_tip, "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", link_2.0], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", link_3.0], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_14.0@0,0,0.026", link_3.0_tip], distance: 0.036}
+  - {links: [link_15.0, link_2.0], distance: 0.036}
+  - {links: [link_15.0, "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_15.0, link_3.0], distance: 0.036}
+  - {links: [link_15.0, "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_15.0, link_3.0_tip], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", link_2.0], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", link_3.0], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_15.0@0,0,0.027", link_3.0_tip], distance: 0.036}
+  - {links: [link_15.0_tip, link_2.0], distance: 0.036}
+  - {links: [link_15.0_tip, "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_15.0_tip, link_3.0], distance: 0.036}
+  - {links: [link_15.0_tip, "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_10.0, link_6.0], distance: 0.036}
+  - {links: [link_10.0, "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_10.0, link_7.0], distance: 0.036}
+  - {links: [link_10.0, "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_10.0, link_7.0_tip], distance: 0.036}
+  - {links: ["link_10.0@0,0,0.019", link_6.0], distance: 0.036}
+  - {links: ["link_10.0@0,0,0.019", "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_10.0@0,0,0.019", link_7.0], distance: 0.036}
+  - {links: ["link_10.0@0,0,0.019", "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_10.0@0,0,0.019", link_7.0_tip], distance: 0.036}
+  - {links: [link_11.0, link_6.0], distance: 0.036}
+  - {links: [link_11.0, "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_11.0, link_7.0], distance: 0.036}
+  - {links: [link_11.0, "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_11.0, link_7.0_tip], distance: 0.036}
+  - {links: ["link_11.0@0,0,0.019", link_6.0], distance: 0.036}
+  - {links: ["link_11.0@0,0,0.019", "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_11.0@0,0,0.019", link_7.0], distance: 0.036}
+  - {links: ["link_11.0@0,0,0.019", "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_11.0@0,0,0.019", link_7.0_tip], distance: 0.036}
+  - {links: [link_11.0_tip, link_6.0], distance: 0.036}
+  - {links: [link_11.0_tip, "link_6.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_11.0_tip, link_7.0], distance: 0.036}
+  - {links: [link_11.0_tip, "link_7.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_11.0_tip, link_7.0_tip], distance: 0.036}
+  - {links: [link_6.0, link_2.0], distance: 0.036}
+  - {links: [link_6.0, "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_6.0, link_3.0], distance: 0.036}
+  - {links: [link_6.0, "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_6.0, link_3.0_tip], distance: 0.036}
+  - {links: ["link_6.0@0,0,0.019", link_2.0], distance: 0.036}
+  - {links: ["link_6.0@0,0,0.019", "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_6.0@0,0,0.019", link_3.0], distance: 0.036}
+  - {links: ["link_6.0@0,0,0.019", "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_6.0@0,0,0.019", link_3.0_tip], distance: 0.036}
+  - {links: [link_7.0, link_2.0], distance: 0.036}
+  - {links: [link_7.0, "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_7.0, link_3.0], distance: 0.036}
+  - {links: [link_7.0, "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_7.0, link_3.0_tip], distance: 0.036}
+  - {links: ["link_7.0@0,0,0.019", link_2.0], distance: 0.036}
+  - {links: ["link_7.0@0,0,0.019", "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_7.0@0,0,0.019", link_3.0], distance: 0.036}
+  - {links: ["link_7.0@0,0,0.019", "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: ["link_7.0@0,0,0.019", link_3.0_tip], distance: 0.036}
+  - {links: [link_7.0_tip, link_2.0], distance: 0.036}
+  - {links: [link_7.0_tip, "link_2.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_7.0_tip, link_3.0], distance: 0.036}
+  - {links: [link_7.0_tip, "link_3.0@0,0,0.019"], distance: 0.036}
+  - {links: [link_7.0_tip, link_3.0_tip], distance: 0.036}
 objective:
   beta: 1.6
   epsilon: 0.03

@@ -31,6 +31,10 @@ class VectorSet:
     is_s2: torch.Tensor  # (V,) bool
     s2_fingers: torch.Tensor  # (V, 2) long: the s1 vectors of an s2 vector's two fingers (0 elsewhere)
     factor: torch.Tensor  # (V,) the config's per-vector weight, on both the distance and the angle weight
+    floor: torch.Tensor  # (V,) m, a keep-apart row's least distance; 0 on a target vector
+    floor_weight: torch.Tensor  # (V,) weight of a keep-apart row's w·(m − ‖r‖)²; 0 on a target vector
+    apart_by: torch.Tensor  # (V,) long: the S1/S2 row joining a keep-apart row's two fingers (−1: none); while
+    # that pinch is active the row is off, since the pinch asks those fingers to meet
 
     def to(self, dtype=None, device=None) -> VectorSet:
         def cv(x):
@@ -84,6 +88,9 @@ def build_targets(p_wrist_keypoints, vectors: VectorSet, params: ObjectiveParams
     # curvature grows as 1/‖r‖²: the angle term is dropped on active S1/S2 vectors.
     angle_weight = xp.where(s1_active | s2_active, 0.0, params.lam * ones)
     weight, angle_weight = weight * vectors.factor, angle_weight * vectors.factor
+    # keep-apart rows carry their weight here (0 while the pinch between their two fingers is active)
+    pinching = (s1_active | s2_active)[:, vectors.apart_by.clip(0)] & (vectors.apart_by >= 0)
+    weight = xp.where(vectors.floor > 0, xp.where(pinching, 0.0, vectors.floor_weight * ones), weight)
     return Targets(
         target=direction * length[..., None],
         weight=weight,

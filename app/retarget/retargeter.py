@@ -20,6 +20,7 @@ from app.human.wrist_frame import read_hand
 from app.objective.cost import VectorObjective
 from app.objective.targets import Targets, VectorSet, build_targets
 from app.retarget.filters import JointFilter
+from app.robot.kinematics import KinematicModel
 from app.robot.urdf import load_kinematic_model, rpy_xyz_matrix
 from app.solver.compiled import pack, solve_compiled
 from app.solver.lm import solve
@@ -64,8 +65,9 @@ def _finite(sol: _Solution, q_start: np.ndarray) -> _Solution:
     return _Solution(np.where(bad[:, None], q_start, sol.q), sol.cost, sol.iterations, sol.converged & ~bad)
 
 
-def _vector_set(config: RobotConfig, link_names: list[str]) -> VectorSet:
-    V = len(config.vectors)
+def _vector_set(config: RobotConfig, link_names: list[str], model: KinematicModel) -> VectorSet:
+    """The config's target vectors, then its keep-apart pairs as rows with no human side and no weight."""
+    V = len(config.vectors) + len(config.keep_apart)
     D_robot = torch.zeros(V, len(link_names), dtype=torch.float64)
     D_human = torch.zeros(V, 21, dtype=torch.float64)
     s1_of = config.s1_index_of_link()
@@ -77,15 +79,36 @@ def _vector_set(config: RobotConfig, link_names: list[str]) -> VectorSet:
         D_human[i, v.human[0]] -= 1.0
         if v.group == "s2":
             s2_fingers[i] = torch.tensor([s1_of[v.links[0]], s1_of[v.links[1]]])
+    n = len(config.vectors)
+    for i, k in enumerate(config.keep_apart, start=n):
+        D_robot[i, link_names.index(k.links[1])] += 1.0
+        D_robot[i, link_names.index(k.links[0])] -= 1.0
+    plain = [False] * len(config.keep_apart)
+    # a point's finger: the root-most joint moving it (slots are ordered root first); −1 for the palm
+    moved = model.ancestor > 0
+    finger = [int(torch.nonzero(row)[0]) if row.any() else -1 for row in moved]
+
+    def fingers(links: tuple[str, str]) -> frozenset[int]:
+        return frozenset(finger[link_names.index(x)] for x in links)
+
+    pinch_rows = {fingers(v.links): i for i, v in enumerate(config.vectors) if v.group in ("s1", "s2")}
+    apart_by = [-1] * n + [pinch_rows.get(fingers(k.links), -1) for k in config.keep_apart]
+
+    def f64(values):
+        return torch.tensor(values, dtype=torch.float64)
+
     return VectorSet(
-        names=tuple(v.name for v in config.vectors),
+        names=tuple(v.name for v in config.vectors) + tuple("apart:" + "|".join(k.links) for k in config.keep_apart),
         D_robot=D_robot,
         D_human=D_human,
         R_robot_human=rpy_xyz_matrix(config.R_robot_human_rpy, (0.0, 0.0, 0.0))[:3, :3],
-        is_s1=torch.tensor([v.group == "s1" for v in config.vectors]),
-        is_s2=torch.tensor([v.group == "s2" for v in config.vectors]),
+        is_s1=torch.tensor([v.group == "s1" for v in config.vectors] + plain),
+        is_s2=torch.tensor([v.group == "s2" for v in config.vectors] + plain),
         s2_fingers=s2_fingers,
-        factor=torch.tensor([v.weight for v in config.vectors], dtype=torch.float64),
+        factor=f64([v.weight for v in config.vectors] + [0.0] * len(config.keep_apart)),
+        floor=f64([0.0] * n + [k.distance for k in config.keep_apart]),
+        floor_weight=f64([0.0] * n + [k.weight for k in config.keep_apart]),
+        apart_by=torch.tensor(apart_by, dtype=torch.long),
     )
 
 
@@ -149,10 +172,10 @@ class Retargeter:
         self.backend = ("compiled" if self.device.type == "cpu" and dtype == torch.float64 else "torch") if (
             backend == "auto"
         ) else backend
-        link_names = list(dict.fromkeys(link for v in config.vectors for link in v.links))
+        link_names = list(dict.fromkeys(link for v in (*config.vectors, *config.keep_apart) for link in v.links))
         model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, link_names)
         self.model = model.to(dtype=dtype, device=self.device)
-        self.vectors = _vector_set(config, link_names).to(dtype=dtype, device=self.device)
+        self.vectors = _vector_set(config, link_names, model).to(dtype=dtype, device=self.device)
         self.objective = VectorObjective(self.model, self.vectors, config.objective)
         self._objectives: dict[float, VectorObjective] = {}  # the same objective with another γ (trajectory)
         self._packed = pack(self.model, self.vectors) if self.backend == "compiled" else None

@@ -104,6 +104,21 @@ def _skew(a: torch.Tensor) -> torch.Tensor:
     return torch.stack([torch.stack([o, -z, y], -1), torch.stack([z, o, -x], -1), torch.stack([-y, x, o], -1)], -2)
 
 
+def _point(name: str) -> tuple[str, torch.Tensor]:
+    """A point name → (its link, its homogeneous position in the link frame): ``link`` is the link frame's
+    origin, ``link@x,y,z`` the point at (x, y, z) m in that frame (e.g. the middle of a phalanx)."""
+    link, _, offset = name.partition("@")
+    if not offset:
+        return link, torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64)
+    try:
+        xyz = [float(x) for x in offset.split(",")]
+    except ValueError:
+        xyz = []
+    if len(xyz) != 3 or not all(math.isfinite(x) for x in xyz):
+        raise ConfigError(f"point {name!r}: expected link@x,y,z with three finite numbers (metres)")
+    return link, torch.tensor([*xyz, 1.0], dtype=torch.float64)
+
+
 def load_kinematic_model(
     urdf: str | Path, joint_names: Sequence[str], wrist_link: str, link_names: Sequence[str]
 ) -> KinematicModel:
@@ -141,7 +156,7 @@ def load_kinematic_model(
         known = [j.name for j in joints if j.kind != "fixed"]
         raise ConfigError(f"joint_names: {missing} are not movable joints of {urdf}; it has {known}")
     for name in [wrist_link, *link_names]:
-        if name not in links:
+        if _point(name)[0] not in links:
             raise ConfigError(f"link {name!r} is not in {urdf}; links: {sorted(links)}")
     anchor, T_root_wrist = links[wrist_link]
     if anchor is not None:
@@ -175,9 +190,10 @@ def load_kinematic_model(
         ancestors[name] = ancestors[parent] | {name}
     point_frame, p_frame_point, ancestor = [], [], []
     for name in link_names:
-        anchor, T_anchor_link = links[name]
+        link, p_link_point = _point(name)
+        anchor, T_anchor_link = links[link]
         point_frame.append(frame_index[anchor])
-        p_frame_point.append(T_anchor_link[:, 3])
+        p_frame_point.append(T_anchor_link @ p_link_point)
         ancestor.append([1.0 if t[0] in ancestors[anchor] else 0.0 for t in order])
 
     lower = torch.tensor([movable[j].lower for j in joint_names], dtype=torch.float64)

@@ -43,6 +43,8 @@ class Packed:
     tail: np.ndarray  # (V,) point index of each vector's tail
     cols: np.ndarray  # (V, N) the joints that move each vector (first ncols[v] entries): the sparsity of J_r
     ncols: np.ndarray  # (V,)
+    floor: np.ndarray  # (V,) m: a keep-apart row's least distance (0: an ordinary vector); its weight is the
+    # frame's ``weight`` of that row
     lower: np.ndarray  # (N,)
     upper: np.ndarray  # (N,)
 
@@ -88,6 +90,7 @@ def pack(model: KinematicModel, vectors: VectorSet) -> Packed:
         tail=tail,
         cols=cols,
         ncols=ncols,
+        floor=f64(vectors.floor),
         lower=f64(model.lower),
         upper=f64(model.upper),
     )
@@ -96,14 +99,14 @@ def pack(model: KinematicModel, vectors: VectorSet) -> Packed:
 def _model_args(pk: Packed):
     return (
         pk.slot_q, pk.parent, pk.T_root, pk.T_pj, pk.K, pk.K2, pk.axis, pk.prismatic,
-        pk.point_frame, pk.p_fp, pk.ancestor, pk.upstream, pk.head, pk.tail, pk.cols, pk.ncols,
+        pk.point_frame, pk.p_fp, pk.ancestor, pk.upstream, pk.head, pk.tail, pk.cols, pk.ncols, pk.floor,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, nogil=True)
 def _evaluate(
     q, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor, upstream, head, tail,
-    cols, ncols, target, weight, direction, q_ref, lam, gamma, delta, want_derivatives, grad, H, G,
+    cols, ncols, floor, target, weight, direction, q_ref, lam, gamma, delta, want_derivatives, grad, H, G,
 ):  # fmt: skip
     """Cost at q; with ``want_derivatives`` also fills grad (N,), H (N, N) and G (N, N) in place."""
     N = q.shape[0]
@@ -184,7 +187,11 @@ def _evaluate(
         sin_t[v] = s_
         th = math.atan2(s_, c)
         theta[v] = th
-        cost += weight[v] * sq + lam[v] * (math.sqrt(th * th + delta * delta) - delta)
+        if floor[v] > 0.0:  # keep-apart row: weight[v]·max(0, m − n)²
+            if n < floor[v]:
+                cost += weight[v] * (floor[v] - n) * (floor[v] - n)
+        else:
+            cost += weight[v] * sq + lam[v] * (math.sqrt(th * th + delta * delta) - delta)
     for j in range(N):
         d = q[j] - q_ref[j]
         cost += gamma * d * d
@@ -224,10 +231,31 @@ def _evaluate(
     b_ = np.empty(3)
     for v in range(V):
         nc = ncols[v]
+        if floor[v] > 0.0 and n_r[v] >= floor[v]:
+            continue  # a keep-apart row far enough apart: no term at all
         for c in range(nc):
             col = cols[v, c]
             for i in range(3):
                 Jr[i, c] = J[head[v], i, col] - J[tail[v], i, col]
+        if floor[v] > 0.0:  # keep-apart: w·(m − n)², its exact Hessian and Gauss–Newton part
+            n = n_r[v]
+            gap = floor[v] - n
+            w2 = 2.0 * weight[v]
+            for c in range(nc):
+                Ju[c] = u[v, 0] * Jr[0, c] + u[v, 1] * Jr[1, c] + u[v, 2] * Jr[2, c]
+                grad[cols[v, c]] -= w2 * gap * Ju[c]
+            for i in range(3):
+                S[head[v], i] -= w2 * gap * u[v, i]
+                S[tail[v], i] += w2 * gap * u[v, i]
+            for ci in range(nc):
+                i = cols[v, ci]
+                for cj in range(nc):
+                    j = cols[v, cj]
+                    uu = Ju[ci] * Ju[cj]
+                    rr = Jr[0, ci] * Jr[0, cj] + Jr[1, ci] * Jr[1, cj] + Jr[2, ci] * Jr[2, cj]
+                    H[i, j] += w2 * ((1.0 + gap / n) * uu - gap / n * rr)
+                    G[i, j] += w2 * uu
+            continue
         th = theta[v]
         s_hat = max(sin_t[v], _TINY)
         for i in range(3):
@@ -315,7 +343,7 @@ def _cholesky_solve(A, g, step):
 @nb.njit(cache=True, nogil=True)
 def _solve_frame(
     q0, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor,
-    upstream, head, tail, cols, ncols, target, weight, direction, q_ref, lam, gamma, delta,
+    upstream, head, tail, cols, ncols, floor, target, weight, direction, q_ref, lam, gamma, delta,
     mu0, mu_max, xtol, ftol, gtol, max_iters, q_out,
 ):  # fmt: skip
     """One frame of the projected Levenberg–Marquardt of ``app.solver.lm.solve``; returns (cost, iters, ok)."""
@@ -327,7 +355,7 @@ def _solve_frame(
     grad_n, H_n, G_n = np.empty(N), np.empty((N, N)), np.empty((N, N))
     args = (
         slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor, upstream, head, tail,
-        cols, ncols,
+        cols, ncols, floor,
     )  # fmt: skip
     cost = _evaluate(q, *args, target, weight, direction, q_ref, lam, gamma, delta, True, grad, H, G)
     finite = math.isfinite(cost)
@@ -392,13 +420,13 @@ def _solve_frame(
 @nb.njit(cache=True, nogil=True, parallel=True)
 def _solve_batch(
     q0, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor,
-    upstream, head, tail, cols, ncols, target, weight, direction, q_ref, lam, gamma, delta,
+    upstream, head, tail, cols, ncols, floor, target, weight, direction, q_ref, lam, gamma, delta,
     mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
 ):  # fmt: skip
     for b in nb.prange(q0.shape[0]):
         c, it, ok = _solve_frame(
             q0[b], lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp,
-            ancestor, upstream, head, tail, cols, ncols, target[b], weight[b], direction[b], q_ref[b],
+            ancestor, upstream, head, tail, cols, ncols, floor, target[b], weight[b], direction[b], q_ref[b],
             lam[b], gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
         )  # fmt: skip
         cost_out[b] = c
@@ -409,8 +437,8 @@ def _solve_batch(
 @nb.njit(cache=True, nogil=True, parallel=True)
 def _solve_runs(
     q0, bounds, smooth, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame,
-    p_fp, ancestor, upstream, head, tail, cols, ncols, target, weight, direction, q_ref, lam, gamma, delta,
-    mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
+    p_fp, ancestor, upstream, head, tail, cols, ncols, floor, target, weight, direction, q_ref, lam,
+    gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
 ):  # fmt: skip
     """Runs ``bounds[r] .. bounds[r+1]`` in parallel; within a run each frame starts from the previous
     frame's answer (the first from its q0 row) and is pulled toward it by ``smooth``·‖q − previous‖²,
@@ -428,7 +456,7 @@ def _solve_runs(
                 ref[:] = (gamma * q_ref[b] + smooth * start) / g_next
             c, it, ok = _solve_frame(
                 start, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp,
-                ancestor, upstream, head, tail, cols, ncols, target[b], weight[b], direction[b], ref,
+                ancestor, upstream, head, tail, cols, ncols, floor, target[b], weight[b], direction[b], ref,
                 lam[b], g, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
             )  # fmt: skip
             if np.isfinite(q_out[b]).all():
@@ -477,7 +505,5 @@ def solve_compiled(
             q0[0], packed.lower, packed.upper, *_model_args(packed), *(x[0] for x in tg), *settings, q_out[0]
         )
     else:
-        _solve_batch(
-            q0, packed.lower, packed.upper, *_model_args(packed), *tg, *settings, q_out, cost, iters, conv
-        )
+        _solve_batch(q0, packed.lower, packed.upper, *_model_args(packed), *tg, *settings, q_out, cost, iters, conv)
     return q_out, cost, iters, conv

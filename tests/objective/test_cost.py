@@ -156,10 +156,33 @@ def test_cost_formula_by_hand(right_retargeter, synthetic_sequences, delta: floa
     cos = np.einsum("bvk,bvk->bv", r, v) / np.linalg.norm(r, axis=-1)
     theta = np.arccos(np.clip(cos, -1.0, 1.0))
     theta_s = np.sqrt(theta**2 + delta**2) - delta
-    lam = np.where((targets.s1_active | targets.s2_active).numpy(), 0.0, p.lam)  # no angle on an active pinch
+    floor = objective.vectors.floor.numpy()
+    apart = floor > 0  # keep-apart rows: w·max(0, floor − ‖r‖)², no target, no angle
+    lam = np.where((targets.s1_active | targets.s2_active).numpy() | apart, 0.0, p.lam)  # none on an active pinch
     dq = q.numpy() - targets.q_ref.numpy()
-    distance = (w * ((r - t) ** 2).sum(-1)).sum(-1)
-    expected = distance + (lam * theta_s).sum(-1) + p.gamma * (dq**2).sum(-1)
+    distance = (np.where(apart, 0.0, w) * ((r - t) ** 2).sum(-1)).sum(-1)
+    keep_apart = (np.where(apart, w, 0.0) * np.maximum(floor - np.linalg.norm(r, axis=-1), 0.0) ** 2).sum(-1)
+    expected = distance + (lam * theta_s).sum(-1) + p.gamma * (dq**2).sum(-1) + keep_apart
     np.testing.assert_allclose(objective.cost(q, targets).numpy(), expected, rtol=1e-12)
     assert ((lam * theta_s).sum(-1) > 1e-3 * expected).all()  # the angle part is large enough to matter
     assert targets.s1_active.any()  # and a pinch frame is among them
+
+
+def test_keep_apart_rows_are_active_and_their_derivatives_exact(right_retargeter, synthetic_sequences) -> None:
+    """At random postures fingers overlap: the keep-apart term is on, and gradient and Hessian stay exact."""
+    objective, q, targets = make_problem(right_retargeter, synthetic_sequences, 200, seed=90)
+    points, _, _ = forward_points(objective.model, q, jacobian=False)
+    n = (objective.vectors.D_robot @ points).norm(dim=-1)
+    floor = objective.vectors.floor
+    inside = ((floor > 0) & (n < floor) & (targets.weight > 0)).any(-1)
+    assert inside.sum() >= 6  # measured: 73 of 200 random postures have a pair closer than its floor
+    pick = torch.nonzero(inside)[:6, 0]
+    q, targets = q[pick], type(targets)(*(getattr(targets, f)[pick] for f in targets.__dataclass_fields__))
+    cost, grad, H, G = objective.derivatives(q, targets)
+    q_var = q.clone().requires_grad_(True)
+    (grad_ad,) = torch.autograd.grad(objective.cost(q_var, targets).sum(), q_var)
+    torch.testing.assert_close(grad, grad_ad, rtol=1e-9, atol=1e-12)
+    assert (H - autograd_hessians(objective, q, targets)).abs().max().item() < 1e-8
+    assert torch.linalg.eigvalsh(G).min().item() >= -1e-12
+    no_apart = replace(targets, weight=torch.where(floor > 0, 0.0, targets.weight))
+    assert (cost - objective.cost(q, no_apart) > 0).all()  # the term adds cost where pairs overlap

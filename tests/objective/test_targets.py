@@ -41,6 +41,9 @@ def vector_set(R_robot_human: np.ndarray | None = None, factor: np.ndarray | Non
         is_s2=torch.tensor([v[3] == "s2" for v in VECTORS]),
         s2_fingers=torch.tensor([S2_FINGERS.get(v[0], (0, 0)) for v in VECTORS]),
         factor=torch.tensor(np.ones(len(VECTORS)) if factor is None else factor, dtype=torch.float64),
+        floor=torch.zeros(len(VECTORS), dtype=torch.float64),
+        floor_weight=torch.zeros(len(VECTORS), dtype=torch.float64),
+        apart_by=torch.full((len(VECTORS),), -1, dtype=torch.long),
     )
 
 
@@ -188,3 +191,20 @@ def test_per_vector_factor_scales_both_weights() -> None:
     np.testing.assert_allclose(scaled.weight, plain.weight * factor)
     np.testing.assert_allclose(scaled.angle_weight, plain.angle_weight * factor)
     np.testing.assert_array_equal(scaled.target, plain.target)
+
+
+def test_a_keep_apart_pair_is_off_while_its_fingers_pinch(right_retargeter, synthetic_sequences) -> None:
+    """The thumb–index pinch of the synthetic sequence turns off no pair (none joins thumb and index); a frame
+    where the middle pinches the thumb turns off the thumb–middle pairs, and only those."""
+    v = right_retargeter.vectors.numpy()
+    apart = v.floor > 0
+    pinch = synthetic_sequences["pinch"][58:59]
+    t = build_targets(pinch, v, right_retargeter.config.objective, np.zeros((1, 16)))
+    assert t.s1_active.any() and (t.weight[0, apart] == v.floor_weight[apart]).all()
+    p = open_hand()[None].copy()
+    p[0, 12] = p[0, 4] + [0.0, 0.005, 0.0]  # the middle tip 5 mm from the thumb tip
+    t = build_targets(p, v, right_retargeter.config.objective, np.zeros((1, 16)))
+    middle_thumb = list(v.names).index("middle_thumb")
+    off = apart & (t.weight[0] == 0)
+    assert t.s1_active[0, middle_thumb] and off.any()
+    assert (v.apart_by[off] == middle_thumb).all() and (t.weight[0, apart & ~off] > 0).all()

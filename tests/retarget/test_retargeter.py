@@ -70,8 +70,10 @@ def pinch_links(r: Retargeter) -> tuple[str, str]:
 # -- self-consistency --------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def consistency():
-    """Random robot postures turned into human keypoints whose target vectors are exactly the robot's."""
+    """Random robot postures turned into human keypoints whose target vectors are exactly the robot's (without
+    keep-apart pairs, which a random posture may break: then it would not be the minimum)."""
     r = with_objective("allegro_right", beta=1.0, epsilon=1e-6)
+    r = Retargeter(r.config.model_copy(update={"keep_apart": ()}))
     u = np.random.default_rng(0).uniform(size=(N_CONSISTENCY, len(r.joint_names)))
     q_true = r.lower + u * (r.upper - r.lower)
     p_wrist_links, _, _ = forward_points(r.model, torch.tensor(q_true), jacobian=False)
@@ -403,8 +405,26 @@ def test_written_config_copy_loads(tmp_path: Path) -> None:
             ),
             r"s2 vector 'index_thumb_mcp' joins \('link_3.0_tip', 'link_14.0'\); both must start an s1 vector",
         ),
+        (
+            lambda raw: raw["keep_apart"].append({"links": ["link_3.0@0,0", "link_7.0"], "distance": 0.03}),
+            r"point 'link_3.0@0,0': expected link@x,y,z",
+        ),
+        (
+            lambda raw: raw["keep_apart"].append({"links": ["link_3.0@0,0,0.01", "link_99.0"], "distance": 0.03}),
+            r"link 'link_99.0' is not in",
+        ),
+        (lambda raw: raw["keep_apart"].append({"links": ["link_3.0", "link_3.0"], "distance": 0.03}), "must differ"),
+        (lambda raw: raw.update(regularize="previous"), r"regularize\s+Extra inputs are not permitted"),
     ],
-    ids=["unknown_field", "unknown_objective_field", "s2_without_s1"],
+    ids=[
+        "unknown_field",
+        "unknown_objective_field",
+        "s2_without_s1",
+        "bad_point",
+        "unknown_point_link",
+        "same_link_twice",
+        "regularize_is_gone",
+    ],
 )
 def test_bad_config_raises_config_error(tmp_path: Path, edit, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
@@ -485,3 +505,25 @@ def test_session_filter_smooths_retargeter_output(synthetic_sequences) -> None:
     assert within_limits(r, q)
     assert jitter(q) < jitter(q_raw)
     np.testing.assert_array_equal(q[0], q_raw[0])
+
+
+def test_keep_apart_pairs_keep_fingers_apart(synthetic_sequences, streamed_synthetic) -> None:
+    """Streamed without its keep-apart pairs, the same config lets them overlap far more often and deeper."""
+    full = Retargeter.load("allegro_right")
+    none = Retargeter(full.config.model_copy(update={"keep_apart": ()}))
+    floor = full.vectors.floor.numpy()
+    apart = floor > 0
+
+    def overlap(q: np.ndarray) -> np.ndarray:  # (T,) the deepest keep-apart overlap per frame, metres
+        n = np.linalg.norm(full.objective.robot_vectors(torch.tensor(q)).numpy(), axis=-1)
+        return np.maximum(floor - n, 0.0)[:, apart].max(-1)
+
+    kinds = list(synthetic_sequences)
+    with_pairs = np.concatenate([overlap(streamed_synthetic[k]) for k in kinds])
+    without = np.concatenate(
+        [overlap(np.array([r.qpos for r in stream(none.new_session(), synthetic_sequences[k], frame="wrist")]))
+         for k in kinds]
+    )  # fmt: skip
+    print(f"frames overlapping > 2 mm: {(with_pairs > 2e-3).sum()} with pairs, {(without > 2e-3).sum()} without")
+    assert (with_pairs > 2e-3).sum() < 0.5 * (without > 2e-3).sum()
+    assert with_pairs.max() < without.max()
