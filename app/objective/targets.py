@@ -71,28 +71,45 @@ def sigmoid_scale(d, p: ObjectiveParams):
     return p.s_min + (p.s_max - p.s_min) / (1.0 + xp.exp(-p.k * (d - p.c)))
 
 
+def _pad(x, n: int):
+    """x (B, V_t, ...) → (B, V_t + n, ...) with n zero (False) rows after it, numpy or torch like x."""
+    if isinstance(x, np.ndarray):
+        return np.concatenate([x, np.zeros((x.shape[0], n, *x.shape[2:]), dtype=x.dtype)], 1)
+    return torch.cat([x, x.new_zeros((x.shape[0], n, *x.shape[2:]))], 1)
+
+
 def build_targets(p_wrist_keypoints, vectors: VectorSet, params: ObjectiveParams, q_ref) -> Targets:
     """p_wrist_keypoints: (B, 21, 3) human, metres, wrist frame; q_ref: (B, N). numpy or torch, with a
-    VectorSet of the same kind."""
+    VectorSet of the same kind. The human side is worked out for the target vectors only; the keep-apart
+    rows, which ``_vector_set`` puts last, get their weight (or 0) and zeros elsewhere."""
     xp = np if isinstance(p_wrist_keypoints, np.ndarray) else torch
-    r_human = vectors.D_human @ p_wrist_keypoints  # (B, V, 3)
+    n_apart = int((vectors.floor > 0).sum())
+    V = vectors.floor.shape[0] - n_apart
+    r_human = vectors.D_human[:V] @ p_wrist_keypoints  # (B, V, 3)
     r_star = r_human @ vectors.R_robot_human.T
     d = ((r_star * r_star).sum(-1)) ** 0.5
     direction = r_star / d.clip(min=1e-12)[..., None]
-    s1_active = vectors.is_s1 & (d <= params.epsilon)
-    s2_active = vectors.is_s2 & s1_active[:, vectors.s2_fingers[:, 0]] & s1_active[:, vectors.s2_fingers[:, 1]]
+    s1_active = vectors.is_s1[:V] & (d <= params.epsilon)
+    s2_fingers = vectors.s2_fingers[:V]
+    s2_active = vectors.is_s2[:V] & s1_active[:, s2_fingers[:, 0]] & s1_active[:, s2_fingers[:, 1]]
     length = xp.where(s2_active, params.eta, xp.where(s1_active, sigmoid_scale(d, params) * d, params.beta * d))
     ones = xp.ones_like(d)  # torch.where of two Python floats would answer in float32
     weight = xp.where(s2_active, params.w_s2, xp.where(s1_active, params.w_s1, params.w_default * ones))
     # A pinch drives its vector toward zero length, where the direction means nothing and the angle's
     # curvature grows as 1/‖r‖²: the angle term is dropped on active S1/S2 vectors.
     angle_weight = xp.where(s1_active | s2_active, 0.0, params.lam * ones)
-    weight, angle_weight = weight * vectors.factor, angle_weight * vectors.factor
-    # keep-apart rows carry their weight here (0 while the pinch between their two fingers is active)
-    pinching = (s1_active | s2_active)[:, vectors.apart_by.clip(0)] & (vectors.apart_by >= 0)
-    weight = xp.where(vectors.floor > 0, xp.where(pinching, 0.0, vectors.floor_weight * ones), weight)
+    weight, angle_weight = weight * vectors.factor[:V], angle_weight * vectors.factor[:V]
+    target = direction * length[..., None]
+    if n_apart:
+        # keep-apart rows carry their weight (0 while the pinch between their two fingers is active)
+        apart_by = vectors.apart_by[V:]
+        pinching = (s1_active | s2_active)[:, apart_by.clip(0)] & (apart_by >= 0)
+        apart_weight = xp.where(pinching, 0.0, vectors.floor_weight[V:] * ones[:, :1])
+        weight = xp.concatenate([weight, apart_weight], 1) if xp is np else torch.cat([weight, apart_weight], 1)
+        target, direction, angle_weight, d = (_pad(x, n_apart) for x in (target, direction, angle_weight, d))
+        s1_active, s2_active = _pad(s1_active, n_apart), _pad(s2_active, n_apart)
     return Targets(
-        target=direction * length[..., None],
+        target=target,
         weight=weight,
         angle_weight=angle_weight,
         direction=direction,

@@ -165,7 +165,22 @@ def _evaluate(
     cos_t = np.empty(V)
     sin_t = np.empty(V)
     theta = np.empty(V)
+    needed = np.zeros(P, dtype=np.bool_)  # points some term's derivative uses
     for v in range(V):
+        if floor[v] > 0.0:  # keep-apart row: weight[v]·max(0, m − n)², no angle; most are far apart
+            h, t = head[v], tail[v]
+            dx, dy, dz = p[h, 0] - p[t, 0], p[h, 1] - p[t, 1], p[h, 2] - p[t, 2]
+            nn = dx * dx + dy * dy + dz * dz
+            if nn >= floor[v] * floor[v]:
+                n_r[v] = math.inf  # read as "apart" by the derivatives
+                continue
+            n = max(math.sqrt(nn), _TINY)
+            n_r[v] = n
+            u[v, 0], u[v, 1], u[v, 2] = dx / n, dy / n, dz / n
+            cost += weight[v] * (floor[v] - n) * (floor[v] - n)
+            needed[h] = True
+            needed[t] = True
+            continue
         sq = 0.0
         nn = 0.0
         for i in range(3):
@@ -178,6 +193,8 @@ def _evaluate(
         n_r[v] = n
         for i in range(3):
             u[v, i] /= n
+        needed[head[v]] = True
+        needed[tail[v]] = True
         c = u[v, 0] * direction[v, 0] + u[v, 1] * direction[v, 1] + u[v, 2] * direction[v, 2]
         x = u[v, 1] * direction[v, 2] - u[v, 2] * direction[v, 1]
         y = u[v, 2] * direction[v, 0] - u[v, 0] * direction[v, 2]
@@ -187,11 +204,7 @@ def _evaluate(
         sin_t[v] = s_
         th = math.atan2(s_, c)
         theta[v] = th
-        if floor[v] > 0.0:  # keep-apart row: weight[v]·max(0, m − n)²
-            if n < floor[v]:
-                cost += weight[v] * (floor[v] - n) * (floor[v] - n)
-        else:
-            cost += weight[v] * sq + lam[v] * (math.sqrt(th * th + delta * delta) - delta)
+        cost += weight[v] * sq + lam[v] * (math.sqrt(th * th + delta * delta) - delta)
     for j in range(N):
         d = q[j] - q_ref[j]
         cost += gamma * d * d
@@ -204,6 +217,8 @@ def _evaluate(
         s_of[slot_q[s]] = s
     J = np.zeros((P, 3, N))
     for a in range(P):
+        if not needed[a]:  # only on keep-apart rows that are far enough apart: no derivative needs it
+            continue
         for col in range(N):
             if ancestor[a, col] == 0.0:
                 continue
@@ -294,6 +309,8 @@ def _evaluate(
     # second-order kinematics: Σ_P S_P·(ω_a × J_P[:, b]) for a upstream of b
     C = np.zeros((N, 3))
     for a in range(P):
+        if not needed[a]:
+            continue
         for col in range(N):
             C[col, 0] += J[a, 1, col] * S[a, 2] - J[a, 2, col] * S[a, 1]
             C[col, 1] += J[a, 2, col] * S[a, 0] - J[a, 0, col] * S[a, 2]

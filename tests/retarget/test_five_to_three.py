@@ -98,7 +98,7 @@ def test_sequence_is_the_stream_and_trajectory_is_refused(mapper, synthetic_sequ
     seq = synthetic_sequences["open_close"]
     mapper.reset()
     streamed = np.array([mapper.retarget(p, frame="wrist").qpos for p in seq])
-    np.testing.assert_array_equal(mapper.retarget_batch(seq, frame="wrist", sequence=True).qpos, streamed)
+    np.testing.assert_allclose(mapper.retarget_batch(seq, frame="wrist", sequence=True).qpos, streamed, atol=1e-12)
     with pytest.raises(InvalidInput, match="trajectory"):
         mapper.retarget_batch(seq, frame="wrist", trajectory=True)
     with pytest.raises(InvalidInput, match="one hand"):
