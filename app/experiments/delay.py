@@ -1,0 +1,172 @@
+"""The delay experiment: grasp and lift an object over a delayed link, with and without the predictive display.
+
+A simulated operator closes a human hand (the power synergy of ``app.human.grasp_demo``); the five-to-three
+mapper turns it into the three-finger hand's joints; the hand hangs palm down above an object on a table.
+The operator locks the closure once the hand holds the object with all three fingers and their virtual
+contact forces balance (``GraspCheck`` with F_ext = 0), then lifts the base 12 cm.
+
+- ``direct``: no local model. The operator sees only the slave's states, through the downlink, and works as
+  one does under seconds of delay: move and wait — close by one step, wait until the slave's answer to that
+  command (plus a settle) comes back, look, decide.
+- ``predictive``: the operator watches the master scene, which answers at once, closes continuously and lifts
+  as soon as the master shows a firm grasp; the slave follows the same commands later. The master's model of
+  the remote object is off by the trial's pose error, so the prediction can be wrong.
+
+Success: the slave's object stays ≥ 5 cm above its start for 2 s. Time: the operator's clock when the slave's
+object first reaches 5 cm (the slave's clock is the operator's, delayed). Trials give up at ``TIME_LIMIT_S``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import InvalidInput
+from app.human.grasp_demo import synergy
+from app.human.hand_model import HumanHandModel
+from app.retarget.five_to_three import FiveToThree
+from app.robot.three_finger import N_FINGERS
+from app.sim.grasp_check import GraspCheckParams
+from app.sim.objects import object_spec
+from app.teleop.delay import DelayGenerator, DelayParams
+from app.teleop.predictive import Teleop
+from app.teleop.scene import Command, SceneState, TeleopScene
+
+MODES = ("direct", "predictive")
+OBJECT = "building_block"  # 4 cm cube, 40 g: within the three fingers' closing circle
+PALM_HEIGHT_M = 0.12  # above the table: straight fingertips end 1 cm above it
+CLOSE_RATE = 0.5  # closure per second, predictive operator
+STEP = 0.1  # closure per move, direct operator
+SETTLE_TICKS = 10  # control periods the direct operator waits after its command's answer arrives
+FIRM_TICKS = 5  # consecutive firm-looking states before the operator locks
+LIFT_M, LIFT_SPEED = 0.12, 0.05  # m, m/s
+SUCCESS_LIFT_M, HOLD_S = 0.05, 2.0
+TIME_LIMIT_S = 60.0
+POSE_ERROR_M = 0.005  # σ per horizontal axis of the remote object's place against the operator's model
+
+
+@dataclass(frozen=True)
+class DelayTrial:
+    mode: str
+    seed: int
+    success: bool
+    time_s: float | None  # operator's clock when the slave's object first reached SUCCESS_LIFT_M
+    locked_closure: float | None  # where the operator locked (None: never)
+    mean_delay_s: float  # the uplink packets' mean delay
+
+
+def _firm(state: SceneState) -> bool:
+    return state.fingers_in_contact == N_FINGERS and state.grasp.stable
+
+
+class _Operator:
+    """The operator's plan, one control period at a time: close, lock, lift."""
+
+    def __init__(self, mapper: FiveToThree, p_world_base0: np.ndarray):
+        self.mapper, self.p0, self.model = mapper, p_world_base0, HumanHandModel()
+        self.closure, self.locked_at, self.lift_from, self.firm = 0.0, None, None, 0
+
+    def qpos(self) -> np.ndarray:
+        p_wrist = self.model.keypoints(synergy("power", self.model, self.closure)[0])
+        return self.mapper.retarget_batch(p_wrist[None], frame="wrist").qpos[0]
+
+    def base(self, t: float) -> np.ndarray:
+        dz = 0.0 if self.lift_from is None else min(LIFT_M, LIFT_SPEED * (t - self.lift_from))
+        return self.p0 + [0.0, 0.0, dz]
+
+    def judge(self, state: SceneState, t: float) -> None:
+        """Count firm-looking states; lock and start lifting after ``FIRM_TICKS`` of them."""
+        if self.lift_from is not None:
+            return
+        self.firm = self.firm + 1 if _firm(state) else 0
+        if self.firm >= FIRM_TICKS or self.closure >= 1.0 and state.fingers_in_contact == N_FINGERS:
+            self.locked_at, self.lift_from = self.closure, t
+
+
+def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParams | None = None) -> DelayTrial:
+    """One trial (see the module docstring); ``seed`` sets the delays and the object's pose error."""
+    if mode not in MODES:
+        raise InvalidInput(f"mode: {mode!r} is not one of {list(MODES)}")
+    delay = delay or DelayParams()
+    rng = np.random.default_rng(seed)
+    error_xy = tuple(rng.normal(0.0, POSE_ERROR_M, 2))
+    sim, grasp = mapper.config.sim, GraspCheckParams()
+    spec = object_spec(OBJECT)
+    p_world_base0 = np.array([0.0, 0.0, PALM_HEIGHT_M])
+    finger_of_link = {f"finger{k}_{part}": k for k in (1, 2, 3) for part in ("link1", "link2", "link3", "tip")}
+
+    def scene(xy):
+        return TeleopScene(mapper.config.urdf, mapper.joint_names, sim, spec, xy, p_world_base0, grasp, finger_of_link)
+
+    master = scene((0.0, 0.0)) if mode == "predictive" else None
+    teleop = Teleop(
+        master, scene(error_xy),
+        DelayGenerator(delay.model_copy(update={"seed": 2 * seed})),
+        DelayGenerator(delay.model_copy(update={"seed": 2 * seed + 1})),
+    )  # fmt: skip
+    op = _Operator(mapper, p_world_base0)
+    dt = 1.0 / sim.frame_rate
+    waiting_for, seen = -1, None  # direct: the command whose answer the operator waits for; the last answer
+    try:
+        for seq in range(int(TIME_LIMIT_S * sim.frame_rate)):
+            t = seq * dt
+            if mode == "direct" and op.lift_from is None and (seq == 0 or seen is not None and seen.seq >= waiting_for):
+                if seen is not None:
+                    op.judge(seen, t)
+                if op.lift_from is None and op.closure < 1.0:  # not firm yet: one more step, then wait again
+                    op.closure = min(1.0, op.closure + STEP)
+                    waiting_for = seq + SETTLE_TICKS
+            elif mode == "predictive" and op.lift_from is None:
+                op.closure = min(1.0, op.closure + CLOSE_RATE * dt)
+            cmd = Command(seq, t, op.qpos(), op.base(t))
+            local = teleop.send(cmd)
+            if local is not None:
+                op.judge(local, t)
+            answers = teleop.advance(t)
+            if answers:
+                seen = answers[-1]
+            if _held(teleop):
+                break
+    finally:
+        for s in (master, teleop.slave):
+            if s is not None:
+                s.close()
+    lifts = [(step.delivered.t_release, step.state.lift_m) for step in teleop.slave_log]
+    reached = [t for t, z in lifts if z >= SUCCESS_LIFT_M]
+    delays = [step.delivered.delay_s for step in teleop.slave_log]
+    return DelayTrial(
+        mode, seed, _held(teleop), reached[0] if reached else None, op.locked_at,
+        float(np.mean(delays)) if delays else float("nan"),
+    )  # fmt: skip
+
+
+def _held(teleop: Teleop) -> bool:
+    """The slave's object has stayed ≥ SUCCESS_LIFT_M for the last HOLD_S of slave time."""
+    log = teleop.slave_log
+    n = round(HOLD_S * teleop.slave.hand.params.frame_rate)
+    return len(log) >= n and all(step.state.lift_m >= SUCCESS_LIFT_M for step in log[-n:])
+
+
+@dataclass(frozen=True)
+class DelayRow:
+    mode: str
+    trials: int
+    successes: int
+    mean_time_s: float | None
+    mean_locked_closure: float | None
+
+
+def summarise_delay(results: list[DelayTrial]) -> list[DelayRow]:
+    rows = []
+    for mode in MODES:
+        mine = [r for r in results if r.mode == mode]
+        if not mine:
+            continue
+        times = [r.time_s for r in mine if r.success and r.time_s is not None]
+        locks = [r.locked_closure for r in mine if r.locked_closure is not None]
+        rows.append(DelayRow(
+            mode, len(mine), sum(r.success for r in mine), float(np.mean(times)) if times else None,
+            float(np.mean(locks)) if locks else None,
+        ))  # fmt: skip
+    return rows

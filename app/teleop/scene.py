@@ -1,0 +1,100 @@
+"""One side of the teleoperation link: the hand on a moving base above a table with one object.
+
+The master (the operator's predictive display) and the slave (the remote hand) are two such scenes; a
+command is applied for one control period (``SimParams.frame_rate``) and the scene answers its state:
+joints, the object's lift, the contacts by finger, and the grasp check (``app.sim.grasp_check``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from app.sim.contacts import contacts_between
+from app.sim.grasp_check import GraspCheck, GraspCheckParams, check_grasp
+from app.sim.hand import SimHand
+from app.sim.objects import ObjectSpec, spawn_object
+from app.sim.params import SimParams
+
+# Palm down: the palm frame's z (its normal, the side the fingers close toward) points at the table.
+R_WORLD_PALM = np.diag([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class Command:
+    """What the operator sends, one per control period."""
+
+    seq: int  # the packet's number, from 0
+    t: float  # s, the operator's clock when sent
+    qpos: np.ndarray  # (N,) rad, the hand's joints in its config's order
+    p_world_base: np.ndarray  # (3,) m, where the moving base pulls the palm
+
+
+@dataclass(frozen=True)
+class SceneState:
+    """A scene after a command: what a display shows and what the operator decides on."""
+
+    seq: int  # the command it answers (−1 before any)
+    qpos: np.ndarray  # (N,) rad, the joints reached
+    lift_m: float  # the object's height above where it started
+    fingers_in_contact: int  # robot fingers touching the object
+    grasp: GraspCheck  # with F_ext = 0: do the fingers' forces balance among themselves?
+
+
+class TeleopScene:
+    """Hand (``urdf``, ``joint_names``) with its palm at ``p_world_base``, the object's footprint centre at
+    ``object_xy`` on a table at z = 0. ``finger_of_link`` names the robot finger each hand link belongs to."""
+
+    def __init__(
+        self,
+        urdf: str | Path,
+        joint_names: list[str],
+        sim: SimParams,
+        spec: ObjectSpec,
+        object_xy: tuple[float, float],
+        p_world_base: np.ndarray,
+        grasp: GraspCheckParams,
+        finger_of_link: dict[str, int],
+    ):
+        T_world_base = np.eye(4)
+        T_world_base[:3, :3], T_world_base[:3, 3] = R_WORLD_PALM, p_world_base
+        self.hand = SimHand(urdf, joint_names, sim, T_world_base=T_world_base)
+        client = self.hand.client
+        pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client), physicsClientId=client)
+        self.spec, self.grasp_params, self.finger_of_link = spec, grasp, finger_of_link
+        self.body = spawn_object(client, spec, object_xy, 0.0)
+        self._steps = max(1, round(1.0 / (sim.frame_rate * sim.timestep)))
+        self.hand.reset(np.zeros(len(joint_names)))
+        for _ in range(self._steps):  # let the object settle on the table
+            pb.stepSimulation(physicsClientId=client)
+        self._z0 = self._p_object()[2]
+
+    def _p_object(self) -> np.ndarray:
+        return np.array(pb.getBasePositionAndOrientation(self.body, physicsClientId=self.hand.client)[0])
+
+    def apply(self, cmd: Command) -> SceneState:
+        """Drive toward the command for one control period, then report."""
+        self.hand.move_base(cmd.p_world_base)
+        q = self.hand.drive(cmd.qpos, self._steps)
+        contacts = contacts_between(self.hand.client, self.hand.body, self.body, self.hand.link_names)
+        fingers = {self.finger_of_link.get(c.link) for c in contacts} - {None}
+        p_object = self._p_object()
+        return SceneState(
+            seq=cmd.seq,
+            qpos=q,
+            lift_m=float(p_object[2] - self._z0),
+            fingers_in_contact=len(fingers),
+            grasp=check_grasp(contacts, p_object, self.grasp_params),
+        )
+
+    def close(self) -> None:
+        self.hand.close()
+
+    def __enter__(self) -> TeleopScene:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
