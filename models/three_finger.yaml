@@ -9,3 +9,5 @@ joint_names: [finger1_joint1, finger1_joint2, finger1_joint3, finger2_joint1, fi
 # scale: null measures each group's human finger length on every frame (k = L_R / L_H)
 filter:
   kind: none
+sim:
+  max_force: 2.0  # N·m, the URDF's joint effort (urdf/make_three_finger.py)

@@ -1,4 +1,5 @@
-"""``handretarget experiments grasp``: the grasp suite on the simulated Allegro, as a table like Table 3."""
+"""``handretarget experiments grasp`` (the grasp suite on the simulated Allegro, as a table like Table 3) and
+``handretarget experiments delay`` (grasp and lift over a delayed link, direct against predictive display)."""
 
 from __future__ import annotations
 
@@ -24,6 +25,18 @@ def add_parser(sub) -> None:
     g.add_argument("--objects", help="comma-separated subset (default: all eight)")
     g.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
     g.set_defaults(run=run_grasp)
+    d = which.add_parser(
+        "delay",
+        help="grasp and lift over a delayed link: direct (delayed feedback) against the predictive display",
+        description="Each trial: a simulated operator closes the three-finger hand (five-to-three mapper) on a ball "
+        "and lifts it, through a link delayed by 3 s + jitter (seeded), either on the delayed feedback (move and "
+        "wait) or on the predictive display (a local simulation, the remote ball's place off by N(0, 5 mm)). "
+        "Success: the remote ball stays ≥ 5 cm up for 2 s. Trials use seeds SEED … SEED+N−1.",
+    )
+    d.add_argument("--trials", type=positive_int, default=20, help="trials per mode (default 20)")
+    d.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    d.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
+    d.set_defaults(run=run_delay)
 
 
 def _objects(text: str | None) -> list[str]:
@@ -67,4 +80,34 @@ def run_grasp(args: argparse.Namespace) -> int:
         print(json.dumps({"trials": [vars(r) for r in results], "rows": [vars(r) for r in rows]}))
     else:
         print(format_table(rows))
+    return 0
+
+
+def format_delay_table(rows) -> str:
+    lines = ["| mode | success | mean completion time (s) | mean locked closure |", "|---|---|---|---|"]
+    for r in rows:
+        time = "—" if r.mean_time_s is None else f"{r.mean_time_s:.2f}"
+        lock = "—" if r.mean_locked_closure is None else f"{r.mean_locked_closure:.2f}"
+        lines.append(
+            f"| {r.mode} | {100 * r.successes / r.trials:.0f} % ({r.successes}/{r.trials}) | {time} | {lock} |"
+        )
+    return "\n".join(lines)
+
+
+def run_delay(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from app.experiments.delay import MODES, run_delay_trial, summarise_delay  # pybullet prints a banner
+    from app.retarget.mappers import load_mapper
+
+    mapper = load_mapper("three_finger")
+    jobs = [(mode, args.seed + k) for mode in MODES for k in range(args.trials)]
+    results = [
+        run_delay_trial(mapper, mode, seed) for mode, seed in tqdm(jobs, desc="delay", unit="trial", file=sys.stderr)
+    ]
+    rows = summarise_delay(results)
+    if args.json:
+        print(json.dumps({"trials": [vars(r) for r in results], "rows": [vars(r) for r in rows]}))
+    else:
+        print(format_delay_table(rows))
     return 0

@@ -28,18 +28,20 @@ from app.human.hand_model import HumanHandModel
 from app.retarget.five_to_three import FiveToThree
 from app.robot.three_finger import N_FINGERS
 from app.sim.grasp_check import GraspCheckParams
-from app.sim.objects import object_spec
+from app.sim.objects import ObjectSpec, Part
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
 from app.teleop.scene import Command, SceneState, TeleopScene
 
 MODES = ("direct", "predictive")
-OBJECT = "building_block"  # 4 cm cube, 40 g: within the three fingers' closing circle
-PALM_HEIGHT_M = 0.12  # above the table: straight fingertips end 1 cm above it
+# a 4.5 cm ball, 50 g: it fits inside the open fingers (their links' inner faces on a 2.7 cm circle)
+BALL = ObjectSpec("ball", (Part("sphere", (0.0225,), (0.0, 0.0, 0.0225)),), 0.05, 0.045, 0.0225, friction=1.0)
+PALM_HEIGHT_M = 0.125  # above the table: straight fingertips end 1.5 cm above it, below the ball's equator
 CLOSE_RATE = 0.5  # closure per second, predictive operator
 STEP = 0.1  # closure per move, direct operator
 SETTLE_TICKS = 10  # control periods the direct operator waits after its command's answer arrives
 FIRM_TICKS = 5  # consecutive firm-looking states before the operator locks
+SQUEEZE = 0.15  # closure added past the first firm contact before locking
 LIFT_M, LIFT_SPEED = 0.12, 0.05  # m, m/s
 SUCCESS_LIFT_M, HOLD_S = 0.05, 2.0
 TIME_LIMIT_S = 60.0
@@ -57,11 +59,14 @@ class DelayTrial:
 
 
 def _firm(state: SceneState) -> bool:
-    return state.fingers_in_contact == N_FINGERS and state.grasp.stable
+    """What the operator locks on: all three fingers on the object. (The grasp check's residuals are no lock
+    signal while the object rests on the table: the table's reaction is outside the balance.)"""
+    return state.fingers_in_contact == N_FINGERS
 
 
 class _Operator:
-    """The operator's plan, one control period at a time: close, lock, lift."""
+    """The operator's plan, one control period at a time: close, see all three fingers on the object for
+    ``FIRM_TICKS`` states in a row, squeeze ``SQUEEZE`` further, lock, lift."""
 
     def __init__(self, mapper: FiveToThree, p_world_base0: np.ndarray):
         self.mapper, self.p0, self.model = mapper, p_world_base0, HumanHandModel()
@@ -75,13 +80,15 @@ class _Operator:
         dz = 0.0 if self.lift_from is None else min(LIFT_M, LIFT_SPEED * (t - self.lift_from))
         return self.p0 + [0.0, 0.0, dz]
 
-    def judge(self, state: SceneState, t: float) -> None:
-        """Count firm-looking states; lock and start lifting after ``FIRM_TICKS`` of them."""
-        if self.lift_from is not None:
-            return
+    def observe(self, state: SceneState) -> None:
         self.firm = self.firm + 1 if _firm(state) else 0
-        if self.firm >= FIRM_TICKS or self.closure >= 1.0 and state.fingers_in_contact == N_FINGERS:
+
+    def decide(self, t: float) -> bool:
+        """Lock and lift if the states seen say firm; True when it did."""
+        if self.lift_from is None and self.firm >= FIRM_TICKS:
+            self.closure = min(1.0, self.closure + SQUEEZE)
             self.locked_at, self.lift_from = self.closure, t
+        return self.lift_from is not None
 
 
 def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParams | None = None) -> DelayTrial:
@@ -92,7 +99,7 @@ def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParam
     rng = np.random.default_rng(seed)
     error_xy = tuple(rng.normal(0.0, POSE_ERROR_M, 2))
     sim, grasp = mapper.config.sim, GraspCheckParams()
-    spec = object_spec(OBJECT)
+    spec = BALL
     p_world_base0 = np.array([0.0, 0.0, PALM_HEIGHT_M])
     finger_of_link = {f"finger{k}_{part}": k for k in (1, 2, 3) for part in ("link1", "link2", "link3", "tip")}
 
@@ -112,20 +119,17 @@ def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParam
         for seq in range(int(TIME_LIMIT_S * sim.frame_rate)):
             t = seq * dt
             if mode == "direct" and op.lift_from is None and (seq == 0 or seen is not None and seen.seq >= waiting_for):
-                if seen is not None:
-                    op.judge(seen, t)
-                if op.lift_from is None and op.closure < 1.0:  # not firm yet: one more step, then wait again
+                if not op.decide(t) and op.closure < 1.0:  # not firm yet: one more step, then wait again
                     op.closure = min(1.0, op.closure + STEP)
                     waiting_for = seq + SETTLE_TICKS
-            elif mode == "predictive" and op.lift_from is None:
+            elif mode == "predictive" and not op.decide(t):
                 op.closure = min(1.0, op.closure + CLOSE_RATE * dt)
-            cmd = Command(seq, t, op.qpos(), op.base(t))
-            local = teleop.send(cmd)
+            local = teleop.send(Command(seq, t, op.qpos(), op.base(t)))
             if local is not None:
-                op.judge(local, t)
-            answers = teleop.advance(t)
-            if answers:
-                seen = answers[-1]
+                op.observe(local)
+            for seen in teleop.advance(t):
+                if mode == "direct":
+                    op.observe(seen)
             if _held(teleop):
                 break
     finally:

@@ -41,7 +41,7 @@ class SceneState:
     qpos: np.ndarray  # (N,) rad, the joints reached
     lift_m: float  # the object's height above where it started
     fingers_in_contact: int  # robot fingers touching the object
-    grasp: GraspCheck  # with F_ext = 0: do the fingers' forces balance among themselves?
+    grasp: GraspCheck  # with F_ext the object's weight: could the fingers' forces alone hold it?
 
 
 class TeleopScene:
@@ -87,7 +87,7 @@ class TeleopScene:
             qpos=q,
             lift_m=float(p_object[2] - self._z0),
             fingers_in_contact=len(fingers),
-            grasp=check_grasp(contacts, p_object, self.grasp_params),
+            grasp=check_grasp(contacts, p_object, self.grasp_params, mass_kg=self.spec.mass),
         )
 
     def close(self) -> None:
