@@ -27,16 +27,11 @@ from app.human.grasp_demo import synergy
 from app.human.hand_model import HumanHandModel
 from app.retarget.five_to_three import FiveToThree
 from app.robot.three_finger import N_FINGERS
-from app.sim.grasp_check import GraspCheckParams
-from app.sim.objects import ObjectSpec, Part
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
-from app.teleop.scene import Command, SceneState, TeleopScene
+from app.teleop.scene import PALM_HEIGHT_M, Command, SceneState, workspace
 
 MODES = ("direct", "predictive")
-# a 4.5 cm ball, 50 g: it fits inside the open fingers (their links' inner faces on a 2.7 cm circle)
-BALL = ObjectSpec("ball", (Part("sphere", (0.0225,), (0.0, 0.0, 0.0225)),), 0.05, 0.045, 0.0225, friction=1.0)
-PALM_HEIGHT_M = 0.125  # above the table: straight fingertips end 1.5 cm above it, below the ball's equator
 CLOSE_RATE = 0.5  # closure per second, predictive operator
 STEP = 0.1  # closure per move, direct operator
 SETTLE_TICKS = 10  # control periods the direct operator waits after its command's answer arrives
@@ -98,13 +93,11 @@ def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParam
     delay = delay or DelayParams()
     rng = np.random.default_rng(seed)
     error_xy = tuple(rng.normal(0.0, POSE_ERROR_M, 2))
-    sim, grasp = mapper.config.sim, GraspCheckParams()
-    spec = BALL
+    sim = mapper.config.sim
     p_world_base0 = np.array([0.0, 0.0, PALM_HEIGHT_M])
-    finger_of_link = {f"finger{k}_{part}": k for k in (1, 2, 3) for part in ("link1", "link2", "link3", "tip")}
 
     def scene(xy):
-        return TeleopScene(mapper.config.urdf, mapper.joint_names, sim, spec, xy, p_world_base0, grasp, finger_of_link)
+        return workspace(mapper, xy)
 
     master = scene((0.0, 0.0)) if mode == "predictive" else None
     teleop = Teleop(

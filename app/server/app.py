@@ -18,7 +18,7 @@ from app.server.deps import Authorized
 from app.server.detectors import DetectorFactory, Detectors
 from app.server.limits import BodyLimit
 from app.server.registry import RobotRegistry
-from app.server.routers import check, frames, health, retarget, robots, sessions, stream
+from app.server.routers import check, frames, health, retarget, robots, sessions, stream, teleop
 from app.server.sessions import SessionStore
 from app.server.settings import Settings
 
@@ -78,6 +78,7 @@ def create_app(
     for router in PROTECTED_ROUTERS:
         app.include_router(router, dependencies=[Authorized])
     app.include_router(stream.router)  # checks the token itself: a WebSocket may carry it as ?token=
+    app.include_router(teleop.router)  # likewise
     return app
 
 

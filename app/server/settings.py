@@ -9,6 +9,7 @@ from __future__ import annotations
 import ipaddress
 import os
 from collections.abc import Mapping
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, field_validator, model_validator
 
@@ -34,6 +35,11 @@ class Settings(BaseModel):
     max_batch_frames: int = Field(4096, ge=1, description="Most hands in one POST /v1/retarget.")
     max_sessions: int = Field(64, ge=1, description="Most live sessions; creating one more answers 429.")
     session_idle_s: float = Field(300.0, gt=0, allow_inf_nan=False, description="A session unused this long ends.")
+    udp_host: str = Field("127.0.0.1", description="Where /v1/teleop sends the remote hand's joint commands.")
+    udp_port: int | None = Field(None, ge=1, le=65535, description="UDP port for them; unset: no UDP output.")
+    udp_rate_hz: float = Field(200.0, gt=0, le=10_000, allow_inf_nan=False, description="UDP send rate (Hz).")
+    udp_format: Literal["json", "binary"] = Field("json", description="UDP packet layout (app/teleop/udp.py).")
+    glove: str = Field("cyberglove_18", description="Glove calibration (models/gloves/<name>.yaml) for /v1/teleop.")
     preload: tuple[str, ...] = Field(
         ("allegro_right",), description="Robot configs loaded and warmed up at start (comma-separated in env)."
     )

@@ -11,7 +11,8 @@ Wire format (JSON text messages, every one an object with a ``type``):
 - client → server: ``keypoints``, and ``frame``: an optional header giving ``seq``/``t``/``robot`` to the
   binary message that follows it. A binary message is one encoded image; without a header its ``seq`` is
   one more than the previous message's (1 for the first), so a camera that sends only images reads 1, 2, ...
-- server → client: ``result`` and ``error``.
+  ``teleop`` (``/v1/teleop`` only): keypoints or glove values, a base offset.
+- server → client: ``result``, ``teleop_state`` and ``error``.
 """
 
 from __future__ import annotations
@@ -88,7 +89,21 @@ class ImageMessage(Message):
     robot: str | None = None
 
 
-INCOMING: dict[str, type[Message]] = {m.type: m for m in (KeypointsMessage, FrameHeader)}
+@dataclass(frozen=True, kw_only=True)
+class TeleopCommandMessage(Message):
+    """``/v1/teleop``: one hand, as keypoints or as raw glove values, and where to move the hand's base."""
+
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "teleop"
+    keypoints: list[list[_Float]] | None = None
+    glove: list[_Float] | None = None
+    frame: _Str | None = None
+    base: list[_Float] | None = None
+    seq: _Int | None = None
+    t: _Float | None = None
+
+
+INCOMING: dict[str, type[Message]] = {m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage)}
 _ADAPTERS = {name: TypeAdapter(cls) for name, cls in INCOMING.items()}
 
 
@@ -115,6 +130,27 @@ class FrameResultMessage(ResultMessage):
     _keep_null: ClassVar[frozenset[str]] = frozenset({"hand"})
     hand: dict | None = None  # None: no hand in the image, and ``reason`` says so
     reason: str | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class TeleopStateMessage(Message):
+    """``/v1/teleop``'s answer: the command, the predictive display's state, the remote hand's state as
+    executed by now, and the remote state that has come back to the operator (each null when none yet)."""
+
+    type: ClassVar[str] = "teleop_state"
+    _keep_null: ClassVar[frozenset[str]] = frozenset({"master", "slave", "feedback"})
+    seq: int | None = None
+    t: float | None = None
+    robot: str | None = None
+    joint_names: list[str] | None = None
+    qpos: list[float] | None = None
+    master: dict | None = None
+    slave: dict | None = None
+    feedback: dict | None = None
+    in_flight: int = 0
+    clock_s: float | None = None  # the session's clock at this command (the client's t, or server seconds)
+    server_ms: float | None = None
+    dropped: int = 0
 
 
 @dataclass(frozen=True, kw_only=True)

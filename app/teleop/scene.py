@@ -16,11 +16,16 @@ import pybullet as pb
 from app.sim.contacts import contacts_between
 from app.sim.grasp_check import GraspCheck, GraspCheckParams, check_grasp
 from app.sim.hand import SimHand
-from app.sim.objects import ObjectSpec, spawn_object
+from app.sim.objects import ObjectSpec, Part, spawn_object
 from app.sim.params import SimParams
 
 # Palm down: the palm frame's z (its normal, the side the fingers close toward) points at the table.
 R_WORLD_PALM = np.diag([1.0, -1.0, -1.0])
+# The teleoperation workspace: a 4.5 cm ball, 50 g, under the palm; it fits inside the open three-finger hand
+# (its links' inner faces on a 2.7 cm circle), whose straight fingertips end 1.5 cm above the table, below the
+# ball's equator.
+BALL = ObjectSpec("ball", (Part("sphere", (0.0225,), (0.0, 0.0, 0.0225)),), 0.05, 0.045, 0.0225, friction=1.0)
+PALM_HEIGHT_M = 0.125
 
 
 @dataclass(frozen=True)
@@ -98,3 +103,18 @@ class TeleopScene:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def finger_links(n_fingers: int = 3) -> dict[str, int]:
+    """The three-finger hand's links → their finger (``urdf/make_three_finger.py`` names them)."""
+    return {f"finger{k}_{part}": k for k in range(1, n_fingers + 1) for part in ("link1", "link2", "link3", "tip")}
+
+
+def workspace(
+    mapper, object_xy: tuple[float, float] = (0.0, 0.0), grasp: GraspCheckParams | None = None
+) -> TeleopScene:
+    """The three-finger hand palm down at ``PALM_HEIGHT_M`` over the ball at ``object_xy``."""
+    return TeleopScene(
+        mapper.config.urdf, mapper.joint_names, mapper.config.sim, BALL, object_xy,
+        np.array([0.0, 0.0, PALM_HEIGHT_M]), grasp or GraspCheckParams(), finger_links(),
+    )  # fmt: skip

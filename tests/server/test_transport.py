@@ -63,7 +63,7 @@ def test_decoder_types_messages_and_applies_a_header_to_one_image():
         ({"text": '{"type": "keypoints", "keypoints": [[1, 2, 3]], "seq": true}'}, BadMessage, "seq"),
         ({"text": '{"type": "keypoints", "keypoints": [[1, 2, "3"]]}'}, BadMessage, "valid number"),
         ({"text": '{"type": "keypoints", "keypoints": [[1, 2, Infinity]]}'}, BadMessage, "must be finite"),
-        ({"text": '{"type": "result"}'}, BadMessage, "is not one of ['frame', 'keypoints']"),
+        ({"text": '{"type": "result"}'}, BadMessage, "is not one of ['frame', 'keypoints', 'teleop']"),
         ({"bytes": b"x" * 1001}, PayloadTooLarge, "over the limit of 1000"),
         ({"text": "x" * 1001}, PayloadTooLarge, "over the limit of 1000"),
     ],

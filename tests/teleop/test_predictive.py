@@ -6,14 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.experiments.delay import BALL, PALM_HEIGHT_M
 from app.retarget.mappers import load_mapper
-from app.sim.grasp_check import GraspCheckParams
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
-from app.teleop.scene import Command, TeleopScene
-
-FINGER_OF_LINK = {f"finger{k}_{part}": k for k in (1, 2, 3) for part in ("link1", "link2", "link3", "tip")}
+from app.teleop.scene import PALM_HEIGHT_M, Command, TeleopScene, workspace
 
 
 @pytest.fixture(scope="module")
@@ -22,11 +18,7 @@ def mapper():
 
 
 def scene(mapper) -> TeleopScene:
-    base = np.array([0.0, 0.0, PALM_HEIGHT_M])
-    return TeleopScene(
-        mapper.config.urdf, mapper.joint_names, mapper.config.sim, BALL, (0.0, 0.0), base, GraspCheckParams(),
-        FINGER_OF_LINK,
-    )  # fmt: skip
+    return workspace(mapper)
 
 
 def closing(n: int, mapper) -> list[Command]:

@@ -17,7 +17,7 @@ from app.errors import InvalidInput, RetargetError
 from app.human.keypoints import as_keypoints
 from app.server import pipeline
 from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep, check_token
-from app.server.errors import SessionConflict, describe, error_response
+from app.server.errors import BadMessage, SessionConflict, describe, error_response
 from app.server.schemas import MAX_COORDINATE
 from app.server.sessions import StreamState
 from app.server.transport import (
@@ -26,6 +26,7 @@ from app.server.transport import (
     ImageMessage,
     Message,
     ResultMessage,
+    TeleopCommandMessage,
     pump,
 )
 
@@ -66,6 +67,8 @@ async def stream(
 
     def prepare(message: Message):
         """On the event loop: cheap checks, so a bad message never overwrites a good one waiting."""
+        if isinstance(message, TeleopCommandMessage):
+            raise BadMessage("type: 'teleop' messages go to /v1/teleop; /v1/stream takes keypoints or images")
         name = robot_of(message)
         if isinstance(message, ImageMessage):
             return name
