@@ -8,7 +8,7 @@ import sys
 from app.cli.io import read_keypoints, write_result
 from app.cli.options import add_config, add_keypoint_options, keypoint_kwargs
 from app.cli.runs import CHUNK, run_batch, run_stream
-from app.retarget.retargeter import Retargeter
+from app.retarget.mappers import load_mapper
 
 
 def add_parser(sub) -> None:
@@ -38,7 +38,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     keypoints = read_keypoints(args.input)  # before loading the robot, so a bad file fails fast
-    r = Retargeter.load(args.config)
+    r = load_mapper(args.config)
     kwargs = keypoint_kwargs(args, args.frame)
     if args.trajectory:
         result = r.retarget_batch(keypoints, trajectory=True, **kwargs)

@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from app.cli.options import add_config, positive_int
 from app.errors import InvalidInput
-from app.retarget.retargeter import Retargeter
+from app.retarget.mappers import Mapper, load_mapper
 from app.vision.detector import HandDetector
 from app.vision.factory import make_detector
 
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     cap, fps, n_stated = open_video(args.input)  # before loading the robot, so a bad file fails fast
     side = None
     try:
-        r = None if args.keypoints_only else Retargeter.load(args.config)
+        r = None if args.keypoints_only else load_mapper(args.config)
         total = min(n_stated, args.max_frames or n_stated) or None
         frames = tqdm(read_frames(cap, args.max_frames), total=total, unit="frame", desc="video")
         if args.render and r is None:
@@ -102,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _process(frames, detector: HandDetector, r: Retargeter | None, fps: float, side=None) -> dict[str, list]:
+def _process(frames, detector: HandDetector, r: Mapper | None, fps: float, side=None) -> dict[str, list]:
     """Detect in every frame, and retarget where the hand suits the config; one entry per frame in each list.
     ``side``: a SideBySideWriter that gets every frame with its keypoints and the command (held if none)."""
     keys = ("detected", "world", "image", "hand", "score", "detect_ms", "size")
@@ -150,7 +150,7 @@ def _process(frames, detector: HandDetector, r: Retargeter | None, fps: float, s
     return rows
 
 
-def _stack(rows: dict[str, list], fps: float, r: Retargeter | None) -> dict[str, np.ndarray]:
+def _stack(rows: dict[str, list], fps: float, r: Mapper | None) -> dict[str, np.ndarray]:
     T = len(rows["detected"])
     nan_hand = np.full((21, 3), np.nan)
     out = {
