@@ -11,3 +11,8 @@ filter:
   kind: none
 sim:
   max_force: 2.0  # N·m, the URDF's joint effort (urdf/make_three_finger.py)
+grasp:  # the teleop scenes' grasp check (app/sim/grasp_check.py): F = −k_p·d − k_d·v per contact
+  k_p: 2000.0  # N/m
+  k_d: 20.0  # N·s/m
+  max_force_residual: 0.5  # N: stable below |ΣF + F_ext|
+  max_moment_residual: 0.02  # N·m: and below |Σr×F + M_ext|

@@ -34,7 +34,7 @@ from app.human.wrist_frame import read_hand
 from app.retarget.filters import FilterParams, JointFilter
 from app.retarget.retargeter import BatchResult, RetargetResult
 from app.robot import three_finger as tf
-from app.sim.params import SimParams
+from app.sim.params import GraspCheckParams, SimParams
 
 # Human chains (MediaPipe indices), base first: the thumb from its CMC, the fingers from their MCPs.
 CHAINS = {
@@ -64,6 +64,9 @@ class FiveToThreeConfig(BaseModel):
     )
     filter: FilterParams = FilterParams()
     sim: SimParams = SimParams()
+    grasp: GraspCheckParams = Field(
+        GraspCheckParams(), description="Virtual contact forces and the stability thresholds of the teleop scenes."
+    )
 
     @model_validator(mode="after")
     def _check(self) -> FiveToThreeConfig:

@@ -16,23 +16,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
 
 from app.sim.contacts import Contact
+from app.sim.params import GraspCheckParams
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
-
-
-class GraspCheckParams(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    k_p: float = Field(2000.0, ge=0, description="Virtual contact stiffness (N/m) on the penetration depth.")
-    k_d: float = Field(20.0, ge=0, description="Virtual contact damping (N·s/m) on the normal velocity.")
-    max_force_residual: float = Field(0.5, gt=0, description="Stable when |ΣF + F_ext| (N) is below this.")
-    max_moment_residual: float = Field(
-        0.02, gt=0, description="Stable when |Σr×F + M_ext| (N·m, about the centre of mass) is below this."
-    )
-    friction: bool = Field(True, description="Add the solver's friction forces to the virtual normal forces.")
 
 
 @dataclass(frozen=True)

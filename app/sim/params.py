@@ -1,4 +1,5 @@
-"""Settings of the PyBullet check environment (a ``sim:`` section in a robot config)."""
+"""Settings of the PyBullet check environment (a ``sim:`` section in a robot config), and of the grasp check
+(``app.sim.grasp_check``; a ``grasp:`` section in a five-to-three config)."""
 
 from __future__ import annotations
 
@@ -20,3 +21,15 @@ class SimParams(BaseModel):
     )
     base_max_force: float = Field(500.0, gt=0, description="Force (N) with which the moving base holds its pose.")
     collision_margin: float = Field(0.0, ge=0, description="Link pairs closer than this (m) count as colliding.")
+
+
+class GraspCheckParams(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    k_p: float = Field(2000.0, ge=0, description="Virtual contact stiffness (N/m) on the penetration depth.")
+    k_d: float = Field(20.0, ge=0, description="Virtual contact damping (N·s/m) on the normal velocity.")
+    max_force_residual: float = Field(0.5, gt=0, description="Stable when |ΣF + F_ext| (N) is below this.")
+    max_moment_residual: float = Field(
+        0.02, gt=0, description="Stable when |Σr×F + M_ext| (N·m, about the centre of mass) is below this."
+    )
+    friction: bool = Field(True, description="Add the solver's friction forces to the virtual normal forces.")

@@ -14,10 +14,10 @@ import numpy as np
 import pybullet as pb
 
 from app.sim.contacts import contacts_between
-from app.sim.grasp_check import GraspCheck, GraspCheckParams, check_grasp
+from app.sim.grasp_check import GraspCheck, check_grasp
 from app.sim.hand import SimHand
 from app.sim.objects import ObjectSpec, Part, spawn_object
-from app.sim.params import SimParams
+from app.sim.params import GraspCheckParams, SimParams
 
 # Palm down: the palm frame's z (its normal, the side the fingers close toward) points at the table.
 R_WORLD_PALM = np.diag([1.0, -1.0, -1.0])
@@ -116,5 +116,5 @@ def workspace(
     """The three-finger hand palm down at ``PALM_HEIGHT_M`` over the ball at ``object_xy``."""
     return TeleopScene(
         mapper.config.urdf, mapper.joint_names, mapper.config.sim, BALL, object_xy,
-        np.array([0.0, 0.0, PALM_HEIGHT_M]), grasp or GraspCheckParams(), finger_links(),
+        np.array([0.0, 0.0, PALM_HEIGHT_M]), mapper.config.grasp, finger_links(),
     )  # fmt: skip

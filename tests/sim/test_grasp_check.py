@@ -7,7 +7,8 @@ import pybullet as pb
 import pytest
 
 from app.sim.contacts import Contact, contacts_between
-from app.sim.grasp_check import GraspCheckParams, check_grasp, virtual_force
+from app.sim.grasp_check import check_grasp, virtual_force
+from app.sim.params import GraspCheckParams
 
 NO_FRICTION = GraspCheckParams(friction=False)
 
