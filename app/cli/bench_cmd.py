@@ -74,6 +74,7 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
         "batch": {
             "frames_per_s": batch_fps,
             "runs": BATCH_RUNS,
+            "mean_iterations": float(batch.iterations.mean()),
             "converged_share": float(batch.converged.mean()),
             "quality": quality_metrics(r, p_wrist, batch.qpos),
             "sim": _sim_check(r, batch.qpos),
