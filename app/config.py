@@ -10,7 +10,6 @@ import os
 from pathlib import Path
 from typing import Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from app.errors import ConfigError, UnknownRobot
@@ -18,6 +17,7 @@ from app.objective.params import ObjectiveParams
 from app.retarget.filters import FilterParams
 from app.sim.params import SimParams
 from app.solver.params import SolverParams
+from app.yaml_file import read_mapping
 
 MODELS_DIR = Path(os.environ.get("HANDRETARGET_MODELS", Path(__file__).resolve().parents[1] / "models"))
 N_KEYPOINTS = 21
@@ -124,12 +124,7 @@ def read_config(name_or_path: str | os.PathLike, **overrides) -> tuple[Path, dic
         raise UnknownRobot(
             f"unknown robot config {str(name_or_path)!r}: not a file, and not one of {available_configs()}"
         )
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level")
+    raw = read_mapping(path)
     raw.update(overrides)
     urdf = Path(raw.get("urdf", ""))
     raw["urdf"] = urdf if urdf.is_absolute() else (path.parent / urdf).resolve()

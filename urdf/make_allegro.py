@@ -17,6 +17,12 @@ import argparse
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from urdf_xml import link_lines as _link_lines
+from urdf_xml import number as _num
+from urdf_xml import origin as _origin
+from urdf_xml import shape_lines as _shape_lines
+from urdf_xml import vector as _vec
+
 Vec3 = tuple[float, float, float]
 
 EFFORT = 10.0  # N*m, the reference's value for every joint
@@ -208,24 +214,6 @@ def left_hand_base_boxes() -> tuple[Box, ...]:
     return tuple(replace(box, xyz_link=_mirror_xyz_y(box.xyz_link)) for box in RIGHT_BASE_BOXES)
 
 
-def _num(x: float) -> str:
-    """Shortest text that reads back as the same float; integral values without '.0', no '-0'."""
-    x = float(x)
-    if x == 0.0:
-        return "0"
-    if x.is_integer():
-        return str(int(x))
-    return repr(x)
-
-
-def _vec(v: tuple[float, ...]) -> str:
-    return " ".join(_num(c) for c in v)
-
-
-def _origin(xyz: Vec3, rpy: Vec3 = (0.0, 0.0, 0.0)) -> str:
-    return f'<origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>'
-
-
 def _inertial_lines(inertial: Inertial) -> list[str]:
     ixx, ixy, ixz, iyy, iyz, izz = (_num(c) for c in inertial.inertia)
     return [
@@ -237,14 +225,6 @@ def _inertial_lines(inertial: Inertial) -> list[str]:
     ]
 
 
-def _shape_lines(tag: str, origin: str, geometry: str, material: str | None) -> list[str]:
-    lines = [f"<{tag}>", f"  {origin}", f"  <geometry>{geometry}</geometry>"]
-    if material is not None:
-        lines.append(f'  <material name="{material}"/>')
-    lines.append(f"</{tag}>")
-    return lines
-
-
 def _box_lines(box: Box) -> list[str]:
     """The same box as visual and collision, so what is drawn is what collides."""
     origin = _origin(box.xyz_link)
@@ -252,12 +232,6 @@ def _box_lines(box: Box) -> list[str]:
     return _shape_lines("visual", origin, geometry, "dark_grey") + _shape_lines(
         "collision", origin, geometry, None
     )
-
-
-def _link_lines(name: str, body: list[str]) -> list[str]:
-    if not body:
-        return [f'<link name="{name}"/>']
-    return [f'<link name="{name}">', *(f"  {line}" for line in body), "</link>"]
 
 
 def _fixed_joint_lines(name: str, parent: str, child: str, xyz_parent: Vec3) -> list[str]:

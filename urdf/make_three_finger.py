@@ -18,6 +18,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+from urdf_xml import link_lines as _link_lines
+from urdf_xml import number as _num
+from urdf_xml import origin as _origin
+from urdf_xml import shape_lines as _shape_lines
+from urdf_xml import vector as _vec
 
 from app.robot.three_finger import DH_ALPHA_RAD, FINGER_DIMS, FINGER_LIMITS, N_FINGERS, T_PALM_BASES
 
@@ -38,24 +43,6 @@ FRAME_INERTIA = 1e-12
 
 RGBA_LINK = (0.2, 0.2, 0.2, 1.0)  # dark grey
 RGBA_TIP = (0.95, 0.95, 0.95, 1.0)  # white
-
-
-def _num(x: float) -> str:
-    """Shortest text that reads back as the same float; integral values without '.0', no '-0'."""
-    x = float(x)
-    if x == 0.0:
-        return "0"
-    if x.is_integer():
-        return str(int(x))
-    return repr(x)
-
-
-def _vec(v) -> str:
-    return " ".join(_num(c) for c in v)
-
-
-def _origin(xyz, rpy=(0.0, 0.0, 0.0)) -> str:
-    return f'<origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>'
 
 
 def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
@@ -87,18 +74,6 @@ def _box_body(mass: float, size, xyz) -> list[str]:
         *_shape_lines("visual", _origin(xyz), geometry, "dark_grey"),
         *_shape_lines("collision", _origin(xyz), geometry, None),
     ]
-
-
-def _shape_lines(tag: str, origin: str, geometry: str, material: str | None) -> list[str]:
-    lines = [f"<{tag}>", f"  {origin}", f"  <geometry>{geometry}</geometry>"]
-    if material is not None:
-        lines.append(f'  <material name="{material}"/>')
-    lines.append(f"</{tag}>")
-    return lines
-
-
-def _link_lines(name: str, body: list[str]) -> list[str]:
-    return [f'<link name="{name}">', *(f"  {line}" for line in body), "</link>"]
 
 
 def _joint_lines(name: str, kind: str, parent: str, child: str, origin: str, extra: list[str]) -> list[str]:

@@ -28,11 +28,11 @@ import os
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from app.errors import ConfigError, InvalidInput
 from app.human.hand_model import JOINT_NAMES, N_JOINTS, TIP_KEYPOINTS, HumanHandModel
+from app.yaml_file import read_mapping
 
 SENSORS: tuple[str, ...] = (
     "thumb_rotation",  # 0  → thumb_cmc_abd
@@ -115,12 +115,7 @@ class GloveCalibration(BaseModel):
                 f"unknown glove calibration {str(name_or_path)!r}: not a file, and not one of "
                 f"{available_calibrations()}"
             )
-        try:
-            raw = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-        if not isinstance(raw, dict):
-            raise ConfigError(f"{path}: expected a mapping with 'gain' and 'offset' at the top level")
+        raw = read_mapping(path, "a mapping with 'gain' and 'offset' at the top level")
         try:
             return cls.model_validate(raw)
         except ValidationError as exc:
