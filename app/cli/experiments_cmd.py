@@ -7,7 +7,7 @@ import argparse
 import json
 import sys
 
-from app.cli.options import positive_int
+from app.cli.options import positive_int, seed_int
 
 
 def add_parser(sub) -> None:
@@ -34,7 +34,7 @@ def add_parser(sub) -> None:
         "Success: the remote ball stays ≥ 5 cm up for 2 s. Trials use seeds SEED … SEED+N−1.",
     )
     d.add_argument("--trials", type=positive_int, default=20, help="trials per mode (default 20)")
-    d.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    d.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
     d.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
     d.set_defaults(run=run_delay)
 

@@ -14,6 +14,13 @@ def positive_int(text: str) -> int:
     return value
 
 
+def seed_int(text: str) -> int:
+    value = int(text)
+    if not 0 <= value < 2**31:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 0 to 2**31 − 1, got {value}")
+    return value
+
+
 def add_config(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config", default="allegro_right", help=f"robot config name ({', '.join(available_configs())}) or YAML path"

@@ -90,6 +90,10 @@ def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParam
     """One trial (see the module docstring); ``seed`` sets the delays and the object's pose error."""
     if mode not in MODES:
         raise InvalidInput(f"mode: {mode!r} is not one of {list(MODES)}")
+    if not 0 <= seed < 2**31:
+        raise InvalidInput(
+            f"seed: {seed!r}; expected 0 ≤ seed < 2**31 (the link's two generators use 2·seed, 2·seed + 1)"
+        )
     delay = delay or DelayParams()
     rng = np.random.default_rng(seed)
     error_xy = tuple(rng.normal(0.0, POSE_ERROR_M, 2))
@@ -142,7 +146,7 @@ def _held(teleop: Teleop) -> bool:
     """The slave's object has stayed ≥ SUCCESS_LIFT_M for the last HOLD_S of slave time."""
     log = teleop.slave_log
     n = round(HOLD_S * teleop.slave.hand.params.frame_rate)
-    return len(log) >= n and all(step.state.lift_m >= SUCCESS_LIFT_M for step in log[-n:])
+    return len(log) >= n and all(log[-k].state.lift_m >= SUCCESS_LIFT_M for k in range(1, n + 1))
 
 
 @dataclass(frozen=True)

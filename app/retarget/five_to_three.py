@@ -7,7 +7,7 @@ reach, its bone-chain length measured on the frame's keypoints times the share o
 reaches — or a fixed ``scale``), turned into the robot finger's D-H base frame, moved out by l1 along its own
 abduction direction (the robot's first flexion joint is l1 from its abduction joint; the human MCP holds
 both), and handed to the closed-form IK (``app.robot.three_finger.inverse``), which flags what it cannot
-reach. A human chord never exceeds its chain, so a human finger's every curl is within the robot's reach.
+reach (a human curl beyond the robot's joint limits, a splay beyond its ±30°).
 
 The turn R_k, one per finger, is fixed at load time from the parametric hand with its fingers straight (the
 rest pose's splay, every flexion joint at 0): the group's straight direction (base → tip) goes to the robot
@@ -141,6 +141,10 @@ class FiveToThreeSession:
         p_wrist, single = self._m.to_wrist_keypoints(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
         if not single:
             raise InvalidInput(f"keypoints: the streaming path takes one hand (21, 3), got {p_wrist.shape}")
+        return self._step(p_wrist, timestamp)
+
+    def _step(self, p_wrist: np.ndarray, timestamp=None) -> RetargetResult:
+        """p_wrist (1, 21, 3), already a right hand in the wrist frame (``to_wrist_keypoints``)."""
         theta, inner = self._m.solve(p_wrist, None if self._theta_prev is None else self._theta_prev[None])
         self._theta_prev = theta[0]
         q_raw = theta[0].reshape(-1)
@@ -192,6 +196,9 @@ class FiveToThree:
             # counterpart, the MCP, is at the base): add it in the target's own abduction direction
             xy = np.linalg.norm(v[:, :2], axis=-1, keepdims=True)
             direction = np.where(xy > 1e-12, v[:, :2] / np.maximum(xy, 1e-12), [1.0, 0.0])
+            # the robot's first flexion joint is l1 out along θ1 (±30°), in front of the base: a tip curled
+            # behind it (v_x < 0) has its joint on the far side of the abduction axis from the tip
+            direction = direction * np.where(v[:, :1] < 0.0, -1.0, 1.0)
             out[:, k] = v
             out[:, k, :2] += tf.FINGER_DIMS[k].l1 * direction
         return out
@@ -220,20 +227,31 @@ class FiveToThree:
         return self._session.retarget(keypoints, **kwargs)
 
     def retarget_batch(
-        self, keypoints, *, frame="world", landmarks="world", image_size=None, sequence=False, trajectory=False, **rest
+        self,
+        keypoints,
+        *,
+        frame="world",
+        landmarks="world",
+        image_size=None,
+        sequence: bool = False,
+        trajectory: bool = False,
+        n_starts: int | None = None,
+        runs: int | None = None,
     ) -> BatchResult:
         """T hands (T, 21, 3) → (T, 9), each frame in closed form; ``sequence`` keeps each frame's IK branch
         nearest the previous answer, as a stream does. There is no optimiser: ``trajectory`` and the solver
         options (``n_starts``, ``runs``) are refused."""
-        if trajectory or any(v is not None for v in rest.values()):
-            given = ["trajectory"] * bool(trajectory) + [k for k, v in rest.items() if v is not None]
+        given = (
+            ["trajectory"] * bool(trajectory) + ["n_starts"] * (n_starts is not None) + ["runs"] * (runs is not None)
+        )
+        if given:
             raise InvalidInput(
                 f"{', '.join(given)}: the five_to_three mapper solves in closed form; no optimiser options"
             )
         p_wrist, _ = self.to_wrist_keypoints(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
         if sequence:
             session = self.new_session()
-            results = [session.retarget(p, frame="wrist") for p in p_wrist]
+            results = [session._step(p[None]) for p in p_wrist]
             return BatchResult(
                 qpos=np.stack([r.qpos_raw for r in results]),
                 cost=np.array([r.cost for r in results]),

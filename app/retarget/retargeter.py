@@ -195,7 +195,6 @@ class Retargeter:
     def joint_names(self) -> list[str]:
         return list(self.config.joint_names)
 
-
     def new_session(self) -> Session:
         return Session(self)
 
@@ -281,7 +280,8 @@ class Retargeter:
         """One streamed frame (1, 21, 3), warm-started from the previous answer ``q_prev`` (1, N), or from the
         rest pose when there is none. It minimises C(q) + s·‖q − q_prev‖² (s = ``objective.smoothness``, the
         causal half of the trajectory mode's term), which the solver's γ‖q − q_ref‖² carries as γ' = γ + s,
-        q_ref = s·q_prev / γ' (γ regularises toward q = 0)."""
+        q_ref = s·q_prev / γ' (γ regularises toward q = 0). The cost it reports is the solver's, which is
+        (γs/γ')‖q_prev‖² (a constant of the frame; < 1e-4 m² at γ = 1e-5) below C + s‖q − q_prev‖²."""
         p, max_iters = self.config.objective, self.config.solver.max_iters_stream
         if q_prev is None:
             return self._solve(p_wrist, self.q_rest, np.zeros_like(self.q_rest), max_iters)

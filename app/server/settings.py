@@ -59,6 +59,14 @@ class Settings(BaseModel):
             return tuple(name.strip() for name in value.split(",") if name.strip())
         return value
 
+    @field_validator("glove")
+    @classmethod
+    def _glove_known(cls, value: str) -> str:
+        from app.human.glove import GloveCalibration  # reads the file: a bad name fails at start-up, not per session
+
+        GloveCalibration.load(value)
+        return value
+
     @field_validator("preload")
     @classmethod
     def _known(cls, value: tuple[str, ...]) -> tuple[str, ...]:

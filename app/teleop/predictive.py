@@ -9,6 +9,7 @@ another object pose), the two diverge; that is what the delay experiment measure
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 from app.teleop.delay import DelayLine, DelaySource, Delivered
@@ -25,15 +26,20 @@ class SlaveStep:
 
 @dataclass
 class Teleop:
-    """``master`` may be None (operating directly on delayed feedback, without a predictive display)."""
+    """``master`` may be None (operating directly on delayed feedback, without a predictive display).
+    ``keep``: how many of the slave's latest steps ``slave_log`` holds (None: all, for a bounded trial; a live
+    session keeps a few, or its log would grow by one step per command for as long as it runs)."""
 
     master: TeleopScene | None
     slave: TeleopScene
     uplink_delays: DelaySource
     downlink_delays: DelaySource
-    slave_log: list[SlaveStep] = field(default_factory=list)
+    keep: int | None = None
+    slave_log: deque[SlaveStep] = field(init=False)
+    last_executed: list[SlaveStep] = field(init=False, default_factory=list)  # by the latest ``advance``
 
     def __post_init__(self) -> None:
+        self.slave_log = deque(maxlen=self.keep)
         self.uplink: DelayLine[Command] = DelayLine(self.uplink_delays)
         self.downlink: DelayLine[SceneState] = DelayLine(self.downlink_delays)
 
@@ -45,8 +51,10 @@ class Teleop:
     def advance(self, now: float) -> list[SceneState]:
         """Run the link up to ``now``: the slave executes every command released by then (in order), sends its
         states down; returns the slave states that reach the operator by ``now``."""
+        self.last_executed = []
         for d in self.uplink.receive(now):
-            state = self.slave.apply(d.packet)
-            self.slave_log.append(SlaveStep(d, state))
-            self.downlink.send(state, d.t_release)
+            step = SlaveStep(d, self.slave.apply(d.packet))
+            self.slave_log.append(step)
+            self.last_executed.append(step)
+            self.downlink.send(step.state, d.t_release)
         return [d.packet for d in self.downlink.receive(now)]

@@ -38,7 +38,14 @@ class TeleopSession:
         self._stream = mapper.new_session()
         up = DelayGenerator(delay)
         down = DelayGenerator(delay.model_copy(update={"seed": (delay.seed + 1) % 2**32}))
-        self.teleop = Teleop(workspace(mapper) if display else None, workspace(mapper), up, down)
+        master = workspace(mapper) if display else None
+        try:
+            slave = workspace(mapper)
+        except BaseException:
+            if master is not None:
+                master.close()
+            raise
+        self.teleop = Teleop(master, slave, up, down, keep=1)
         self._p0 = np.array([0.0, 0.0, PALM_HEIGHT_M])
         self._start = time.monotonic()
         self._seq, self._t = 0, None
@@ -52,15 +59,14 @@ class TeleopSession:
         offset = np.zeros(3) if base is None else np.asarray(base, dtype=np.float64)
         if offset.shape != (3,) or not np.isfinite(offset).all() or np.abs(offset).max() > MAX_BASE_OFFSET_M:
             raise InvalidInput(f"base: expected 3 finite offsets (m) within ±{MAX_BASE_OFFSET_M}, got {base!r}")
-        q = self._stream.retarget(keypoints, frame=frame).qpos
+        q = self._stream.retarget(keypoints, frame=frame, timestamp=t).qpos
         cmd = Command(self._seq, t, q, self._p0 + offset)
         self._seq, self._t = self._seq + 1, t
         master = self.teleop.send(cmd)
-        executed = len(self.teleop.slave_log)
         for state in self.teleop.advance(t):
             self._feedback = state
         if self.udp is not None:
-            for s in self.teleop.slave_log[executed:]:
+            for s in self.teleop.last_executed:
                 self.udp.update(s.delivered.packet.seq, s.delivered.t_release, s.delivered.packet.qpos)
         log = self.teleop.slave_log
         slave = log[-1].state if log else None

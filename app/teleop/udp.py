@@ -88,7 +88,10 @@ class UdpSender:
                 except OSError as exc:  # nobody listening is fine for UDP; a bad address is logged once a while
                     log.debug("udp send to %s failed: %s", self.address, exc)
             next_at += self.period
-            self._stop.wait(max(0.0, next_at - time.perf_counter()))
+            now = time.perf_counter()
+            if next_at < now - self.period:  # fell behind (a stall): start the beat again, no burst to catch up
+                next_at = now
+            self._stop.wait(max(0.0, next_at - now))
 
     def close(self) -> None:
         self._stop.set()

@@ -79,11 +79,20 @@ def test_hand_size_and_pose_do_not_change_the_answer(mapper) -> None:
 
 def test_a_left_hand_drives_a_left_config_like_its_mirror_image(mapper) -> None:
     left = FiveToThree(mapper.config.model_copy(update={"hand": "left"}))
-    p_left = hand(0.4) * [1.0, -1.0, 1.0]  # a left hand is the right one mirrored in y (wrist frame)
-    np.testing.assert_allclose(
-        left.retarget_batch(p_left[None], frame="wrist").qpos,
-        mapper.retarget_batch(hand(0.4)[None], frame="wrist").qpos,
-    )
+    p_right = np.stack([hand(c) for c in (0.0, 0.4, 0.8)])
+    p_left = p_right * [1.0, -1.0, 1.0]  # a left hand is the right one mirrored in y (wrist frame)
+    expected = mapper.retarget_batch(p_right, frame="wrist").qpos
+    for sequence in (False, True):  # the sequence path once mirrored twice
+        np.testing.assert_allclose(left.retarget_batch(p_left, frame="wrist", sequence=sequence).qpos, expected)
+
+
+def test_a_finger_curled_behind_its_base_keeps_the_first_joint_in_front(mapper) -> None:
+    """In a fist the groups' tips end behind their bases (v_x < 0): the l1 offset must still lie in front of the
+    abduction joint, where the robot's first flexion joint is (measured: 9.7 / 11.7 mm off, against 20.3 / 22.2
+    with the offset the wrong way)."""
+    _, inner = mapper.solve(hand(1.4)[None])
+    assert (inner.p_base_targets[0, 1:, 0] < 0).all()  # fingers 2 and 3: the targets are behind the bases
+    assert (inner.error_m[0, 1:] < 0.015).all(), inner.error_m
 
 
 def test_out_of_reach_is_flagged_with_the_nearest_answer(mapper) -> None:

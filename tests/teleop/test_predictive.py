@@ -38,7 +38,7 @@ def test_the_slave_replays_the_master_shifted_by_each_packet_s_delay(mapper) -> 
     for c in commands:
         assert all(step.delivered.t_release <= c.t for step in teleop.slave_log)
         teleop.advance(c.t)
-    assert teleop.slave_log == []  # 2 s of commands, every delay ≥ 3 s: nothing has arrived yet
+    assert len(teleop.slave_log) == 0  # 2 s of commands, every delay ≥ 3 s: nothing has arrived yet
     teleop.advance(100.0)
     log = teleop.slave_log
     assert [s.delivered.packet.seq for s in log] == list(range(60))  # all, in order
@@ -59,11 +59,12 @@ def test_the_slave_replays_the_master_shifted_by_each_packet_s_delay(mapper) -> 
 def test_feedback_comes_back_after_both_delays(mapper) -> None:
     params = DelayParams(jitter_max_s=0.0, jitter_mean_s=0.0, seed=1)  # a constant 3 s each way
     with scene(mapper) as slave:
-        teleop = Teleop(None, slave, DelayGenerator(params), DelayGenerator(params))
+        teleop = Teleop(None, slave, DelayGenerator(params), DelayGenerator(params), keep=3)
         seen = []
         for c in closing(240, mapper):  # 8 s
             assert teleop.send(c) is None  # no local model: nothing to show at once
             seen += [(c.t, s.seq) for s in teleop.advance(c.t)]
+        assert len(teleop.slave_log) == 3  # a live session keeps only its latest steps
         first_t, first_seq = seen[0]
         assert first_seq == 0 and first_t == pytest.approx(6.0, abs=1 / 30 + 1e-9)
         assert all(t - seq / 30.0 == pytest.approx(6.0, abs=1 / 30 + 1e-9) for t, seq in seen)

@@ -16,6 +16,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.errors import InvalidInput, RetargetError
 from app.human.glove import Glove, GloveCalibration
+from app.human.hand_model import HandShape, HumanHandModel
 from app.human.keypoints import as_keypoints
 from app.retarget.five_to_three import FiveToThree
 from app.server.deps import RobotsDep, SettingsDep, check_token
@@ -32,7 +33,8 @@ FRAMES = ("world", "wrist")
 
 
 def _session(settings, robots, query) -> tuple[str, TeleopSession, Glove]:
-    """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a bad query."""
+    """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a bad query. What was built
+    is closed again if a later part fails."""
     name = robots.check(query.get("robot") or "three_finger")
     mapper = robots.get(name)
     if not isinstance(mapper, FiveToThree):
@@ -42,12 +44,18 @@ def _session(settings, robots, query) -> tuple[str, TeleopSession, Glove]:
     except ValueError as exc:
         raise InvalidInput(f"delay_s, seed: {exc}") from None
     display = (query.get("display") or "true").lower() not in ("0", "false", "no")
+    glove = Glove(GloveCalibration.load(settings.glove), HumanHandModel(HandShape(side=mapper.config.hand)))
     udp = None
     if settings.udp_port is not None:
         udp = UdpSender(
             mapper.joint_names, settings.udp_host, settings.udp_port, settings.udp_rate_hz, settings.udp_format
         )
-    return name, TeleopSession(mapper, delay, display=display, udp=udp), Glove(GloveCalibration.load(settings.glove))
+    try:
+        return name, TeleopSession(mapper, delay, display=display, udp=udp), glove
+    except BaseException:
+        if udp is not None:
+            udp.close()
+        raise
 
 
 @router.websocket("/v1/teleop")
@@ -58,7 +66,12 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
     except RetargetError as exc:
         await websocket.send_denial_response(error_response(exc))
         return
-    await websocket.accept()
+    try:
+        await websocket.accept()
+    except BaseException:
+        with anyio.CancelScope(shield=True):
+            await run_in_threadpool(session.close)
+        raise
 
     def prepare(message: Message):
         """On the event loop: the hand as (21, 3) keypoints and their frame, checked."""
