@@ -29,7 +29,7 @@ from app.retarget.five_to_three import FiveToThree
 from app.robot.three_finger import N_FINGERS
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
-from app.teleop.scene import PALM_HEIGHT_M, Command, SceneState, workspace
+from app.teleop.scene import Command, SceneState, workspace
 
 MODES = ("direct", "predictive")
 CLOSE_RATE = 0.5  # closure per second, predictive operator
@@ -98,18 +98,13 @@ def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParam
     rng = np.random.default_rng(seed)
     error_xy = tuple(rng.normal(0.0, POSE_ERROR_M, 2))
     sim = mapper.config.sim
-    p_world_base0 = np.array([0.0, 0.0, PALM_HEIGHT_M])
-
-    def scene(xy):
-        return workspace(mapper, xy)
-
-    master = scene((0.0, 0.0)) if mode == "predictive" else None
+    master = workspace(mapper) if mode == "predictive" else None
     teleop = Teleop(
-        master, scene(error_xy),
+        master, workspace(mapper, error_xy),
         DelayGenerator(delay.model_copy(update={"seed": 2 * seed})),
         DelayGenerator(delay.model_copy(update={"seed": 2 * seed + 1})),
     )  # fmt: skip
-    op = _Operator(mapper, p_world_base0)
+    op = _Operator(mapper, teleop.slave.p_world_base0)
     dt = 1.0 / sim.frame_rate
     waiting_for, seen = -1, None  # direct: the command whose answer the operator waits for; the last answer
     try:

@@ -18,7 +18,6 @@ it, and abduction stays abduction.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -26,7 +25,6 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from app.config import read_config, validate_config
 from app.errors import InvalidInput
 from app.human.hand_model import JOINT_NAMES as HUMAN_JOINT_NAMES
 from app.human.hand_model import HumanHandModel
@@ -73,11 +71,6 @@ class FiveToThreeConfig(BaseModel):
         if tuple(self.joint_names) != JOINT_NAMES:
             raise ValueError(f"joint_names: the five-to-three mapper answers in the order {list(JOINT_NAMES)}")
         return self
-
-
-def load_five_to_three_config(name_or_path: str | os.PathLike, **overrides) -> FiveToThreeConfig:
-    path, raw = read_config(name_or_path, **overrides)
-    return validate_config(FiveToThreeConfig, path, raw)
 
 
 def _chain_points(p: np.ndarray, group: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -167,10 +160,6 @@ class FiveToThree:
         self.R_base_wrist, self._reach = _turns()  # (3, 3, 3), (3,)
         self.robot_length = np.array([d.l2 + d.l3 for d in tf.FINGER_DIMS])  # (3,) L_R: the flexing links
         self._session = FiveToThreeSession(self)
-
-    @classmethod
-    def load(cls, name_or_path: str | os.PathLike = "three_finger") -> FiveToThree:
-        return cls(load_five_to_three_config(name_or_path))
 
     @property
     def joint_names(self) -> list[str]:

@@ -70,6 +70,7 @@ class TeleopScene:
         client = self.hand.client
         pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client), physicsClientId=client)
         self.spec, self.grasp_params, self.finger_of_link = spec, grasp, finger_of_link
+        self.p_world_base0 = np.array(p_world_base, dtype=np.float64)  # (3,) where the palm starts
         self.body = spawn_object(client, spec, object_xy, 0.0)
         self._steps = max(1, round(1.0 / (sim.frame_rate * sim.timestep)))
         self.hand.reset(np.zeros(len(joint_names)))
@@ -110,9 +111,7 @@ def finger_links(n_fingers: int = 3) -> dict[str, int]:
     return {f"finger{k}_{part}": k for k in range(1, n_fingers + 1) for part in ("link1", "link2", "link3", "tip")}
 
 
-def workspace(
-    mapper, object_xy: tuple[float, float] = (0.0, 0.0), grasp: GraspCheckParams | None = None
-) -> TeleopScene:
+def workspace(mapper, object_xy: tuple[float, float] = (0.0, 0.0)) -> TeleopScene:
     """The three-finger hand palm down at ``PALM_HEIGHT_M`` over the ball at ``object_xy``."""
     return TeleopScene(
         mapper.config.urdf, mapper.joint_names, mapper.config.sim, BALL, object_xy,

@@ -15,7 +15,7 @@ import numpy as np
 from app.errors import InvalidInput
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
-from app.teleop.scene import PALM_HEIGHT_M, Command, SceneState, workspace
+from app.teleop.scene import Command, SceneState, workspace
 from app.teleop.udp import UdpSender
 
 MAX_BASE_OFFSET_M = 0.3  # how far a client may move the hand's base from its start, per axis
@@ -46,7 +46,6 @@ class TeleopSession:
                 master.close()
             raise
         self.teleop = Teleop(master, slave, up, down, keep=1)
-        self._p0 = np.array([0.0, 0.0, PALM_HEIGHT_M])
         self._start = time.monotonic()
         self._seq, self._t = 0, None
         self._feedback: SceneState | None = None
@@ -60,7 +59,7 @@ class TeleopSession:
         if offset.shape != (3,) or not np.isfinite(offset).all() or np.abs(offset).max() > MAX_BASE_OFFSET_M:
             raise InvalidInput(f"base: expected 3 finite offsets (m) within ±{MAX_BASE_OFFSET_M}, got {base!r}")
         q = self._stream.retarget(keypoints, frame=frame, timestamp=t).qpos
-        cmd = Command(self._seq, t, q, self._p0 + offset)
+        cmd = Command(self._seq, t, q, self.teleop.slave.p_world_base0 + offset)
         self._seq, self._t = self._seq + 1, t
         master = self.teleop.send(cmd)
         for state in self.teleop.advance(t):
