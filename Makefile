@@ -20,11 +20,11 @@ demo: $(STAMP)
 	$(VENV)/bin/handretarget demo
 
 test: $(STAMP)
-	$(PY) -m ruff check app tests urdf fixtures bench
+	$(PY) -m ruff check app tests urdf fixtures bench examples
 	$(PY) -m pytest
 
 lint: $(STAMP)
-	$(PY) -m ruff check app tests urdf fixtures bench
+	$(PY) -m ruff check app tests urdf fixtures bench examples
 
 bench: $(STAMP)
 	$(VENV)/bin/handretarget bench
