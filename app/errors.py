@@ -25,3 +25,7 @@ class UnknownRobot(ConfigError, LookupError):
 
 class InvalidImage(InvalidInput):
     """Bytes that are not a decodable JPEG/PNG image, or an image outside the size limits."""
+
+
+class MissingInput(InvalidInput):
+    """A mapper needs a part of the human hand (keypoints, joint angles, fingertip poses) the input lacks."""

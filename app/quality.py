@@ -16,7 +16,7 @@ from app.errors import InvalidInput
 from app.human.keypoints import INDEX_TIP, LITTLE_TIP, MIDDLE_TIP, RING_TIP, THUMB_TIP, as_keypoints
 
 if TYPE_CHECKING:
-    from app.retarget.retargeter import Retargeter
+    from app.retarget.vector import Retargeter
 
 PINCH_DISTANCE_M = 0.02  # a human pair closer than this is a pinch; the robot pair must close below it too
 FINGERTIPS = (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, RING_TIP, LITTLE_TIP)

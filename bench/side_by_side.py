@@ -42,7 +42,8 @@ from app.cli.runs import run_stream  # noqa: E402
 from app.config import load_config  # noqa: E402
 from app.quality import quality_metrics  # noqa: E402
 from app.retarget.filters import FilterParams  # noqa: E402
-from app.retarget.retargeter import Retargeter  # noqa: E402
+from app.retarget.vector import Retargeter  # noqa: E402
+from app.retarget.vector_config import VectorConfig  # noqa: E402
 
 SHARED = REPO / ".." / "shared"
 RECORDING = SHARED / "fixtures" / "human_hand_right_wrist_frame.npz"
@@ -159,7 +160,8 @@ def main() -> int:
         sys.exit(f"side_by_side: {DEX_PYTHON} is missing; run: bash bench/dex_setup.sh")
     torch.set_num_threads(2)
     r = Retargeter.load("allegro_right")
-    r_lowpass = Retargeter(load_config("allegro_right", filter=FilterParams(kind="lowpass", alpha=DEX_LOW_PASS)))
+    lowpass = FilterParams(kind="lowpass", alpha=DEX_LOW_PASS)
+    r_lowpass = Retargeter(load_config(VectorConfig, "allegro_right", filter=lowpass))
     report = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, keypoints in inputs().items():

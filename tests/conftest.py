@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from app.human.hand_model import POSE_KINDS
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
 
 # Small batched matrices gain nothing from intra-op threads, and on a 2-core machine shared with other jobs
 # torch's spinning workers made a 120-frame batch solve take 10 s instead of 0.35 s.

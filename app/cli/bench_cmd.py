@@ -13,7 +13,7 @@ from app.cli.io import default_input, read_keypoints
 from app.cli.options import add_config, add_keypoint_options, keypoint_kwargs, positive_int
 from app.cli.runs import run_stream
 from app.quality import quality_metrics
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
 
 BATCH_RUNS = 3  # the median of three damps a one-off stall (page faults, another process) without taking long
 DEFAULT_THREADS = 2  # what a small service container gets; set explicitly so numbers compare across machines

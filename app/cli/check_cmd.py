@@ -7,8 +7,8 @@ import json
 
 from app.cli.io import read_trajectory_for
 from app.cli.options import add_config
-from app.config import load_config
 from app.errors import InvalidInput
+from app.retarget.mappers import load_mapper_config
 from app.robot.urdf import read_urdf_limits
 
 
@@ -51,7 +51,7 @@ def _object(text: str):
 def run(args: argparse.Namespace) -> int:
     from app.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
 
-    config = load_config(args.config)
+    config = load_mapper_config(args.config)
     qpos = read_trajectory_for(args.input, config)
     lower, upper = read_urdf_limits(config.urdf, config.joint_names)
     objects = [_object(text) for text in args.object]

@@ -17,7 +17,7 @@ from app.cli.io import default_input, write_result
 from app.cli.options import add_config, positive_int
 from app.cli.runs import run_stream
 from app.quality import quality_metrics
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
 
 DEFAULT_OUTPUT = Path("out") / "demo_qpos.npz"
 

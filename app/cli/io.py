@@ -15,7 +15,7 @@ import numpy as np
 import app
 from app.errors import InvalidInput
 from app.human.keypoints import as_keypoints
-from app.retarget.retargeter import BatchResult
+from app.retarget.base import BatchResult
 
 REPO_ROOT = Path(app.__file__).resolve().parents[1]
 # The real recording lives in shared/ beside the repository (not shipped); the generated sequences always are.

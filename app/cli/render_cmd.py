@@ -11,8 +11,8 @@ from tqdm import tqdm
 
 from app.cli.io import read_trajectory_for
 from app.cli.options import add_config
-from app.config import load_config
 from app.errors import InvalidInput
+from app.retarget.mappers import load_mapper_config
 from app.robot.urdf import read_urdf_limits
 
 
@@ -30,7 +30,7 @@ def add_parser(sub) -> None:
 
 
 def _trajectory(args: argparse.Namespace):
-    config = load_config(args.config)
+    config = load_mapper_config(args.config)
     return read_trajectory_for(args.input, config), config
 
 

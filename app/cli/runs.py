@@ -7,12 +7,12 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from app.retarget.retargeter import BatchResult, Retargeter
+from app.retarget.base import BatchResult, Mapper
 
 CHUNK = 256  # frames per batched solve: bounds memory, and gives the progress bar steps
 
 
-def run_batch(r: Retargeter, keypoints: np.ndarray, chunk: int | None = None, **kwargs) -> BatchResult:
+def run_batch(r: Mapper, keypoints: np.ndarray, chunk: int | None = None, **kwargs) -> BatchResult:
     """(T, 21, 3) → BatchResult, independent cold solves in chunks of ``CHUNK``; a bar on stderr when T > chunk."""
     chunk = chunk or CHUNK  # read at call time, so tests can shrink it
     n_frames = keypoints.shape[0]
@@ -25,7 +25,7 @@ def run_batch(r: Retargeter, keypoints: np.ndarray, chunk: int | None = None, **
     return BatchResult(**{f: np.concatenate([getattr(b, f) for b in parts]) for f in fields})
 
 
-def run_stream(r: Retargeter, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
+def run_stream(r: Mapper, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
     """(T, 21, 3) → (BatchResult, seconds per frame (T,)): reset, then warm-started frame after frame."""
     r.reset()
     results, seconds = [], np.empty(keypoints.shape[0])

@@ -25,7 +25,8 @@ from app.errors import InvalidInput
 from app.human.grasp_demo import PHASES_S, R_WORLD_WRIST, grasp_demonstration, synergy
 from app.human.hand_model import HandShape, HumanHandModel
 from app.retarget.filters import FilterParams
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
+from app.retarget.vector_config import VectorConfig
 from app.sim.contacts import contacts_between
 from app.sim.hand import SimHand
 from app.sim.objects import ObjectSpec, object_spec, spawn_object
@@ -112,7 +113,7 @@ class GraspSuite:
     def load(cls, config: str = "allegro_right") -> GraspSuite:
         """A suite on ``config`` with the teleoperation filter (a low-pass on the joints, ``TELEOP_FILTER``):
         unfiltered, keypoint noise makes the fingers tremble (with 2 mm of it every object was shaken loose)."""
-        return cls(Retargeter(load_config(config, filter=TELEOP_FILTER)))
+        return cls(Retargeter(load_config(VectorConfig, config, filter=TELEOP_FILTER)))
 
     def __init__(self, retargeter: Retargeter):
         if retargeter.config.hand != "right":

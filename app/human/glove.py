@@ -32,6 +32,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from app.errors import ConfigError, InvalidInput
 from app.human.hand_model import JOINT_NAMES, N_JOINTS, TIP_KEYPOINTS, HumanHandModel
+from app.human.state import HandState
 from app.yaml_file import read_mapping
 
 SENSORS: tuple[str, ...] = (
@@ -198,6 +199,13 @@ class Glove:
         """raw: (18,) / (T, 18) → p_wrist_kp (21, 3) / (T, 21, 3) metres, MediaPipe order, wrist frame."""
         q, _ = self.joint_angles(raw)
         return self.model.keypoints(q)
+
+    def state(self, raw) -> HandState:
+        """raw: (18,) / (T, 18) → the HandState of a glove input: the joint angles and the keypoints they give."""
+        q, _ = self.joint_angles(raw)
+        single = q.ndim == 1
+        q = q[None] if single else q
+        return HandState(self.model.shape.side, self.model.keypoints(q), joint_angles=q, single=single)
 
     def fingertips(self, raw) -> np.ndarray:
         """raw: (18,) / (T, 18) → p_wrist_tips (5, 3) / (T, 5, 3) metres, thumb..little, wrist frame."""

@@ -14,6 +14,37 @@ N_KEYPOINTS = 21
 WRIST, THUMB_TIP, INDEX_MCP, INDEX_TIP, MIDDLE_MCP, MIDDLE_TIP, RING_TIP, LITTLE_MCP, LITTLE_TIP = (
     0, 4, 5, 8, 9, 12, 16, 17, 20,
 )
+# Keypoint names, MediaPipe order; configs may name a keypoint by these, by MediaPipe's own names
+# (INDEX_FINGER_PIP, PINKY_TIP, ..., any case) or by its index.
+KEYPOINT_NAMES: tuple[str, ...] = (
+    "wrist",
+    *(f"thumb_{j}" for j in ("cmc", "mcp", "ip", "tip")),
+    *(f"{f}_{j}" for f in ("index", "middle", "ring", "little") for j in ("mcp", "pip", "dip", "tip")),
+)
+_MEDIAPIPE_FINGERS = {"index": "index_finger", "middle": "middle_finger", "ring": "ring_finger", "little": "pinky"}
+_INDEX_OF = {name: i for i, name in enumerate(KEYPOINT_NAMES)} | {
+    name.replace(f + "_", mp + "_", 1): i
+    for i, name in enumerate(KEYPOINT_NAMES)
+    for f, mp in _MEDIAPIPE_FINGERS.items()
+    if name.startswith(f + "_")
+}
+
+
+def keypoint_index(name: str | int) -> int:
+    """A keypoint's index from its name (``thumb_tip``, ``index_pip``, MediaPipe's ``INDEX_FINGER_PIP``) or
+    its index 0–20; ValueError naming the valid names otherwise."""
+    if isinstance(name, bool):
+        raise ValueError(f"keypoint {name!r}: expected a name or an index 0..{N_KEYPOINTS - 1}")
+    if isinstance(name, int):
+        if not 0 <= name < N_KEYPOINTS:
+            raise ValueError(f"keypoint index {name} is outside 0..{N_KEYPOINTS - 1}")
+        return name
+    index = _INDEX_OF.get(str(name).lower())
+    if index is None:
+        raise ValueError(f"keypoint {name!r}: not one of {list(KEYPOINT_NAMES)} (or MediaPipe's names, or 0..20)")
+    return index
+
+
 # A typical adult wrist→middle-MCP length (m); image landmarks are scaled to it (see image_to_metric).
 REFERENCE_PALM_LENGTH = 0.095
 

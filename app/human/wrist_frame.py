@@ -13,6 +13,7 @@ import numpy as np
 
 from app.errors import InvalidInput
 from app.human.keypoints import INDEX_MCP, LITTLE_MCP, MIDDLE_MCP, WRIST, as_keypoints, image_to_metric
+from app.human.state import HandState
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -70,3 +71,11 @@ def read_hand(
     elif frame != "wrist":
         raise InvalidInput(f"frame: {frame!r} is not one of ['world', 'wrist']")
     return p, single
+
+
+def read_hand_state(
+    keypoints, hand: Literal["right", "left"], *, frame: str = "world", landmarks: str = "world", image_size=None
+) -> HandState:
+    """Keypoints (21, 3) or (T, 21, 3) in any accepted form → the HandState of a keypoint input."""
+    p, single = read_hand(keypoints, hand, frame=frame, landmarks=landmarks, image_size=image_size)
+    return HandState(hand, p_wrist_keypoints=p, single=single)

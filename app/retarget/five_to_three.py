@@ -19,20 +19,19 @@ it, and abduction stays abduction.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
+from app.config import MapperConfig
 from app.errors import InvalidInput
 from app.human.hand_model import JOINT_NAMES as HUMAN_JOINT_NAMES
 from app.human.hand_model import HumanHandModel
-from app.human.wrist_frame import read_hand
-from app.retarget.filters import FilterParams, JointFilter
-from app.retarget.retargeter import BatchResult, RetargetResult
+from app.human.state import HandState
+from app.retarget.base import BatchResult, MapperBase, Step
 from app.robot import three_finger as tf
-from app.sim.params import GraspCheckParams, SimParams
+from app.sim.params import GraspCheckParams
 
 # Human chains (MediaPipe indices), base first: the thumb from its CMC, the fingers from their MCPs.
 CHAINS = {
@@ -47,21 +46,15 @@ JOINT_NAMES = tuple(f"finger{k}_joint{j}" for k in (1, 2, 3) for j in (1, 2, 3))
 _CURL_RAD = 0.5  # flexion given to every flexion joint of the straight hand to find each group's flexion direction
 
 
-class FiveToThreeConfig(BaseModel):
+class FiveToThreeConfig(MapperConfig):
     """A ``mapper: five_to_three`` robot config (``models/three_finger.yaml``)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    name: str
     mapper: Literal["five_to_three"]
-    urdf: Path
     hand: Literal["right", "left"] = Field("right", description="The human hand it follows.")
     joint_names: tuple[str, ...] = JOINT_NAMES
     scale: float | None = Field(
         None, gt=0, description="k = L_R / L_H; None measures L_H, each group's bone chain, on every frame."
     )
-    filter: FilterParams = FilterParams()
-    sim: SimParams = SimParams()
     grasp: GraspCheckParams = Field(
         GraspCheckParams(), description="Virtual contact forces and the stability thresholds of the teleop scenes."
     )
@@ -118,59 +111,54 @@ class FiveToThreeResult:
     error_m: np.ndarray  # (T, 3) |reached − target|
 
 
-class FiveToThreeSession:
-    """Streaming state of one stream: the previous answer (IK branch continuity) and the output filter."""
+class FiveToThree(MapperBase):
+    """Human hand keypoints → three-finger joint angles, in closed form (no optimiser options)."""
 
-    def __init__(self, mapper: FiveToThree):
-        self._m = mapper
-        self._filter = JointFilter(mapper.config.filter)
-        self.reset()
-
-    def reset(self) -> None:
-        self._theta_prev: np.ndarray | None = None  # (3, 3)
-        self._filter.reset()
-
-    def retarget(self, keypoints, *, frame="world", landmarks="world", image_size=None, timestamp=None):
-        p_wrist, single = self._m.to_wrist_keypoints(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
-        if not single:
-            raise InvalidInput(f"keypoints: the streaming path takes one hand (21, 3), got {p_wrist.shape}")
-        return self._step(p_wrist, timestamp)
-
-    def _step(self, p_wrist: np.ndarray, timestamp=None) -> RetargetResult:
-        """p_wrist (1, 21, 3), already a right hand in the wrist frame (``to_wrist_keypoints``)."""
-        theta, inner = self._m.solve(p_wrist, None if self._theta_prev is None else self._theta_prev[None])
-        self._theta_prev = theta[0]
-        q_raw = theta[0].reshape(-1)
-        return RetargetResult(
-            qpos=self._filter(q_raw, timestamp),
-            cost=float((inner.error_m[0] ** 2).sum()),
-            iterations=0,
-            converged=bool(inner.reachable[0].all()),
-            qpos_raw=q_raw.copy(),
-        )
-
-
-class FiveToThree:
-    """Human hand keypoints → three-finger joint angles, with the same calls as ``Retargeter``."""
+    KIND: ClassVar[str] = "five_to_three"
+    Config: ClassVar[type] = FiveToThreeConfig
 
     def __init__(self, config: FiveToThreeConfig):
-        self.config = config
-        self.lower = np.tile(np.asarray(tf.LIMITS.lower), tf.N_FINGERS)  # (9,) rad, joint_names order
-        self.upper = np.tile(np.asarray(tf.LIMITS.upper), tf.N_FINGERS)
         self.R_base_wrist, self._reach = _turns()  # (3, 3, 3), (3,)
         self.robot_length = np.array([d.l2 + d.l3 for d in tf.FINGER_DIMS])  # (3,) L_R: the flexing links
-        self._session = FiveToThreeSession(self)
+        lower = np.tile(np.asarray(tf.LIMITS.lower), tf.N_FINGERS)  # (9,) rad, joint_names order
+        upper = np.tile(np.asarray(tf.LIMITS.upper), tf.N_FINGERS)
+        super().__init__(config, lower, upper)
 
-    @property
-    def joint_names(self) -> list[str]:
-        return list(self.config.joint_names)
+    def _right(self, state: HandState) -> np.ndarray:
+        """The state's keypoints (T, 21, 3) as a right hand: a left hand's wrist frame is the right one's
+        mirror in y."""
+        p = state.p_wrist_keypoints
+        return p * np.array([1.0, -1.0, 1.0]) if self.config.hand == "left" else p
 
-    def to_wrist_keypoints(self, keypoints, *, frame="world", landmarks="world", image_size=None):
-        """(T, 21, 3) metres in the human wrist frame of a right hand (a left one mirrored), and ``single``."""
-        p, single = read_hand(keypoints, self.config.hand, frame=frame, landmarks=landmarks, image_size=image_size)
-        if self.config.hand == "left":
-            p = p * np.array([1.0, -1.0, 1.0])  # a left hand's wrist frame is the right one's mirror in y
-        return p, single
+    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
+        """The IK branch nearest the previous answer (3, 3)."""
+        theta, inner = self.solve(self._right(state), None if previous is None else previous[None])
+        cost = float((inner.error_m[0] ** 2).sum())
+        return Step(theta[0].reshape(-1), cost, 0, bool(inner.reachable[0].all())), theta[0]
+
+    def solve_batch(self, state: HandState, **options) -> BatchResult:
+        self._refuse(options)
+        theta, inner = self.solve(self._right(state))
+        return BatchResult(
+            qpos=theta.reshape(theta.shape[0], -1),
+            cost=(inner.error_m**2).sum(-1),
+            iterations=np.zeros(theta.shape[0], dtype=np.int64),
+            converged=inner.reachable.all(-1),
+        )
+
+    def solve_sequence(self, state: HandState, **options) -> BatchResult:
+        """Each frame's IK branch nearest the previous answer, as a stream does."""
+        self._refuse(options)
+        return super().solve_sequence(state)
+
+    @staticmethod
+    def _refuse(options: dict) -> None:
+        given = sorted(k for k, v in options.items() if v not in (None, False))
+        if given or set(options) - {"trajectory", "n_starts", "runs"}:
+            raise InvalidInput(
+                f"{', '.join(given or sorted(options))}: the five_to_three mapper solves in closed form; "
+                "no optimiser options"
+            )
 
     def targets(self, p_wrist: np.ndarray) -> np.ndarray:
         """p_wrist (T, 21, 3) → p_base_targets (T, 3, 3): each robot finger's fingertip target, its base frame."""
@@ -204,53 +192,3 @@ class FiveToThree:
         theta = np.stack([r.theta for r in ik], 1)
         inner = FiveToThreeResult(targets, np.stack([r.reachable for r in ik], 1), np.stack([r.error_m for r in ik], 1))
         return theta, inner
-
-    def new_session(self) -> FiveToThreeSession:
-        return FiveToThreeSession(self)
-
-    def reset(self) -> None:
-        self._session.reset()
-
-    def retarget(self, keypoints, **kwargs) -> RetargetResult:
-        """One hand (21, 3) on the default session."""
-        return self._session.retarget(keypoints, **kwargs)
-
-    def retarget_batch(
-        self,
-        keypoints,
-        *,
-        frame="world",
-        landmarks="world",
-        image_size=None,
-        sequence: bool = False,
-        trajectory: bool = False,
-        n_starts: int | None = None,
-        runs: int | None = None,
-    ) -> BatchResult:
-        """T hands (T, 21, 3) → (T, 9), each frame in closed form; ``sequence`` keeps each frame's IK branch
-        nearest the previous answer, as a stream does. There is no optimiser: ``trajectory`` and the solver
-        options (``n_starts``, ``runs``) are refused."""
-        given = (
-            ["trajectory"] * bool(trajectory) + ["n_starts"] * (n_starts is not None) + ["runs"] * (runs is not None)
-        )
-        if given:
-            raise InvalidInput(
-                f"{', '.join(given)}: the five_to_three mapper solves in closed form; no optimiser options"
-            )
-        p_wrist, _ = self.to_wrist_keypoints(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
-        if sequence:
-            session = self.new_session()
-            results = [session._step(p[None]) for p in p_wrist]
-            return BatchResult(
-                qpos=np.stack([r.qpos_raw for r in results]),
-                cost=np.array([r.cost for r in results]),
-                iterations=np.zeros(len(results), dtype=np.int64),
-                converged=np.array([r.converged for r in results]),
-            )
-        theta, inner = self.solve(p_wrist)
-        return BatchResult(
-            qpos=theta.reshape(theta.shape[0], -1),
-            cost=(inner.error_m**2).sum(-1),
-            iterations=np.zeros(theta.shape[0], dtype=np.int64),
-            converged=inner.reachable.all(-1),
-        )

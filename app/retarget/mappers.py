@@ -1,28 +1,36 @@
-"""Pick the mapper a robot config names (``mapper:``): the vector optimiser or the five-to-three mapper.
+"""Pick the mapper a robot config names (``mapper:``, default ``vector``): the one place that knows them all.
 
-Both answer the same calls (``new_session().retarget``, ``retarget_batch``, ``joint_names``, ``lower``,
-``upper``, ``config.hand/filter/urdf/sim``), so the service and the command line take either.
+A new mapper is one new file with a ``MapperBase`` subclass, and one line in ``MAPPERS``.
 """
 
 from __future__ import annotations
 
 import os
 
-from app.config import RobotConfig, read_config, validate_config
+from app.config import MapperConfig, read_config, validate_config
 from app.errors import ConfigError
-from app.retarget.five_to_three import FiveToThree, FiveToThreeConfig
-from app.retarget.retargeter import Retargeter
+from app.retarget.base import Mapper, MapperBase
+from app.retarget.five_to_three import FiveToThree
+from app.retarget.vector import Retargeter
 
-Mapper = Retargeter | FiveToThree
-MAPPERS = ("vector", "five_to_three")
+MAPPERS: dict[str, type[MapperBase]] = {m.KIND: m for m in (Retargeter, FiveToThree)}
+
+
+def _kind(path, raw: dict) -> type[MapperBase]:
+    kind = raw.get("mapper", "vector")
+    if kind not in MAPPERS:
+        raise ConfigError(f"{path}: mapper: {kind!r} is not one of {list(MAPPERS)}")
+    return MAPPERS[kind]
+
+
+def load_mapper_config(name_or_path: str | os.PathLike, **overrides) -> MapperConfig:
+    """A config name from ``models/`` or a YAML path → its mapper's typed config."""
+    path, raw = read_config(name_or_path, **overrides)
+    return validate_config(_kind(path, raw).Config, path, raw)
 
 
 def load_mapper(name_or_path: str | os.PathLike) -> Mapper:
-    """A config name from ``models/`` or a YAML path → the mapper it names (default ``vector``)."""
+    """A config name from ``models/`` or a YAML path → the mapper it names."""
     path, raw = read_config(name_or_path)  # read once; the mapper's own config model validates it
-    kind = raw.get("mapper", "vector")
-    if kind == "vector":
-        return Retargeter(validate_config(RobotConfig, path, raw))
-    if kind == "five_to_three":
-        return FiveToThree(validate_config(FiveToThreeConfig, path, raw))
-    raise ConfigError(f"{path}: mapper: {kind!r} is not one of {list(MAPPERS)}")
+    mapper = _kind(path, raw)
+    return mapper(validate_config(mapper.Config, path, raw))

@@ -15,9 +15,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from app.retarget.base import RetargetResult
 from app.retarget.filters import FilterParams, JointFilter
 from app.retarget.mappers import Mapper
-from app.retarget.retargeter import RetargetResult
 from app.server.detectors import Detectors
 from app.server.errors import SessionConflict, TooManySessions, UnknownSession
 from app.server.registry import RobotRegistry

@@ -10,7 +10,7 @@ for GPUs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -23,33 +23,55 @@ from app.solver.params import SolverParams
 _TINY = 1e-12
 
 
-@dataclass(frozen=True)
-class Packed:
-    """A KinematicModel and VectorSet as flat float64/int64 arrays (qpos order where it says so)."""
+class KernelModel(NamedTuple):
+    """A KinematicModel and VectorSet as flat float64/int64 arrays (qpos order where it says so): the one record
+    the kernels take for the robot and its vector set. N joints, P points, V vectors."""
 
     slot_q: np.ndarray  # (N,) qpos column of each slot
     parent: np.ndarray  # (N,) frame index of each slot's parent (0 = root, 1 + slot)
-    T_root: np.ndarray  # (4, 4)
-    T_pj: np.ndarray  # (N, 4, 4)
-    K: np.ndarray  # (N, 3, 3)
-    K2: np.ndarray  # (N, 3, 3)
-    axis: np.ndarray  # (N, 3)
+    T_wrist_root: np.ndarray  # (4, 4) the URDF root in the robot wrist frame
+    T_parent_joint: np.ndarray  # (N, 4, 4) each joint frame in its parent frame at q = 0
+    K: np.ndarray  # (N, 3, 3) skew(axis)
+    K2: np.ndarray  # (N, 3, 3) skew(axis)²
+    axis: np.ndarray  # (N, 3) unit axis in the joint frame
     prismatic: np.ndarray  # (N,) bool
-    point_frame: np.ndarray  # (P,)
-    p_fp: np.ndarray  # (P, 3)
-    ancestor: np.ndarray  # (P, N) qpos order
+    point_frame: np.ndarray  # (P,) frame each point rides on
+    p_frame_point: np.ndarray  # (P, 3) each point in its frame
+    ancestor: np.ndarray  # (P, N) qpos order: 1 where the joint moves the point
     upstream: np.ndarray  # (N, N) qpos order
     head: np.ndarray  # (V,) point index of each vector's head
     tail: np.ndarray  # (V,) point index of each vector's tail
     cols: np.ndarray  # (V, N) the joints that move each vector (first ncols[v] entries): the sparsity of J_r
     ncols: np.ndarray  # (V,)
-    floor: np.ndarray  # (V,) m: a keep-apart row's least distance (0: an ordinary vector); its weight is the
+    floor: np.ndarray  # (V,) m: a keep-apart row's least distance (0: a target vector); its weight is the
     # frame's ``weight`` of that row
     lower: np.ndarray  # (N,)
     upper: np.ndarray  # (N,)
 
 
-def pack(model: KinematicModel, vectors: VectorSet) -> Packed:
+class FrameTargets(NamedTuple):
+    """What one frame matches (``app.objective.targets.Targets``' arrays), or B frames with a leading axis."""
+
+    target: np.ndarray  # (V, 3) m, robot wrist frame
+    weight: np.ndarray  # (V,)
+    direction: np.ndarray  # (V, 3)
+    q_ref: np.ndarray  # (N,)
+    angle_weight: np.ndarray  # (V,)
+
+
+class Settings(NamedTuple):
+    """The solver's stopping and damping settings, and the angle smoothing δ."""
+
+    delta: float
+    mu0: float
+    mu_max: float
+    xtol: float
+    ftol: float
+    gtol: float
+    max_iters: int
+
+
+def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
     n = model.n_joints
     parent = np.zeros(n, dtype=np.int64)
     for first, end, frames in model.levels:
@@ -73,17 +95,17 @@ def pack(model: KinematicModel, vectors: VectorSet) -> Packed:
     ncols = moves.sum(1).astype(np.int64)
     for v in range(len(head)):
         cols[v, : ncols[v]] = np.flatnonzero(moves[v])
-    return Packed(
+    return KernelModel(
         slot_q=slot_q,
         parent=parent,
-        T_root=f64(model.T_wrist_root),
-        T_pj=f64(model.T_parent_joint),
+        T_wrist_root=f64(model.T_wrist_root),
+        T_parent_joint=f64(model.T_parent_joint),
         K=f64(model.K[:, :3, :3]),
         K2=f64(model.K2[:, :3, :3]),
         axis=f64(model.axis),
         prismatic=model.prismatic.cpu().numpy().astype(np.bool_),
         point_frame=model.point_frame.cpu().numpy().astype(np.int64),
-        p_fp=f64(model.p_frame_point[:, :3]),
+        p_frame_point=f64(model.p_frame_point[:, :3]),
         ancestor=np.ascontiguousarray(ancestor_q),
         upstream=f64(model.upstream),
         head=head,
@@ -96,24 +118,20 @@ def pack(model: KinematicModel, vectors: VectorSet) -> Packed:
     )
 
 
-def _model_args(pk: Packed):
-    return (
-        pk.slot_q, pk.parent, pk.T_root, pk.T_pj, pk.K, pk.K2, pk.axis, pk.prismatic,
-        pk.point_frame, pk.p_fp, pk.ancestor, pk.upstream, pk.head, pk.tail, pk.cols, pk.ncols, pk.floor,
-    )  # fmt: skip
-
-
 @nb.njit(cache=True, nogil=True)
-def _evaluate(
-    q, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor, upstream, head, tail,
-    cols, ncols, floor, target, weight, direction, q_ref, lam, gamma, delta, want_derivatives, grad, H, G,
-):  # fmt: skip
-    """Cost at q; with ``want_derivatives`` also fills grad (N,), H (N, N) and G (N, N) in place."""
+def _evaluate(q, m, f, gamma, delta, want_derivatives, grad, H, G):
+    """Cost at q (N,) of the robot ``m`` (KernelModel) on one frame's targets ``f`` (FrameTargets); with
+    ``want_derivatives`` also fills grad (N,), H (N, N) and G (N, N) in place."""
+    slot_q, parent, T_wrist_root, T_parent_joint = m.slot_q, m.parent, m.T_wrist_root, m.T_parent_joint
+    K, K2, axis, prismatic, point_frame, p_frame_point = m.K, m.K2, m.axis, m.prismatic, m.point_frame, m.p_frame_point
+    ancestor, upstream, head, tail = m.ancestor, m.upstream, m.head, m.tail
+    cols, ncols, floor = m.cols, m.ncols, m.floor
+    target, weight, direction, q_ref, lam = f
     N = q.shape[0]
     P = point_frame.shape[0]
     V = head.shape[0]
     frames = np.empty((N + 1, 4, 4))
-    frames[0] = T_root
+    frames[0] = T_wrist_root
     omega = np.zeros((N, 3))
     origin = np.zeros((N, 3))
     Tj = np.empty((4, 4))
@@ -125,7 +143,7 @@ def _evaluate(
             for j in range(4):
                 acc = 0.0
                 for k in range(4):
-                    acc += Tp[i, k] * T_pj[s, k, j]
+                    acc += Tp[i, k] * T_parent_joint[s, k, j]
                 Tj[i, j] = acc
         qs = q[col]
         for i in range(3):
@@ -156,7 +174,8 @@ def _evaluate(
     for a in range(P):
         F = frames[point_frame[a]]
         for i in range(3):
-            p[a, i] = F[i, 0] * p_fp[a, 0] + F[i, 1] * p_fp[a, 1] + F[i, 2] * p_fp[a, 2] + F[i, 3]
+            pt = p_frame_point[a]
+            p[a, i] = F[i, 0] * pt[0] + F[i, 1] * pt[1] + F[i, 2] * pt[2] + F[i, 3]
 
     cost = 0.0
     e = np.empty((V, 3))
@@ -358,23 +377,18 @@ def _cholesky_solve(A, g, step):
 
 
 @nb.njit(cache=True, nogil=True)
-def _solve_frame(
-    q0, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor,
-    upstream, head, tail, cols, ncols, floor, target, weight, direction, q_ref, lam, gamma, delta,
-    mu0, mu_max, xtol, ftol, gtol, max_iters, q_out,
-):  # fmt: skip
-    """One frame of the projected Levenberg–Marquardt of ``app.solver.lm.solve``; returns (cost, iters, ok)."""
+def _solve_frame(q0, m, f, gamma, st, q_out):
+    """One frame of the projected Levenberg–Marquardt of ``app.solver.lm.solve`` from q0 (N,): the robot ``m``
+    (KernelModel), the frame's targets ``f`` (FrameTargets), ``st`` (Settings); returns (cost, iters, ok)."""
+    lower, upper = m.lower, m.upper
+    delta, mu0, mu_max, xtol, ftol, gtol, max_iters = st
     N = q0.shape[0]
     q = np.empty(N)
     for i in range(N):
         q[i] = min(max(q0[i], lower[i]), upper[i])
     grad, H, G = np.empty(N), np.empty((N, N)), np.empty((N, N))
     grad_n, H_n, G_n = np.empty(N), np.empty((N, N)), np.empty((N, N))
-    args = (
-        slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor, upstream, head, tail,
-        cols, ncols, floor,
-    )  # fmt: skip
-    cost = _evaluate(q, *args, target, weight, direction, q_ref, lam, gamma, delta, True, grad, H, G)
+    cost = _evaluate(q, m, f, gamma, delta, True, grad, H, G)
     finite = math.isfinite(cost)
     converged = not finite
     mu = mu0
@@ -410,9 +424,7 @@ def _solve_frame(
             for i in range(N):
                 q_new[i] = min(max(q[i] + step[i], lower[i]), upper[i])
                 moved = max(moved, abs(q_new[i] - q[i]))
-            cost_new = _evaluate(
-                q_new, *args, target, weight, direction, q_ref, lam, gamma, delta, True, grad_n, H_n, G_n
-            )
+            cost_new = _evaluate(q_new, m, f, gamma, delta, True, grad_n, H_n, G_n)
             accept = math.isfinite(cost_new) and cost_new < cost
         small = moved <= xtol or (accept and (cost - cost_new) <= ftol * abs(cost))
         stationary = True
@@ -435,47 +447,34 @@ def _solve_frame(
 
 
 @nb.njit(cache=True, nogil=True, parallel=True)
-def _solve_batch(
-    q0, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp, ancestor,
-    upstream, head, tail, cols, ncols, floor, target, weight, direction, q_ref, lam, gamma, delta,
-    mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
-):  # fmt: skip
+def _solve_batch(q0, m, tg, gamma, st, q_out, cost_out, iters_out, conv_out):
+    """B independent frames (``tg``: FrameTargets with a leading B axis) in parallel."""
     for b in nb.prange(q0.shape[0]):
-        c, it, ok = _solve_frame(
-            q0[b], lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp,
-            ancestor, upstream, head, tail, cols, ncols, floor, target[b], weight[b], direction[b], q_ref[b],
-            lam[b], gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
-        )  # fmt: skip
+        f = FrameTargets(tg.target[b], tg.weight[b], tg.direction[b], tg.q_ref[b], tg.angle_weight[b])
+        c, it, ok = _solve_frame(q0[b], m, f, gamma, st, q_out[b])
         cost_out[b] = c
         iters_out[b] = it
         conv_out[b] = ok
 
 
 @nb.njit(cache=True, nogil=True, parallel=True)
-def _solve_runs(
-    q0, bounds, smooth, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame,
-    p_fp, ancestor, upstream, head, tail, cols, ncols, floor, target, weight, direction, q_ref, lam,
-    gamma, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out, cost_out, iters_out, conv_out,
-):  # fmt: skip
+def _solve_runs(q0, bounds, smooth, m, tg, gamma, st, q_out, cost_out, iters_out, conv_out):
     """Runs ``bounds[r] .. bounds[r+1]`` in parallel; within a run each frame starts from the previous
     frame's answer (the first from its q0 row) and is pulled toward it by ``smooth``·‖q − previous‖²,
     carried as γ' = γ + smooth, q_ref' = (γ·q_ref + smooth·previous) / γ': the streaming session's arithmetic
-    (``Retargeter._follow``), frame for frame."""
+    (``app.solver.backend.Backend.follow``), frame for frame."""
     g_next = gamma + smooth
     for r in nb.prange(bounds.shape[0] - 1):
         start = q0[bounds[r]]
         ref = np.empty(q0.shape[1])
         for b in range(bounds[r], bounds[r + 1]):
             g = gamma
-            ref[:] = q_ref[b]
+            ref[:] = tg.q_ref[b]
             if b > bounds[r] and g_next > 0.0:
                 g = g_next
-                ref[:] = (gamma * q_ref[b] + smooth * start) / g_next
-            c, it, ok = _solve_frame(
-                start, lower, upper, slot_q, parent, T_root, T_pj, K, K2, axis, prismatic, point_frame, p_fp,
-                ancestor, upstream, head, tail, cols, ncols, floor, target[b], weight[b], direction[b], ref,
-                lam[b], g, delta, mu0, mu_max, xtol, ftol, gtol, max_iters, q_out[b],
-            )  # fmt: skip
+                ref[:] = (gamma * tg.q_ref[b] + smooth * start) / g_next
+            f = FrameTargets(tg.target[b], tg.weight[b], tg.direction[b], ref, tg.angle_weight[b])
+            c, it, ok = _solve_frame(start, m, f, g, st, q_out[b])
             if np.isfinite(q_out[b]).all():
                 start = q_out[b]
             else:  # as a streaming session: keep the start (the previous answer), marked failed
@@ -487,40 +486,38 @@ def _solve_runs(
 
 
 def solve_compiled(
-    packed: Packed,
+    m: KernelModel,
     targets: Targets,
     q0: np.ndarray,
     objective: ObjectiveParams,
     solver: SolverParams,
     max_iters: int,
     runs: np.ndarray | None = None,
+    gamma: float | None = None,
 ):
     """Solve B frames with numpy targets (``build_targets`` on numpy input); in parallel when B > 1, and
     without the thread pool's start-up for a single (streaming) frame. ``runs`` (R + 1,) int: solve the
     frames as R sequences ``runs[r] .. runs[r+1]``, each frame warm-started from the one before it (q0 is
     used at each run's first frame; from the second on, ``objective.smoothness`` pulls toward the previous
-    answer, as in a streaming session).
+    answer, as in a streaming session). ``gamma`` replaces ``objective.gamma``.
 
     q0 (B, N) → (q (B, N), cost (B,), iterations (B,), converged (B,)).
     """
-    tg = [np.ascontiguousarray(x, dtype=np.float64) for x in
-          (targets.target, targets.weight, targets.direction, targets.q_ref, targets.angle_weight)]  # fmt: skip
-    q0 = np.ascontiguousarray(np.broadcast_to(q0, (tg[0].shape[0], packed.lower.shape[0])), dtype=np.float64)
+    tg = FrameTargets(*(np.ascontiguousarray(x, dtype=np.float64) for x in (
+        targets.target, targets.weight, targets.direction, targets.q_ref, targets.angle_weight)))  # fmt: skip
+    q0 = np.ascontiguousarray(np.broadcast_to(q0, (tg.target.shape[0], m.lower.shape[0])), dtype=np.float64)
     B = q0.shape[0]
     q_out = np.empty_like(q0)
     cost, iters, conv = np.empty(B), np.empty(B, dtype=np.int64), np.empty(B, dtype=np.bool_)
-    p, s = objective, solver
-    settings = (p.gamma, p.angle_smoothing, s.mu0, s.mu_max, s.xtol, s.ftol, s.gtol, max_iters)
+    s = solver
+    st = Settings(objective.angle_smoothing, s.mu0, s.mu_max, s.xtol, s.ftol, s.gtol, max_iters)
+    g = objective.gamma if gamma is None else gamma
     if runs is not None:
         bounds = np.ascontiguousarray(runs, dtype=np.int64)
-        _solve_runs(
-            q0, bounds, objective.smoothness, packed.lower, packed.upper, *_model_args(packed),
-            *tg, *settings, q_out, cost, iters, conv,
-        )  # fmt: skip
+        _solve_runs(q0, bounds, objective.smoothness, m, tg, g, st, q_out, cost, iters, conv)
     elif B == 1:
-        cost[0], iters[0], conv[0] = _solve_frame(
-            q0[0], packed.lower, packed.upper, *_model_args(packed), *(x[0] for x in tg), *settings, q_out[0]
-        )
+        f = FrameTargets(*(x[0] for x in tg))
+        cost[0], iters[0], conv[0] = _solve_frame(q0[0], m, f, g, st, q_out[0])
     else:
-        _solve_batch(q0, packed.lower, packed.upper, *_model_args(packed), *tg, *settings, q_out, cost, iters, conv)
+        _solve_batch(q0, m, tg, g, st, q_out, cost, iters, conv)
     return q_out, cost, iters, conv

@@ -12,7 +12,7 @@ from app.errors import ConfigError, InvalidInput
 from app.human.hand_model import JOINT_NAMES, HumanHandModel
 from app.retarget.five_to_three import FiveToThree
 from app.retarget.mappers import load_mapper
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
 from app.robot import three_finger as tf
 
 MODEL = HumanHandModel()

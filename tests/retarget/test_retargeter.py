@@ -15,7 +15,8 @@ from app.config import MODELS_DIR, load_config
 from app.errors import ConfigError, InvalidInput, UnknownRobot
 from app.human.hand_model import pose_sequence
 from app.retarget.filters import FilterParams, JointFilter
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
+from app.retarget.vector_config import VectorConfig
 from app.robot.kinematics import forward_points
 
 MIRROR_X = np.array([-1.0, 1.0, 1.0])
@@ -35,8 +36,9 @@ def jitter(q: np.ndarray) -> float:
 
 def with_objective(name: str, backend: str = "auto", **changes) -> Retargeter:
     """The named config with some objective fields changed (load_config's override replaces the whole block)."""
-    base = load_config(name)
-    return Retargeter(load_config(name, objective={**base.objective.model_dump(), **changes}), backend=backend)
+    base = load_config(VectorConfig, name)
+    objective = {**base.objective.model_dump(), **changes}
+    return Retargeter(load_config(VectorConfig, name, objective=objective), backend=backend)
 
 
 def rigid_motion(p: np.ndarray, seed: int) -> np.ndarray:
@@ -398,7 +400,7 @@ def test_written_config_copy_loads(tmp_path: Path) -> None:
     ("edit", "match"),
     [
         (lambda raw: raw.update(colour="red"), r"colour\s+Extra inputs are not permitted"),
-        (lambda raw: raw["objective"].update(betta=1.0), r"objective\.betta\s+Extra inputs are not permitted"),
+        (lambda raw: raw.update(objective={"betta": 1.0}), r"objective\.betta\s+Extra inputs are not permitted"),
         (
             lambda raw: raw["vectors"].append(
                 {"name": "index_thumb_mcp", "links": ["link_3.0_tip", "link_14.0"], "human": [8, 2], "group": "s2"}
@@ -406,14 +408,14 @@ def test_written_config_copy_loads(tmp_path: Path) -> None:
             r"s2 vector 'index_thumb_mcp' joins \('link_3.0_tip', 'link_14.0'\); both must start an s1 vector",
         ),
         (
-            lambda raw: raw["keep_apart"].append({"links": ["link_3.0@0,0", "link_7.0"], "distance": 0.03}),
+            lambda raw: raw.update(keep_apart=[{"links": ["link_3.0@0,0", "link_7.0"], "distance": 0.03}]),
             r"point 'link_3.0@0,0': expected link@x,y,z",
         ),
         (
-            lambda raw: raw["keep_apart"].append({"links": ["link_3.0@0,0,0.01", "link_99.0"], "distance": 0.03}),
+            lambda raw: raw.update(keep_apart=[{"links": ["link_3.0@0,0,0.01", "link_99.0"], "distance": 0.03}]),
             r"link 'link_99.0' is not in",
         ),
-        (lambda raw: raw["keep_apart"].append({"links": ["link_3.0", "link_3.0"], "distance": 0.03}), "must differ"),
+        (lambda raw: raw.update(keep_apart=[{"links": ["link_3.0", "link_3.0"], "distance": 0.03}]), "must differ"),
         (lambda raw: raw.update(regularize="previous"), r"regularize\s+Extra inputs are not permitted"),
     ],
     ids=[
@@ -498,7 +500,7 @@ def test_one_euro_uses_timestamps() -> None:
 
 
 def test_session_filter_smooths_retargeter_output(synthetic_sequences) -> None:
-    r = Retargeter(load_config("allegro_right", filter={"kind": "lowpass", "alpha": 0.5}))
+    r = Retargeter(load_config(VectorConfig, "allegro_right", filter={"kind": "lowpass", "alpha": 0.5}))
     results = stream(r.new_session(), synthetic_sequences["wave"][:60], frame="wrist")
     q, q_raw = np.array([res.qpos for res in results]), np.array([res.qpos_raw for res in results])
     print(f"session lowpass: mean |Δ²q| raw {jitter(q_raw):.4f} → filtered {jitter(q):.4f} rad")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from app.errors import InvalidInput
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from app import Retargeter
-from app.solver.compiled import _evaluate, _model_args, pack
+from app.solver.compiled import FrameTargets, _evaluate, pack
 
 FIXTURE = Path(__file__).resolve().parents[2] / "fixtures" / "synthetic_sequences.npz"
 
@@ -38,10 +38,10 @@ def test_derivatives_match_torch(retargeters, keypoints):
     worst = 0.0
     for b in range(len(q)):
         g, Hb, Gb = np.empty(16), np.empty((16, 16)), np.empty((16, 16))
-        c = _evaluate(
-            q[b], *_model_args(packed), targets.target[b], targets.weight[b], targets.direction[b],
-            targets.q_ref[b], targets.angle_weight[b], p.gamma, p.angle_smoothing, True, g, Hb, Gb,
-        )  # fmt: skip
+        f = FrameTargets(
+            targets.target[b], targets.weight[b], targets.direction[b], targets.q_ref[b], targets.angle_weight[b]
+        )
+        c = _evaluate(q[b], packed, f, p.gamma, p.angle_smoothing, True, g, Hb, Gb)
         assert c == pytest.approx(float(cost[b]), rel=1e-12)
         worst = max(worst, np.abs(g - grad[b].numpy()).max(), np.abs(Hb - H[b].numpy()).max())
         worst = max(worst, np.abs(Gb - G[b].numpy()).max())

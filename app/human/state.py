@@ -1,0 +1,61 @@
+"""The one human-hand state every input produces and every mapper consumes.
+
+Inputs fill what they measure: a camera or keypoint stream the 21 keypoints; a glove the parametric hand's
+joint angles and the keypoints they imply; an exoskeleton its fingertip poses. A mapper names the parts it
+needs (``Mapper.needs``), and ``require`` refuses a state that lacks one, naming it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from app.errors import MissingInput
+
+Part = Literal["keypoints", "joint_angles", "fingertip_poses"]
+PARTS: tuple[Part, ...] = ("keypoints", "joint_angles", "fingertip_poses")
+
+
+@dataclass(frozen=True)
+class HandState:
+    """T frames of one hand (T = 1 for a streamed frame); every array has the frame axis first."""
+
+    side: Literal["right", "left"]
+    p_wrist_keypoints: np.ndarray | None = None  # (T, 21, 3) m, MediaPipe order, the human wrist frame
+    joint_angles: np.ndarray | None = None  # (T, 20) rad, app.human.hand_model.JOINT_NAMES order
+    T_device_tips: np.ndarray | None = None  # (T, F, 4, 4) fingertip poses in the input device's frame {W}
+    single: bool = False  # the input was one hand, not a sequence: answers drop the frame axis
+
+    def __post_init__(self) -> None:
+        if not self.parts():
+            raise MissingInput("hand: the input carries none of " + ", ".join(PARTS))
+
+    def __len__(self) -> int:
+        return next(len(x) for x in (self.p_wrist_keypoints, self.joint_angles, self.T_device_tips) if x is not None)
+
+    def parts(self) -> tuple[Part, ...]:
+        present = {
+            "keypoints": self.p_wrist_keypoints,
+            "joint_angles": self.joint_angles,
+            "fingertip_poses": self.T_device_tips,
+        }
+        return tuple(p for p in PARTS if present[p] is not None)
+
+    def require(self, needs: Iterable[Part], who: str) -> None:
+        """MissingInput naming what ``who`` needs and this input does not carry."""
+        missing = [p for p in needs if p not in self.parts()]
+        if missing:
+            raise MissingInput(
+                f"{who} needs {', '.join(missing)}; this input carries only {', '.join(self.parts())}"
+            )
+
+    def frame(self, t: int) -> HandState:
+        """Frame t as a one-frame state."""
+
+        def pick(x):
+            return None if x is None else x[t : t + 1]
+
+        return HandState(self.side, pick(self.p_wrist_keypoints), pick(self.joint_angles), pick(self.T_device_tips))

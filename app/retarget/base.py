@@ -1,0 +1,206 @@
+"""What every mapper is: the ``Mapper`` protocol the service, CLI and experiments use, the result types, and
+the one streaming ``Session``.
+
+A mapper turns a ``HandState`` into robot joint commands. ``MapperBase`` does what every mapper shares —
+reading the input into a HandState (and refusing one that lacks a part the mapper needs), the default
+session, batches of streamed frames — so a new mapper supplies only its config, its limits and two solve
+steps: ``step`` (one streamed frame, from what the previous frame left) and ``solve_batch`` (T frames at once).
+"""
+
+from __future__ import annotations
+
+import os
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal, NamedTuple, Protocol
+
+import numpy as np
+from pydantic import BaseModel
+
+from app.config import load_config
+from app.errors import InvalidInput
+from app.human.state import HandState, Part
+from app.human.wrist_frame import read_hand_state
+from app.retarget.filters import JointFilter
+
+Frame = Literal["world", "wrist"]
+Landmarks = Literal["world", "image"]
+
+
+@dataclass(frozen=True)
+class RetargetResult:
+    qpos: np.ndarray  # (N,) rad, joint_names order, within limits; filtered when the session filters
+    cost: float
+    iterations: int
+    converged: bool
+    qpos_raw: np.ndarray  # (N,) the solver's answer before the output filter
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    qpos: np.ndarray  # (T, N)
+    cost: np.ndarray  # (T,)
+    iterations: np.ndarray  # (T,)
+    converged: np.ndarray  # (T,) bool
+
+
+class Step(NamedTuple):
+    """A mapper's answer to one streamed frame, before the session's output filter."""
+
+    q: np.ndarray  # (N,) rad
+    cost: float
+    iterations: int
+    converged: bool
+
+
+class Mapper(Protocol):
+    """What callers may use of any mapper."""
+
+    config: Any  # the mapper's typed config: name, hand, urdf, joint_names, filter, sim at least
+    lower: np.ndarray  # (N,) rad, joint_names order
+    upper: np.ndarray  # (N,)
+    needs: frozenset[Part]
+
+    @property
+    def joint_names(self) -> list[str]: ...
+
+    def new_session(self) -> Session: ...
+
+    def retarget(self, hand, **kwargs) -> RetargetResult: ...
+
+    def retarget_batch(self, hand, **kwargs) -> BatchResult: ...
+
+    def reset(self) -> None: ...
+
+
+class Session:
+    """Streaming state of one stream: the mapper's warm start (whatever its ``step`` carries) and the output
+    filter. ``reset`` forgets both."""
+
+    def __init__(self, mapper: MapperBase):
+        self._mapper = mapper
+        self._filter = JointFilter(mapper.config.filter)
+        self.reset()
+
+    def reset(self) -> None:
+        self._previous: Any = None
+        self._filter.reset()
+
+    def retarget(
+        self,
+        hand,
+        *,
+        frame: Frame = "world",
+        landmarks: Landmarks = "world",
+        image_size: tuple[int, int] | None = None,
+        timestamp: float | None = None,
+    ) -> RetargetResult:
+        """One hand — keypoints (21, 3) as ``read`` takes them, or a one-frame HandState — → joints,
+        warm-started from this session's previous answer."""
+        state = self._mapper.read(hand, frame=frame, landmarks=landmarks, image_size=image_size)
+        if not state.single:
+            got = state.p_wrist_keypoints.shape if state.p_wrist_keypoints is not None else f"{len(state)} frames"
+            raise InvalidInput(f"keypoints: the streaming path takes one hand (21, 3), got {got}")
+        step, self._previous = self._mapper.step(state, self._previous)
+        q_raw = step.q.copy()
+        return RetargetResult(
+            qpos=self._filter(q_raw, timestamp),
+            cost=float(step.cost),
+            iterations=int(step.iterations),
+            converged=bool(step.converged),
+            qpos_raw=q_raw,
+        )
+
+
+class MapperBase(ABC):
+    """The shared part of every mapper; see the module docstring for what a subclass supplies."""
+
+    KIND: ClassVar[str]  # the ``mapper:`` value of its configs
+    Config: ClassVar[type[BaseModel]]  # its typed config
+    needs: ClassVar[frozenset[Part]] = frozenset({"keypoints"})
+
+    def __init__(self, config, lower: np.ndarray, upper: np.ndarray):
+        self.config = config
+        self.lower, self.upper = lower, upper  # (N,) rad, joint_names order
+        self._session = Session(self)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self.config.joint_names)
+
+    @classmethod
+    def load(cls, name_or_path: str | os.PathLike, **kwargs):
+        """A config name from ``models/`` or a YAML path, of this mapper's kind; ``kwargs`` go to the mapper."""
+        return cls(load_config(cls.Config, name_or_path), **kwargs)
+
+    @abstractmethod
+    def step(self, state: HandState, previous: Any) -> tuple[Step, Any]:
+        """One streamed frame (a one-frame state) and what the previous frame left (None at the start) →
+        its answer and what to hand the next frame."""
+
+    @abstractmethod
+    def solve_batch(self, state: HandState, **options) -> BatchResult:
+        """T independent frames; ``options`` are the mapper's own (it refuses ones it does not know)."""
+
+    def solve_sequence(self, state: HandState, **options) -> BatchResult:
+        """T frames of a recording in time order, each warm-started from the one before, as a streaming
+        session does (no output filter). Mappers with a faster way override this."""
+        if options:
+            raise InvalidInput(f"{', '.join(options)}: not an option of the {self.KIND} mapper's sequences")
+        previous, steps = None, []
+        for t in range(len(state)):
+            step, previous = self.step(state.frame(t), previous)
+            steps.append(step)
+        return BatchResult(
+            qpos=np.stack([s.q for s in steps]),
+            cost=np.array([s.cost for s in steps], dtype=np.float64),
+            iterations=np.array([s.iterations for s in steps], dtype=np.int64),
+            converged=np.array([s.converged for s in steps], dtype=bool),
+        )
+
+    def read(self, hand, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None) -> HandState:
+        """Validate an input: a HandState as it is, or keypoints (21, 3) / (T, 21, 3) (world or wrist frame,
+        world or image landmarks) read into one; refused if it lacks a part this mapper needs."""
+        if isinstance(hand, HandState):
+            if hand.side != self.config.hand:
+                raise InvalidInput(f"hand: a {hand.side} hand; {self.config.name} follows a {self.config.hand} hand")
+            state = hand
+        else:
+            state = read_hand_state(hand, self.config.hand, frame=frame, landmarks=landmarks, image_size=image_size)
+        state.require(self.needs, f"the {self.KIND} mapper ({self.config.name})")
+        return state
+
+    def to_wrist_keypoints(self, keypoints, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None):
+        """Validate and convert to (T, 21, 3) float64 metres in the human wrist frame; and ``single``."""
+        state = self.read(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
+        return state.p_wrist_keypoints, state.single
+
+    def new_session(self) -> Session:
+        return Session(self)
+
+    def reset(self) -> None:
+        """Forget the default session's warm start and filter state."""
+        self._session.reset()
+
+    def retarget(self, hand, **kwargs) -> RetargetResult:
+        """One hand on the default session; see ``Session.retarget``."""
+        return self._session.retarget(hand, **kwargs)
+
+    def retarget_batch(
+        self,
+        hand,
+        *,
+        frame: Frame = "world",
+        landmarks: Landmarks = "world",
+        image_size: tuple[int, int] | None = None,
+        sequence: bool = False,
+        **options,
+    ) -> BatchResult:
+        """T hands (T, 21, 3) or a T-frame HandState → (T, N), all at once (independent frames).
+
+        ``sequence``: the frames are a recording in time order, each warm-started from the previous answer
+        as a streaming session does (no output filter). ``options``: the mapper's own (``solve_batch``)."""
+        state = self.read(hand, frame=frame, landmarks=landmarks, image_size=image_size)
+        if sequence:
+            return self.solve_sequence(state, **options)
+        return self.solve_batch(state, **options)

@@ -1,0 +1,194 @@
+"""The solver behind the vector mapper, behind one small object: the torch reference or the compiled kernels.
+
+A backend holds the robot model and vector set where its solver wants them (tensors on a device, or flat
+numpy records), builds each frame's targets, solves, and answers in numpy. The mapper above it asks for
+three things only: a batch of frames (``solve``), one streamed frame pulled toward the previous answer
+(``follow``), and warm-started runs of a recording (``solve_runs``).
+"""
+
+from __future__ import annotations
+
+import logging
+from abc import ABC, abstractmethod
+from typing import ClassVar, Literal, NamedTuple
+
+import numba as nb
+import numpy as np
+import torch
+
+from app.errors import InvalidInput
+from app.objective.cost import VectorObjective
+from app.objective.params import ObjectiveParams
+from app.objective.targets import Targets, build_targets
+from app.solver.compiled import pack, solve_compiled
+from app.solver.lm import solve
+from app.solver.params import SolverParams
+
+log = logging.getLogger(__name__)
+
+BackendName = Literal["auto", "torch", "compiled"]
+BACKENDS = ("auto", "torch", "compiled")
+
+
+def cpu_threads() -> int:
+    """The compiled kernels' thread count: how many warm-started runs a recording splits into by default."""
+    return nb.get_num_threads()
+
+
+class Solution(NamedTuple):
+    q: np.ndarray  # (B, N) rad, within the limits
+    cost: np.ndarray  # (B,)
+    iterations: np.ndarray  # (B,)
+    converged: np.ndarray  # (B,) bool
+
+
+def keep_finite(sol: Solution, q_start: np.ndarray) -> Solution:
+    """Never hand a NaN to hardware: a non-finite answer keeps its frame's start (B, N), marked failed."""
+    bad = ~np.isfinite(sol.q).all(-1)
+    if not bad.any():
+        return sol
+    log.warning("%d frame(s) gave a non-finite solution; returning the start pose", int(bad.sum()))
+    return Solution(np.where(bad[:, None], q_start, sol.q), sol.cost, sol.iterations, sol.converged & ~bad)
+
+
+class Backend(ABC):
+    """Solves ``objective`` (its model and vectors on their dtype and device) with ``solver``'s settings."""
+
+    name: ClassVar[str]
+
+    def __init__(self, objective: VectorObjective, solver: SolverParams):
+        self.objective, self.solver_params = objective, solver
+        self.objective_params: ObjectiveParams = objective.params
+
+    @property
+    def default_runs(self) -> int:
+        """How many warm-started runs ``solve_runs`` splits a recording into by default."""
+        return 1
+
+    @abstractmethod
+    def targets(self, p_wrist, q_ref) -> Targets:
+        """Targets for p_wrist (B, 21, 3) and q_ref (B, N) in the form this backend solves with."""
+
+    @abstractmethod
+    def _solve(self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int, gamma: float | None):
+        """(B, 21, 3), (B, N), (B, N) → Solution; ``gamma`` replaces the objective's."""
+
+    def solve(
+        self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int, gamma: float | None = None
+    ) -> Solution:
+        """p_wrist (B, 21, 3), q0 and q_ref (B or 1, N) → the solution, numpy; ``gamma`` replaces the
+        regularisation weight (how the smoothness terms ride on γ‖q − q_ref‖²)."""
+        B = p_wrist.shape[0]
+        q0 = np.broadcast_to(q0, (B, q0.shape[-1]))
+        q_ref = np.broadcast_to(q_ref, (B, q0.shape[-1]))
+        return keep_finite(self._solve(p_wrist, q0, q_ref, max_iters, gamma), q0)
+
+    def follow(self, p_wrist: np.ndarray, q_prev: np.ndarray | None, q_rest: np.ndarray) -> Solution:
+        """One streamed frame (1, 21, 3), warm-started from the previous answer ``q_prev`` (1, N), or from
+        ``q_rest`` when there is none. It minimises C(q) + s·‖q − q_prev‖² (s = ``objective.smoothness``, the
+        causal half of the trajectory mode's term), which the solver's γ‖q − q_ref‖² carries as γ' = γ + s,
+        q_ref = s·q_prev / γ' (γ regularises toward q = 0). The cost it reports is the solver's, which is
+        (γs/γ')‖q_prev‖² (a constant of the frame) below C + s‖q − q_prev‖²."""
+        p, max_iters = self.objective_params, self.solver_params.max_iters_stream
+        if q_prev is None:
+            return self.solve(p_wrist, q_rest, np.zeros_like(q_rest), max_iters)
+        g = p.gamma + p.smoothness
+        q_ref = p.smoothness * q_prev / g if g > 0 else np.zeros_like(q_prev)
+        return self.solve(p_wrist, q_prev, q_ref, max_iters, gamma=g)
+
+    def solve_runs(self, p_wrist: np.ndarray, bounds: np.ndarray, q_rest: np.ndarray) -> Solution:
+        """The frames (T, 21, 3) as runs ``bounds[r] .. bounds[r+1]``, each frame ``follow``-ing the one
+        before it and each run starting from ``q_rest`` (1, N): exactly a streaming session per run."""
+        parts = []
+        for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
+            q_prev = None
+            for t in range(start, stop):
+                sol = self.follow(p_wrist[t : t + 1], q_prev, q_rest)
+                parts.append(sol)
+                q_prev = sol.q
+        return Solution(*(np.concatenate([getattr(x, f) for x in parts]) for f in Solution._fields))
+
+
+class TorchBackend(Backend):
+    """The batched tensor solver (``app.solver.lm``): the reference, and the path for GPUs."""
+
+    name = "torch"
+
+    def __init__(self, objective: VectorObjective, solver: SolverParams):
+        super().__init__(objective, solver)
+        self.dtype, self.device = objective.model.lower.dtype, objective.model.lower.device
+        self._objectives: dict[float, VectorObjective] = {}  # the same objective with another γ
+
+    def targets(self, p_wrist, q_ref) -> Targets:
+        return build_targets(p_wrist, self.objective.vectors, self.objective_params, q_ref)
+
+    def _objective_with(self, gamma: float | None) -> VectorObjective:
+        if gamma is None:
+            return self.objective
+        if gamma not in self._objectives:
+            params = self.objective_params.model_copy(update={"gamma": gamma})
+            self._objectives[gamma] = VectorObjective(self.objective.model, self.objective.vectors, params)
+        return self._objectives[gamma]
+
+    def _solve(self, p_wrist, q0, q_ref, max_iters, gamma):
+        def tensor(x):
+            return torch.tensor(x, dtype=self.dtype, device=self.device)
+
+        objective = self._objective_with(gamma)
+        targets = self.targets(tensor(p_wrist), tensor(q_ref))
+        res = solve(
+            lambda q: objective.derivatives(q, targets),
+            tensor(q0),
+            self.objective.model.lower,
+            self.objective.model.upper,
+            self.solver_params,
+            max_iters,
+        )
+        return Solution(*(x.cpu().numpy() for x in (res.q.double(), res.cost.double(), res.iterations, res.converged)))
+
+
+class CompiledBackend(Backend):
+    """The numba kernels of ``app.solver.compiled``: the same arithmetic, CPU and float64 only."""
+
+    name = "compiled"
+
+    def __init__(self, objective: VectorObjective, solver: SolverParams):
+        super().__init__(objective, solver)
+        self.kernel_model = pack(objective.model, objective.vectors)
+        self._vectors = objective.vectors.numpy()
+
+    @property
+    def default_runs(self) -> int:
+        return cpu_threads()
+
+    def targets(self, p_wrist, q_ref) -> Targets:
+        return build_targets(p_wrist, self._vectors, self.objective_params, q_ref)
+
+    def _solve(self, p_wrist, q0, q_ref, max_iters, gamma):
+        targets = self.targets(p_wrist, q_ref)
+        return Solution(
+            *solve_compiled(
+                self.kernel_model, targets, q0, self.objective_params, self.solver_params, max_iters, gamma=gamma
+            )
+        )
+
+    def solve_runs(self, p_wrist, bounds, q_rest):
+        """The runs in parallel inside the kernel (which keeps a non-finite frame's start, as ``follow``)."""
+        q0 = np.broadcast_to(q_rest, (p_wrist.shape[0], q_rest.shape[-1]))
+        targets = self.targets(p_wrist, np.zeros_like(q0))
+        p, s = self.objective_params, self.solver_params
+        return Solution(*solve_compiled(self.kernel_model, targets, q0, p, s, s.max_iters_stream, runs=bounds))
+
+
+def make_backend(kind: BackendName, objective: VectorObjective, solver: SolverParams) -> Backend:
+    """``kind``: "torch" runs the batched tensor solver (any device), "compiled" the numba kernels (CPU,
+    float64); "auto" takes compiled where the objective's tensors are float64 on the CPU, torch elsewhere."""
+    if kind not in BACKENDS:
+        raise InvalidInput(f"backend: {kind!r} is not one of {list(BACKENDS)}")
+    lower = objective.model.lower
+    compiled_ok = lower.device.type == "cpu" and lower.dtype == torch.float64
+    if kind == "compiled" and not compiled_ok:
+        raise InvalidInput("backend: 'compiled' runs on the CPU in float64 only")
+    if kind == "compiled" or (kind == "auto" and compiled_ok):
+        return CompiledBackend(objective, solver)
+    return TorchBackend(objective, solver)

@@ -1,0 +1,100 @@
+"""The vector config a person writes: human ends by name, keep-apart groups expanded by the loader."""
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from app.config import MODELS_DIR, load_config
+from app.errors import ConfigError
+from app.retarget.vector_config import KeepApartGroups, VectorConfig
+
+# The Allegro configs as they were written out by hand (88 explicit keep-apart pairs each, keypoint indices):
+# the group form and the names must expand to exactly this, in this order (the objective's rows follow it).
+BEFORE = json.loads((Path(__file__).parent / "data" / "allegro_configs_before_groups.json").read_text())
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_allegro_configs_expand_to_the_explicit_lists(side: str) -> None:
+    config = load_config(VectorConfig, f"allegro_{side}")
+    assert config.hand == side
+    pairs = [[k.links[0], k.links[1], k.distance] for k in config.keep_apart]
+    assert len(pairs) == 88 and pairs == BEFORE[side]["keep_apart"]
+    assert {k.weight for k in config.keep_apart} == {100.0}
+    group = [{"group": v.group} if v.group != "plain" else {} for v in config.vectors]
+    vectors = [
+        {"name": v.name, "links": list(v.links), "human": list(v.human)} | g
+        for v, g in zip(config.vectors, group, strict=True)
+    ]
+    assert vectors == BEFORE[side]["vectors"]
+
+
+def test_allegro_configs_are_short() -> None:
+    """A config says only what differs from the defaults: no restated blocks."""
+    for name, most in (("allegro_right", 45), ("allegro_left", 10)):
+        lines = (MODELS_DIR / f"{name}.yaml").read_text().splitlines()
+        assert len(lines) <= most, (name, len(lines))
+        raw = yaml.safe_load("\n".join(lines))
+        assert not {"objective", "solver", "filter", "R_robot_human_rpy"} & set(raw), name
+
+
+def _write(tmp_path: Path, **changes) -> Path:
+    raw = yaml.safe_load((MODELS_DIR / "allegro_right.yaml").read_text())
+    raw["urdf"] = str((MODELS_DIR / raw["urdf"]).resolve())
+    raw.update(changes)
+    path = tmp_path / "hand.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_human_ends_by_mediapipe_name_or_index(tmp_path: Path) -> None:
+    vectors = [
+        {"name": "a", "links": ["wrist", "link_3.0_tip"], "human": ["WRIST", "INDEX_FINGER_TIP"]},
+        {"name": "b", "links": ["wrist", "link_11.0_tip"], "human": [0, "pinky_tip"]},
+        {"name": "c", "links": ["wrist", "link_15.0_tip"], "human": ["wrist", "thumb_tip"]},
+    ]
+    config = load_config(VectorConfig, _write(tmp_path, vectors=vectors, keep_apart=[]))
+    assert [v.human for v in config.vectors] == [(0, 8), (0, 20), (0, 4)]
+
+
+@pytest.mark.parametrize(
+    ("human", "match"),
+    [
+        (["wrist", "index_knuckle"], r"keypoint 'index_knuckle': not one of \['wrist', 'thumb_cmc'"),
+        ([0, 21], r"keypoint index 21 is outside 0..20"),
+        (["wrist", "wrist"], "its two ends must differ"),
+    ],
+)
+def test_bad_human_end_names_the_valid_ones(tmp_path: Path, human, match: str) -> None:
+    vectors = [{"name": "a", "links": ["wrist", "link_3.0_tip"], "human": human}]
+    with pytest.raises(ConfigError, match=match):
+        load_config(VectorConfig, _write(tmp_path, vectors=vectors, keep_apart=[]))
+
+
+def test_groups_pair_every_point_less_the_skipped_ones() -> None:
+    groups = KeepApartGroups(
+        distance=0.02, weight=5.0, points={"a": ("p", "q"), "b": ("r", "s", "t")}, pairs=(("a", "b"),),
+        skip=(("s", "q"),),
+    )  # fmt: skip
+    got = [(k.links, k.distance, k.weight) for k in groups.expand()]
+    assert [links for links, _, _ in got] == [("p", "r"), ("p", "s"), ("p", "t"), ("q", "r"), ("q", "t")]
+    assert {(d, w) for _, d, w in got} == {(0.02, 5.0)}
+
+
+@pytest.mark.parametrize(
+    ("keep_apart", "match"),
+    [
+        ({"distance": 0.03, "points": {"a": ["link_3.0"]}, "pairs": [["a", "thumb"]]}, r"\['thumb'\] not among"),
+        (
+            {"distance": 0.03, "points": {"a": ["link_3.0"], "b": ["link_7.0"]}, "pairs": [["a", "b"]],
+             "skip": [["link_3.0", "link_9.0"]]},
+            r"skip \['link_3.0', 'link_9.0'\]: \['link_9.0'\] is in no point group",
+        ),
+        ({"points": {"a": ["link_3.0"]}, "pairs": []}, r"keep_apart.distance\s+Field required"),
+    ],
+    ids=["unknown_group", "unknown_skip_point", "no_distance"],
+)  # fmt: skip
+def test_bad_groups_name_the_problem(tmp_path: Path, keep_apart, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        load_config(VectorConfig, _write(tmp_path, keep_apart=keep_apart))

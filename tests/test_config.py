@@ -1,0 +1,69 @@
+"""Reading configs: names or paths, ``mirror_of`` with ``swap_links``, errors that name the file and field."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from app.config import MODELS_DIR, load_config, read_config
+from app.errors import ConfigError, UnknownRobot
+from app.retarget.mappers import load_mapper_config
+from app.retarget.vector_config import VectorConfig
+
+URDF = (MODELS_DIR / "../urdf/allegro_hand_left.urdf").resolve()
+
+
+def _write(folder: Path, name: str, raw: dict) -> Path:
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_mirror_inherits_flips_the_side_swaps_links_and_lets_fields_override(tmp_path: Path) -> None:
+    right = load_config(VectorConfig, "allegro_right")
+    swap = [["link_3.0_tip", "link_11.0_tip"]]
+    raw = {"name": "mine", "mirror_of": "allegro_right", "urdf": str(URDF), "swap_links": swap, "q_rest": [0.1] * 16}
+    path = _write(tmp_path, "mine", raw)
+    mine = load_config(VectorConfig, path)
+    assert (mine.name, mine.hand, mine.urdf, mine.q_rest) == ("mine", "left", URDF, (0.1,) * 16)
+    index = {v.name: v for v in mine.vectors}
+    assert index["wrist_index"].links == ("wrist", "link_11.0_tip")  # swapped
+    assert index["wrist_ring"].links == ("wrist", "link_3.0_tip")  # the other way too
+    assert index["wrist_index_pip"].links == ("wrist", "link_2.0")  # not named in swap_links: kept
+    assert index["wrist_index"].human == (0, 8)  # human ends are not links
+    assert mine.keep_apart[0].links == right.keep_apart[0].links
+    assert len(mine.keep_apart) == len(right.keep_apart) == 88
+
+
+def test_mirror_of_a_name_beside_the_file_first(tmp_path: Path) -> None:
+    base = yaml.safe_load((MODELS_DIR / "three_finger.yaml").read_text())
+    base["urdf"] = str((MODELS_DIR / base["urdf"]).resolve())
+    _write(tmp_path, "three", base | {"name": "three"})
+    path = _write(tmp_path, "three_left", {"name": "three_left", "mirror_of": "three"})
+    config = load_mapper_config(path)
+    assert (config.name, config.hand, config.mapper) == ("three_left", "left", "five_to_three")
+    assert config.sim.max_force == 2.0
+
+
+@pytest.mark.parametrize(
+    ("raw", "error", "match"),
+    [
+        ({"name": "x", "mirror_of": "nope"}, UnknownRobot, r"unknown robot config 'nope'.*allegro_right"),
+        ({"name": "x", "mirror_of": "allegro_right", "swap_links": [["a"]]}, ConfigError,
+         r"swap_links: expected a list"),
+        ({"name": "x", "mirror_of": "allegro_right", "swap_links": [["a", "b"], ["b", "c"]]}, ConfigError,
+         r"swap_links: a link appears in more than one pair"),
+        ({"name": "x", "swap_links": [["a", "b"]]}, ConfigError, r"swap_links: only with mirror_of"),
+        ({"name": "x", "mirror_of": "x"}, ConfigError, r"mirror_of: 'x' leads back to itself"),
+    ],
+    ids=["unknown_base", "bad_swap", "swap_twice", "swap_alone", "cycle"],
+)  # fmt: skip
+def test_bad_mirror_names_the_problem(tmp_path: Path, raw: dict, error, match: str) -> None:
+    with pytest.raises(error, match=match):
+        read_config(_write(tmp_path, "x", raw))
+
+
+def test_the_shipped_left_config_is_the_right_one_mirrored() -> None:
+    right, left = (load_config(VectorConfig, f"allegro_{s}") for s in ("right", "left"))
+    assert (left.hand, left.urdf.name) == ("left", "allegro_hand_left.urdf")
+    assert left.joint_names == right.joint_names and left.objective == right.objective
