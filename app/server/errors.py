@@ -135,6 +135,22 @@ def summarise(errors, limit: int = 3) -> str:
     return "; ".join(parts) + more
 
 
+# Pydantic's error types for a well-typed value outside what is taken: a bound, a length, a choice.
+_OUT_OF_RANGE = frozenset({
+    "greater_than", "greater_than_equal", "less_than", "less_than_equal", "too_short", "too_long",
+    "string_too_short", "string_too_long", "literal_error",
+})  # fmt: skip
+
+
+def message_error(kind: str, errors, hint: str = "") -> BadMessage | InvalidInput:
+    """A WebSocket message that failed validation. Mistyped JSON (a string for a number, a key missing or
+    extra, NaN) is a ``bad_message``; well-typed values out of range or not among the choices are
+    ``invalid_input``, as a route's own checks of meaning are."""
+    errors = _closest_union_member(list(errors))
+    cls = InvalidInput if all(e.get("type") in _OUT_OF_RANGE for e in errors) else BadMessage
+    return cls(f"{kind} message: {summarise(errors)}{hint}")
+
+
 def error_response(exc: BaseException) -> JSONResponse:
     info = describe(exc)
     headers = {"WWW-Authenticate": "Bearer"} if info.status == 401 else None

@@ -2,7 +2,8 @@
 
 Requests are strict (no strings for numbers, no extra keys) and finite: Python's JSON parser accepts ``NaN``
 and ``1e999`` (inf), which JSON itself has no room for, so every float is checked here. Shapes are checked
-by the schema; meaning (a degenerate palm, an unknown robot) by the retargeter behind it.
+by the schema; meaning (a degenerate palm, an unknown robot) by the retargeter behind it. The field types
+below are strict themselves, so the WebSocket messages that reuse them (``app.server.messages``) are too.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 from http import HTTPStatus
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from app.retarget.filters import FilterParams
 
@@ -18,14 +19,21 @@ DEFAULT_ROBOT = "allegro_right"
 N_KEYPOINTS = 21
 
 MAX_COORDINATE = 1e3  # |x| (metres, or normalised image units): beyond it no hand, only overflow in the solver
-Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Coordinate = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Point = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
 Hand = Annotated[list[Point], Field(min_length=N_KEYPOINTS, max_length=N_KEYPOINTS)]
 Hands = Annotated[list[Hand], Field(min_length=1)]
-RobotName = Annotated[str, Field(min_length=1, max_length=128, description="A config name from GET /v1/robots.")]
-SessionId = Annotated[str, Field(min_length=1, max_length=64, description="An id from POST /v1/sessions.")]
-Seq = Annotated[int, Field(ge=-(2**63), le=2**63 - 1, description="The client's sequence number, echoed.")]
-Timestamp = Annotated[float, Field(allow_inf_nan=False, description="Client timestamp (s), echoed; drives one_euro.")]
+RobotName = Annotated[
+    str, Strict(), Field(min_length=1, max_length=128, description="A config name from GET /v1/robots.")
+]
+SessionId = Annotated[str, Strict(), Field(min_length=1, max_length=64, description="An id from POST /v1/sessions.")]
+Seq = Annotated[int, Strict(), Field(ge=-(2**63), le=2**63 - 1, description="The client's sequence number, echoed.")]
+Timestamp = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, description="Client timestamp (s), echoed; drives one_euro.")
+]
+Frame = Literal["world", "wrist"]
+Landmarks = Literal["world", "image"]
+ImageSize = Annotated[list[Annotated[int, Strict(), Field(ge=1, le=65535)]], Field(min_length=2, max_length=2)]
 
 # A right hand, open, in the human wrist frame (metres): fixtures/synthetic_sequences.npz, open_close[0].
 EXAMPLE_HAND = [
@@ -76,15 +84,13 @@ class RetargetRequest(_Request):
     keypoints: Hand | Hands = Field(
         description="One hand (21, 3) or T hands (T, 21, 3), MediaPipe order; metres unless landmarks=image."
     )
-    frame: Literal["world", "wrist"] = Field(
+    frame: Frame = Field(
         "world", description="world: any frame (the wrist frame is estimated); wrist: already the human wrist frame."
     )
-    landmarks: Literal["world", "image"] = Field(
+    landmarks: Landmarks = Field(
         "world", description="image: MediaPipe's normalised x, y (and relative z); needs image_size."
     )
-    image_size: list[Annotated[int, Field(ge=1, le=65535)]] | None = Field(
-        None, min_length=2, max_length=2, description="[width, height] pixels, for landmarks=image."
-    )
+    image_size: ImageSize | None = Field(None, description="[width, height] pixels, for landmarks=image.")
     session: SessionId | None = Field(
         None, description="Solve on this session's streaming state (warm start, filter), frames in order."
     )

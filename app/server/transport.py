@@ -1,42 +1,32 @@
-"""WebSocket plumbing: typed messages with a ``type`` tag, a one-slot latest-wins buffer, and the pump.
+"""WebSocket plumbing: typed messages with a ``type`` tag, decoding, a one-slot latest-wins buffer, the pump.
 
-Nothing here knows what a message means. The pump receives, decodes and hands each message to the caller's
-``prepare`` (cheap checks, on the event loop), keeps only the newest prepared one in a one-slot buffer, and
-runs the caller's ``solve`` on it in a worker thread; a message overwritten before it was solved is counted
-as dropped, so a slow solver never builds a queue. The pump stamps every reply with the message's ``seq``
-and ``t``, the server-side latency and the drop count.
-
-Wire format (JSON text messages, every one an object with a ``type``):
-
-- client → server: ``keypoints``, and ``frame``: an optional header giving ``seq``/``t``/``robot`` to the
-  binary message that follows it. A binary message is one encoded image; without a header its ``seq`` is
-  one more than the previous message's (1 for the first), so a camera that sends only images reads 1, 2, ...
-  ``teleop`` (``/v1/teleop`` only): keypoints or glove values, a base offset.
-- server → client: ``result``, ``teleop_state`` and ``error``.
+Nothing here knows what a message means, nor which messages there are: the caller names them
+(``app.server.messages``). The pump receives, decodes and hands each message to the caller's ``prepare``
+(cheap checks, on the event loop), keeps only the newest prepared one in a one-slot buffer, and runs the
+caller's ``solve`` on it in a worker thread; a message overwritten before it was solved is counted as
+dropped, so a slow solver never builds a queue. The pump stamps every reply with the message's ``seq`` and
+``t``, the server-side latency and the drop count.
 """
 
 from __future__ import annotations
 
 import asyncio
+import functools
 import json
 import math
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, fields, replace
-from typing import Annotated, Any, ClassVar, Generic, TypeVar
+from dataclasses import dataclass, fields, replace
+from typing import Any, ClassVar, Generic, TypeVar
 
 import anyio
-from pydantic import ConfigDict, Strict, TypeAdapter, ValidationError
+from pydantic import TypeAdapter, ValidationError
 from starlette.websockets import WebSocket
 
-from app.server.errors import BadMessage, PayloadTooLarge, summarise
+from app.server.errors import BadMessage, PayloadTooLarge, message_error
 
 T = TypeVar("T")
-_STRICT = ConfigDict(extra="forbid")  # and strict fields: no "1" for 1, no true for 1.0
-_Float = Annotated[float, Strict()]
-_Int = Annotated[int, Strict()]
-_Str = Annotated[str, Strict()]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,118 +36,25 @@ class Message:
 
     def to_json(self) -> str:
         body = {"type": self.type}
-        for f in fields(self):  # shallow: values are already JSON types (asdict's deep copy cost 0.5 ms)
+        for f in fields(self):  # shallow, unlike asdict: the values are already JSON types
             v = getattr(self, f.name)
             if v is not None or f.name in self._keep_null:
                 body[f.name] = v
         return json.dumps(body, allow_nan=False, separators=(",", ":"))
 
 
-# ---- client → server --------------------------------------------------------------------------------------
+@dataclass(frozen=True, kw_only=True)
+class Header(Message):
+    """A text message that only describes the binary message after it: it gets no reply of its own, and its
+    fields (``seq`` among them) go to that one binary message."""
 
 
 @dataclass(frozen=True, kw_only=True)
-class KeypointsMessage(Message):
-    __pydantic_config__ = _STRICT
-    type: ClassVar[str] = "keypoints"
-    keypoints: list[list[_Float]] | list[list[list[_Float]]]
-    seq: _Int | None = None
-    t: _Float | None = None
-    robot: _Str | None = None
-    frame: _Str | None = None
-    landmarks: _Str | None = None
-    image_size: list[_Int] | None = None
+class Binary(Message):
+    """A binary message (never JSON); a subclass adds the fields its header may give."""
 
-
-@dataclass(frozen=True, kw_only=True)
-class FrameHeader(Message):
-    __pydantic_config__ = _STRICT
-    type: ClassVar[str] = "frame"
-    seq: _Int | None = None
-    t: _Float | None = None
-    robot: _Str | None = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class ImageMessage(Message):
-    """A binary message (never JSON): the encoded image and what its header, if any, said."""
-
-    type: ClassVar[str] = "image"
     data: bytes
     seq: int
-    t: float | None = None
-    robot: str | None = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class TeleopCommandMessage(Message):
-    """``/v1/teleop``: one hand, as keypoints or as raw glove values, and where to move the hand's base."""
-
-    __pydantic_config__ = _STRICT
-    type: ClassVar[str] = "teleop"
-    keypoints: list[list[_Float]] | None = None
-    glove: list[_Float] | None = None
-    frame: _Str | None = None
-    base: list[_Float] | None = None
-    seq: _Int | None = None
-    t: _Float | None = None
-
-
-INCOMING: dict[str, type[Message]] = {m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage)}
-_ADAPTERS = {name: TypeAdapter(cls) for name, cls in INCOMING.items()}
-
-
-# ---- server → client --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, kw_only=True)
-class ResultMessage(Message):
-    type: ClassVar[str] = "result"
-    seq: int | None = None
-    t: float | None = None
-    robot: str | None = None
-    joint_names: list[str] | None = None
-    qpos: list[float] | None = None
-    cost: float | None = None
-    converged: bool | None = None
-    iterations: int | None = None
-    server_ms: float | None = None  # receipt of the message → reply ready
-    dropped: int = 0  # messages on this connection overwritten before they were solved, so far
-
-
-@dataclass(frozen=True, kw_only=True)
-class FrameResultMessage(ResultMessage):
-    _keep_null: ClassVar[frozenset[str]] = frozenset({"hand"})
-    hand: dict | None = None  # None: no hand in the image, and ``reason`` says so
-    reason: str | None = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class TeleopStateMessage(Message):
-    """``/v1/teleop``'s answer: the command, the predictive display's state, the remote hand's state as
-    executed by now, and the remote state that has come back to the operator (each null when none yet)."""
-
-    type: ClassVar[str] = "teleop_state"
-    _keep_null: ClassVar[frozenset[str]] = frozenset({"master", "slave", "feedback"})
-    seq: int | None = None
-    t: float | None = None
-    robot: str | None = None
-    joint_names: list[str] | None = None
-    qpos: list[float] | None = None
-    master: dict | None = None
-    slave: dict | None = None
-    feedback: dict | None = None
-    in_flight: int = 0
-    clock_s: float | None = None  # the session's clock at this command (the client's t, or server seconds)
-    server_ms: float | None = None
-    dropped: int = 0
-
-
-@dataclass(frozen=True, kw_only=True)
-class ErrorMessage(Message):
-    type: ClassVar[str] = "error"
-    error: dict = field(default_factory=dict)  # {"code", "message"}, as the HTTP error body
-    seq: int | None = None
 
 
 # ---- decoding ---------------------------------------------------------------------------------------------
@@ -187,31 +84,30 @@ def loads(text: str | bytes) -> Any:
         raise BadMessage(f"message: not valid JSON ({exc})") from None
 
 
-class Decoder:
-    """Raw ASGI WebSocket messages → typed messages; remembers a ``frame`` header for the next image."""
+@functools.cache
+def _adapter(cls: type[Message]) -> TypeAdapter:
+    return TypeAdapter(cls)  # built once per class, not per connection
 
-    def __init__(self, max_bytes: int):
-        self.max_bytes = max_bytes
+
+class Decoder:
+    """Raw ASGI WebSocket messages → typed messages; remembers a header for the next binary message.
+
+    ``incoming`` maps each text message's ``type`` to its class, validated by pydantic (strictness is the
+    class's own config); ``binary`` is the class of a binary message, None to refuse them.
+    """
+
+    def __init__(self, incoming: Mapping[str, type[Message]], *, binary: type[Binary] | None, max_bytes: int):
+        self.incoming, self.binary, self.max_bytes = incoming, binary, max_bytes
         self.last_seq: int | None = None  # of the message being decoded, for an error reply
         self._previous_seq = 0  # the last seq a message carried or was given
-        self._header: FrameHeader | None = None
+        self._header: Header | None = None
 
     def decode(self, raw: Mapping) -> Message | None:
-        """A message to prepare, or None for a header (it waits for its image)."""
+        """A message to prepare, or None for a header (it waits for its binary message)."""
         self.last_seq = None
         data, text = raw.get("bytes"), raw.get("text")
         if data is not None:
-            header, self._header = self._header, None
-            seq = header.seq if header is not None and header.seq is not None else self._previous_seq + 1
-            self.last_seq = self._previous_seq = seq
-            if len(data) > self.max_bytes:
-                raise PayloadTooLarge(f"image: {len(data)} bytes, over the limit of {self.max_bytes}")
-            return ImageMessage(
-                data=data,
-                seq=seq,
-                t=None if header is None else header.t,
-                robot=None if header is None else header.robot,
-            )
+            return self._binary(data)
         if text is None:
             raise BadMessage("message: neither text nor binary")
         if len(text) > self.max_bytes:
@@ -222,21 +118,35 @@ class Decoder:
         seq = obj.get("seq")
         self.last_seq = seq if isinstance(seq, int) and not isinstance(seq, bool) else None
         kind = obj.pop("type", None)
-        if kind not in INCOMING:
-            raise BadMessage(f"type: {kind!r} is not one of {sorted(INCOMING)} (or send a binary image)")
+        if not isinstance(kind, str) or kind not in self.incoming:
+            binary = "" if self.binary is None else f" (or send a binary {self.binary.type})"
+            raise BadMessage(f"type: {kind!r} is not one of {sorted(self.incoming)}{binary}")
         try:
-            message = _ADAPTERS[kind].validate_python(obj)
+            message = _adapter(self.incoming[kind]).validate_python(obj)
         except ValidationError as exc:
             errors = exc.errors()
             nonfinite = any(isinstance(e.get("input"), NonFinite) for e in errors)
             hint = " (JSON numbers must be finite: no NaN, Infinity or 1e999)" if nonfinite else ""
-            raise BadMessage(f"{kind} message: {summarise(errors)}{hint}") from None
-        if isinstance(message, FrameHeader):
+            raise message_error(kind, errors, hint) from None
+        if isinstance(message, Header):
             self._header = message
             return None
-        if message.seq is not None:
+        if getattr(message, "seq", None) is not None:
             self._previous_seq = message.seq
         return message
+
+    def _binary(self, data: bytes) -> Binary:
+        """Without a header's ``seq``, one more than the previous message's (1 for the first), so a camera
+        that sends only images reads 1, 2, ..."""
+        header, self._header = self._header, None
+        given = {} if header is None else {f.name: getattr(header, f.name) for f in fields(header)}
+        seq = given.pop("seq", None)
+        self.last_seq = self._previous_seq = self._previous_seq + 1 if seq is None else seq
+        if self.binary is None:
+            raise BadMessage("message: binary messages are not taken here; send JSON text")
+        if len(data) > self.max_bytes:
+            raise PayloadTooLarge(f"{self.binary.type}: {len(data)} bytes, over the limit of {self.max_bytes}")
+        return self.binary(data=data, seq=self.last_seq, **given)
 
 
 # ---- latest wins ------------------------------------------------------------------------------------------
@@ -297,9 +207,9 @@ _SOLVERS = ThreadPoolExecutor(thread_name_prefix="handretarget-solve")
 
 
 async def _in_worker(fn: Callable[..., T], *args: Any) -> T:
-    """``fn(*args)`` in a worker thread. asyncio's executor hop costs ~0.1 ms where anyio.to_thread's costs
-    ~0.3 ms (measured on this 2-core machine), and a stream pays it on every frame. Shielded like
-    anyio.to_thread: a cancelled connection waits for its solve to end before it releases its state."""
+    """``fn(*args)`` in a worker thread: asyncio's executor hop is cheaper than anyio.to_thread's, and a
+    stream pays it on every frame. Shielded like anyio.to_thread: a cancelled connection waits for its solve
+    to end before it releases its state."""
     with anyio.CancelScope(shield=True):
         return await asyncio.get_running_loop().run_in_executor(_SOLVERS, fn, *args)
 
@@ -307,19 +217,21 @@ async def _in_worker(fn: Callable[..., T], *args: Any) -> T:
 async def pump(
     websocket: WebSocket,
     *,
+    incoming: Mapping[str, type[Message]],
+    binary: type[Binary] | None = None,
     prepare: Callable[[Message], Any],
     solve: Callable[[Message, Any], Message],
     on_error: Callable[[BaseException], Message],
     max_bytes: int,
 ) -> None:
-    """Serve an accepted WebSocket until the client leaves.
+    """Serve an accepted WebSocket until the client leaves; ``incoming`` and ``binary`` as ``Decoder``'s.
 
     ``prepare(message) -> payload`` runs on the event loop and must be cheap; ``solve(message, payload) ->
     reply`` runs in a worker thread, one at a time, on the newest prepared message. An exception from
     either becomes ``on_error(exc)`` sent back, and the connection stays open.
     """
     slot: LatestSlot[_Pending] = LatestSlot()
-    decoder = Decoder(max_bytes)
+    decoder = Decoder(incoming, binary=binary, max_bytes=max_bytes)
     send_lock = anyio.Lock()
 
     async def send(text: str) -> None:

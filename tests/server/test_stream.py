@@ -82,26 +82,40 @@ def test_binary_frames_with_and_without_a_header(client, factory, hand_jpeg, emp
 
 
 BAD_MESSAGES = [
-    ("not json", "bad_message", None),
-    ('{"type": "keypoints", "keypoints": [[NaN, 0, 0]], "seq": 4}', "bad_message", 4),
-    ('{"type": "keypoints", "keypoints": [[1e999, 0, 0]]}', "bad_message", None),
-    ("[1, 2, 3]", "bad_message", None),
-    ('{"keypoints": []}', "bad_message", None),
-    ('{"type": "pose", "seq": 5}', "bad_message", 5),
-    ('{"type": "keypoints", "keypoints": [["a", 0, 0]], "seq": 6}', "bad_message", 6),
-    ('{"type": "keypoints", "keypoints": [[0, 0, 0]], "seq": 7, "extra": 1}', "bad_message", 7),
-    ('{"type": "keypoints", "keypoints": [[0, 0, 0]], "seq": 8}', "invalid_input", 8),
-    ('{"type": "keypoints", "keypoints": HANDS, "seq": 9}', "invalid_input", 9),
-    ('{"type": "keypoints", "keypoints": HAND, "seq": 10, "robot": "nope"}', "unknown_robot", 10),
-    ('{"type": "keypoints", "keypoints": HAND, "seq": 11, "frame": "camera"}', "invalid_input", 11),
-    ('{"type": "keypoints", "keypoints": ZEROS, "seq": 12}', "invalid_input", 12),
-    ('{"type": "keypoints", "keypoints": HUGE, "seq": 13}', "invalid_input", 13),
-    ('{"type": "frame", "seq": "x"}', "bad_message", None),
-]
+    ("not json", "bad_message", None, "message: not valid JSON"),
+    ('{"type": "keypoints", "keypoints": [[NaN, 0, 0]], "seq": 4}', "bad_message", 4,
+     "keypoints.0.0: Input should be a valid number (JSON numbers must be finite"),
+    ('{"type": "keypoints", "keypoints": [[1e999, 0, 0]]}', "bad_message", None,
+     "keypoints.0.0: Input should be a valid number (JSON numbers must be finite"),
+    ("[1, 2, 3]", "bad_message", None, "message: expected a JSON object with a 'type'"),
+    ('{"keypoints": []}', "bad_message", None,
+     "type: None is not one of ['frame', 'keypoints', 'teleop'] (or send a binary image)"),
+    ('{"type": "pose", "seq": 5}', "bad_message", 5, "type: 'pose' is not one of"),
+    ('{"type": "keypoints", "keypoints": [["a", 0, 0]], "seq": 6}', "bad_message", 6,
+     "keypoints.0.0: Input should be a valid number"),
+    ('{"type": "keypoints", "keypoints": [[0, 0, 0]], "seq": 7, "extra": 1}', "bad_message", 7,
+     "extra: Unexpected keyword argument"),
+    ('{"type": "keypoints", "keypoints": [[0, 0, 0]], "seq": 8}', "invalid_input", 8,
+     "keypoints message: keypoints: List should have at least 21 items after validation, not 1"),
+    ('{"type": "keypoints", "keypoints": HANDS, "seq": 9}', "invalid_input", 9,
+     "keypoints: one hand (21, 3) per message, got (2, 21, 3)"),
+    ('{"type": "keypoints", "keypoints": HAND, "seq": 10, "robot": "nope"}', "unknown_robot", 10,
+     "robot: unknown config 'nope'"),
+    ('{"type": "keypoints", "keypoints": HAND, "seq": 11, "frame": "camera"}', "invalid_input", 11,
+     "keypoints message: frame: Input should be 'world' or 'wrist'"),
+    ('{"type": "keypoints", "keypoints": ZEROS, "seq": 12}', "invalid_input", 12, "keypoints: frame 0 is degenerate"),
+    ('{"type": "keypoints", "keypoints": HUGE, "seq": 13}', "invalid_input", 13,
+     "keypoints message: keypoints.1.0: Input should be less than or equal to 1000"),
+    ('{"type": "keypoints", "keypoints": HAND, "seq": 14, "landmarks": "pixels"}', "invalid_input", 14,
+     "keypoints message: landmarks: Input should be 'world' or 'image'"),
+    ('{"type": "keypoints", "keypoints": HAND, "seq": 15, "image_size": [640]}', "invalid_input", 15,
+     "keypoints message: image_size: List should have at least 2 items"),
+    ('{"type": "frame", "seq": "x"}', "bad_message", None, "frame message: seq: Input should be a valid integer"),
+]  # fmt: skip
 
 
-@pytest.mark.parametrize(("text", "code", "seq"), BAD_MESSAGES)
-def test_a_bad_message_gets_an_error_and_the_connection_stays(client, hand, text, code, seq):
+@pytest.mark.parametrize(("text", "code", "seq", "message"), BAD_MESSAGES)
+def test_a_bad_message_gets_an_error_and_the_connection_stays(client, hand, text, code, seq, message):
     text = (
         text.replace("HANDS", json.dumps([hand.tolist()] * 2))
         .replace("HAND", json.dumps(hand.tolist()))
@@ -113,7 +127,7 @@ def test_a_bad_message_gets_an_error_and_the_connection_stays(client, hand, text
         err = ws.receive_json()
         ws.send_json(kp_message(hand, 99))
         ok = ws.receive_json()
-    assert err["type"] == "error" and err["error"]["code"] == code and err["error"]["message"]
+    assert err["type"] == "error" and err["error"]["code"] == code and message in err["error"]["message"]
     assert err.get("seq") == seq
     assert ok["type"] == "result" and ok["seq"] == 99
 
@@ -202,10 +216,18 @@ def test_a_websocket_can_use_an_http_session(client, hand, factory, hand_jpeg):
 
 
 def test_refused_before_the_handshake_with_the_error_body(client):
-    for url, status, code in (
-        ("/v1/stream?session=nope", 404, "unknown_session"),
-        ("/v1/stream?robot=nope", 404, "unknown_robot"),
+    for url, status, code, message in (
+        ("/v1/stream?session=nope", 404, "unknown_session", "session: no live session 'nope'"),
+        ("/v1/stream?robot=nope", 404, "unknown_robot", "robot: unknown config 'nope'"),
+        ("/v1/stream?mirrored=maybe", 422, "invalid_input", "query: mirrored: Input should be a valid boolean"),
     ):
         with pytest.raises(WebSocketDenialResponse) as denied, client.websocket_connect(url):
             pass
         assert denied.value.status_code == status and denied.value.json()["error"]["code"] == code
+        assert denied.value.json()["error"]["message"].startswith(message)
+
+
+def test_an_empty_query_value_is_the_default(client, hand):
+    with client.websocket_connect("/v1/stream?robot=&session=&mirrored=&unknown=1") as ws:
+        ws.send_json(kp_message(hand, 1))
+        assert ws.receive_json()["robot"] == "allegro_right"

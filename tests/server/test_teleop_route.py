@@ -66,10 +66,47 @@ def test_bad_messages_are_answered_and_the_session_goes_on(client) -> None:
         assert "go to /v1/teleop" in ws.receive_json()["error"]["message"]
 
 
-def test_a_robot_that_is_not_three_finger_is_refused(client) -> None:
-    with pytest.raises(WebSocketDenialResponse) as denied, client.websocket_connect("/v1/teleop?robot=allegro_right"):
+@pytest.mark.parametrize(
+    ("query", "message"),
+    [
+        ("robot=allegro_right", "robot: 'allegro_right' is not a config with a grasp: section"),
+        ("delay_s=soon", "query: delay_s: Input should be a valid number"),
+        ("delay_s=nan", "query: delay_s: Input should be a finite number"),
+        ("delay_s=-1", "constant_s: Input should be greater than or equal to 0"),  # DelayParams' own bound
+        ("seed=1.5", "query: seed: Input should be a valid integer"),
+        ("display=maybe", "query: display: Input should be a valid boolean"),
+    ],
+)
+def test_a_bad_query_is_refused_naming_the_parameter(client, query, message) -> None:
+    with pytest.raises(WebSocketDenialResponse) as denied, client.websocket_connect(f"/v1/teleop?{query}"):
         pass
-    assert denied.value.status_code == 422
+    error = denied.value.json()["error"]
+    assert denied.value.status_code == 422 and error["code"] == "invalid_input" and message in error["message"]
+
+
+def test_without_the_display_there_is_no_master_state(client) -> None:
+    with client.websocket_connect("/v1/teleop?display=false&delay_s=0.1&seed=7&robot=") as ws:
+        ws.send_json(command(1))
+        a = ws.receive_json()
+    assert a["type"] == "teleop_state" and a["robot"] == "three_finger" and a["master"] is None
+
+
+def test_messages_are_checked_by_their_schema(client) -> None:
+    with client.websocket_connect("/v1/teleop") as ws:
+        for message, code, text in (
+            (command(1, frame="camera"), "invalid_input", "teleop message: frame: Input should be 'world' or 'wrist'"),
+            (command(2, keypoints=(HAND * 1e6).tolist()), "invalid_input",
+             "teleop message: keypoints.1.0: Input should be less than or equal to 1000"),
+            (command(3, keypoints=HAND[:20].tolist()), "invalid_input",
+             "teleop message: keypoints: List should have at least 21 items"),
+            (command(4, keypoints=[HAND.tolist()] * 2), "invalid_input",
+             "teleop message: keypoints.0: List should have at most 3 items"),  # one hand a message
+            (command(5, glove=[True] * 18, keypoints=None), "bad_message",
+             "teleop message: glove.0: Input should be a valid number"),
+        ):  # fmt: skip
+            ws.send_json(message)
+            error = ws.receive_json()["error"]
+            assert (error["code"], error["message"][: len(text)]) == (code, text)
 
 
 def test_udp_output_carries_the_remote_hand_s_commands(make_client) -> None:

@@ -1,7 +1,8 @@
 """``/v1/stream``: the WebSocket. Keypoint messages or binary images in, one result per solved message out.
 
 Each connection has its own streaming state (warm start, filter, tracking detector), or uses an HTTP
-session's with ``?session=``. The plumbing (latest-wins, threads, stamping) is ``app.server.transport``.
+session's with ``?session=``. The messages are ``app.server.messages``; the plumbing (latest-wins,
+threads, stamping) is ``app.server.transport``.
 """
 
 from __future__ import annotations
@@ -14,30 +15,24 @@ from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
 from app.errors import InvalidInput, RetargetError
-from app.human.keypoints import as_keypoints
 from app.server import pipeline
 from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep, check_token
-from app.server.errors import BadMessage, SessionConflict, describe, error_response
-from app.server.schemas import MAX_COORDINATE
-from app.server.sessions import StreamState
-from app.server.transport import (
-    ErrorMessage,
+from app.server.errors import BadMessage, SessionConflict, error_response
+from app.server.messages import (
+    INCOMING,
     FrameResultMessage,
     ImageMessage,
-    Message,
+    KeypointsMessage,
     ResultMessage,
     TeleopCommandMessage,
-    pump,
+    error_reply,
 )
+from app.server.queries import StreamQuery, parse_query
+from app.server.sessions import StreamState
+from app.server.transport import Message, pump
 
 log = logging.getLogger(__name__)
 router = APIRouter()
-
-FRAMES, LANDMARKS = ("world", "wrist"), ("world", "image")
-
-
-def _flag(value: str | None) -> bool:
-    return value is not None and value.lower() in ("1", "true", "yes")
 
 
 @router.websocket("/v1/stream")
@@ -48,16 +43,16 @@ async def stream(
     sessions: SessionsDep,
     detectors: DetectorsDep,
 ) -> None:
-    """Query: ``robot`` (default allegro_right), ``session``, ``mirrored``, ``token``."""
-    q = websocket.query_params
+    """Query: ``StreamQuery``'s parameters, and ``token``."""
     try:
         check_token(settings, websocket, allow_query=True)
-        bound, robot = await run_in_threadpool(sessions.resolve, q.get("session") or None, q.get("robot") or None)
+        q = parse_query(StreamQuery, websocket.query_params)
+        bound, robot = await run_in_threadpool(sessions.resolve, q.session, q.robot)
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body
         await websocket.send_denial_response(error_response(exc))
         return
     await websocket.accept()
-    state = bound if bound is not None else StreamState(robots, detectors, mirrored=_flag(q.get("mirrored")))
+    state = bound if bound is not None else StreamState(robots, detectors, mirrored=q.mirrored)
 
     def robot_of(message: Message) -> str:
         name = getattr(message, "robot", None) or robot
@@ -70,19 +65,8 @@ async def stream(
         if isinstance(message, TeleopCommandMessage):
             raise BadMessage("type: 'teleop' messages go to /v1/teleop; /v1/stream takes keypoints or images")
         name = robot_of(message)
-        if isinstance(message, ImageMessage):
-            return name
-        p, single = as_keypoints(message.keypoints)
-        if not single:
-            raise InvalidInput(f"keypoints: one hand (21, 3) per message, got {p.shape}")
-        if np.abs(p).max() > MAX_COORDINATE:
-            raise InvalidInput(f"keypoints: coordinates must lie within ±{MAX_COORDINATE:g}")
-        if (message.frame or "world") not in FRAMES:
-            raise InvalidInput(f"frame: {message.frame!r} is not one of {list(FRAMES)}")
-        if (message.landmarks or "world") not in LANDMARKS:
-            raise InvalidInput(f"landmarks: {message.landmarks!r} is not one of {list(LANDMARKS)}")
-        if message.image_size is not None and (len(message.image_size) != 2 or min(message.image_size) < 1):
-            raise InvalidInput(f"image_size: expected [width, height], positive, got {message.image_size}")
+        if isinstance(message, KeypointsMessage) and np.ndim(message.keypoints) != 2:
+            raise InvalidInput(f"keypoints: one hand (21, 3) per message, got {np.shape(message.keypoints)}")
         return name
 
     def solve(message: Message, name: str) -> Message:
@@ -112,11 +96,11 @@ async def stream(
             iterations=j.iterations,
         )
 
-    def on_error(exc: BaseException) -> ErrorMessage:
-        return ErrorMessage(error=describe(exc).body()["error"])
-
     try:
-        await pump(websocket, prepare=prepare, solve=solve, on_error=on_error, max_bytes=settings.max_body_bytes)
+        await pump(
+            websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,
+            max_bytes=settings.max_body_bytes,
+        )  # fmt: skip
     finally:
         if bound is None:
             with anyio.CancelScope(shield=True):  # a cancelled handler must still release its detector

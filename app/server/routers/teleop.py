@@ -1,9 +1,9 @@
 """``/v1/teleop``: a teleoperation session on the WebSocket — the hand (keypoints or glove values) in, the
 command, the predictive display, the delayed remote hand and the operator's delayed feedback out.
 
-Query: ``robot`` (a ``mapper: five_to_three`` config, default ``three_finger``), ``display`` (default true:
-the local predictive simulation), ``delay_s`` (the constant part T_m, default 3), ``seed`` (the jitter's),
-``token``. With the server's ``udp_port`` set, the commands the remote hand executes also go out over UDP.
+Query: ``TeleopQuery``'s parameters (``robot``: a config with a ``grasp:`` section, default ``three_finger``;
+``display``; ``delay_s``; ``seed``), and ``token``. With the server's ``udp_port`` set, the commands the
+remote hand executes also go out over UDP.
 """
 
 from __future__ import annotations
@@ -17,33 +17,30 @@ from starlette.concurrency import run_in_threadpool
 from app.errors import InvalidInput, RetargetError
 from app.human.glove import Glove, GloveCalibration
 from app.human.hand_model import HandShape, HumanHandModel
-from app.human.keypoints import as_keypoints
-from app.retarget.five_to_three import FiveToThree
 from app.server.deps import RobotsDep, SettingsDep, check_token
-from app.server.errors import BadMessage, describe, error_response
-from app.server.schemas import MAX_COORDINATE
-from app.server.transport import ErrorMessage, Message, TeleopCommandMessage, TeleopStateMessage, pump
+from app.server.errors import BadMessage, error_response
+from app.server.messages import INCOMING, ImageMessage, TeleopCommandMessage, TeleopStateMessage, error_reply
+from app.server.queries import TeleopQuery, parse_query
+from app.server.transport import Message, pump
 from app.teleop.delay import DelayParams
 from app.teleop.session import TeleopSession, state_json
 from app.teleop.udp import UdpSender
 
 log = logging.getLogger(__name__)
 router = APIRouter()
-FRAMES = ("world", "wrist")
 
 
-def _session(settings, robots, query) -> tuple[str, TeleopSession, Glove]:
-    """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a bad query. What was built
-    is closed again if a later part fails."""
-    name = robots.check(query.get("robot") or "three_finger")
+def _session(settings, robots, query: TeleopQuery) -> tuple[str, TeleopSession, Glove]:
+    """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a robot the scenes cannot
+    hold. What was built is closed again if a later part fails."""
+    name = robots.check(query.robot)
     mapper = robots.get(name)
-    if not isinstance(mapper, FiveToThree):
-        raise InvalidInput(f"robot: {name!r} is not a five-to-three (three-finger) config; the teleop scene needs one")
-    try:
-        delay = DelayParams(constant_s=float(query.get("delay_s", 3.0)), seed=int(query.get("seed", 0)))
-    except ValueError as exc:
-        raise InvalidInput(f"delay_s, seed: {exc}") from None
-    display = (query.get("display") or "true").lower() not in ("0", "false", "no")
+    if getattr(mapper.config, "grasp", None) is None:  # the scenes' contact forces and stability thresholds
+        raise InvalidInput(
+            f"robot: {name!r} is not a config with a grasp: section (a three-finger teleop config such as "
+            "three_finger); the teleop scene needs one"
+        )
+    delay = DelayParams(constant_s=query.delay_s, seed=query.seed)  # InvalidInput naming a bad value
     glove = Glove(GloveCalibration.load(settings.glove), HumanHandModel(HandShape(side=mapper.config.hand)))
     udp = None
     if settings.udp_port is not None:
@@ -51,7 +48,7 @@ def _session(settings, robots, query) -> tuple[str, TeleopSession, Glove]:
             mapper.joint_names, settings.udp_host, settings.udp_port, settings.udp_rate_hz, settings.udp_format
         )
     try:
-        return name, TeleopSession(mapper, delay, display=display, udp=udp), glove
+        return name, TeleopSession(mapper, delay, display=query.display, udp=udp), glove
     except BaseException:
         if udp is not None:
             udp.close()
@@ -62,7 +59,8 @@ def _session(settings, robots, query) -> tuple[str, TeleopSession, Glove]:
 async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep) -> None:
     try:
         check_token(settings, websocket, allow_query=True)
-        name, session, glove = await run_in_threadpool(_session, settings, robots, websocket.query_params)
+        query = parse_query(TeleopQuery, websocket.query_params)
+        name, session, glove = await run_in_threadpool(_session, settings, robots, query)
     except RetargetError as exc:
         await websocket.send_denial_response(error_response(exc))
         return
@@ -74,20 +72,15 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
         raise
 
     def prepare(message: Message):
-        """On the event loop: the hand as (21, 3) keypoints and their frame, checked."""
+        """On the event loop: the hand as (21, 3) keypoints and their frame (the message's fields are
+        validated already; what is left is the one choice of input a schema cannot say)."""
         if not isinstance(message, TeleopCommandMessage):
             raise BadMessage(f"type: {message.type!r}; /v1/teleop takes 'teleop' messages")
         if (message.keypoints is None) == (message.glove is None):
             raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
         if message.glove is not None:
             return glove.keypoints(message.glove), "wrist"  # the hand model's wrist frame
-        p, single = as_keypoints(message.keypoints)
-        if not single or abs(p).max() > MAX_COORDINATE:
-            raise InvalidInput(f"keypoints: one hand (21, 3) within ±{MAX_COORDINATE:g}, got {p.shape}")
-        frame = message.frame or "world"
-        if frame not in FRAMES:
-            raise InvalidInput(f"frame: {frame!r} is not one of {list(FRAMES)}")
-        return p[0], frame
+        return message.keypoints, message.frame or "world"
 
     def solve(message: TeleopCommandMessage, payload) -> Message:
         keypoints, frame = payload
@@ -98,11 +91,11 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
             in_flight=step.in_flight, clock_s=step.t,
         )  # fmt: skip
 
-    def on_error(exc: BaseException) -> ErrorMessage:
-        return ErrorMessage(error=describe(exc).body()["error"])
-
     try:
-        await pump(websocket, prepare=prepare, solve=solve, on_error=on_error, max_bytes=settings.max_body_bytes)
+        await pump(
+            websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,
+            max_bytes=settings.max_body_bytes,
+        )  # fmt: skip
     finally:
         with anyio.CancelScope(shield=True):
             await run_in_threadpool(session.close)

@@ -1,0 +1,137 @@
+"""The WebSocket messages of ``/v1/stream`` and ``/v1/teleop``; ``app.server.transport`` carries them.
+
+Wire format (JSON text messages, every one an object with a ``type``):
+
+- client → server: ``keypoints``, and ``frame``: an optional header giving ``seq``/``t``/``robot`` to the
+  binary message that follows it. A binary message is one encoded image; without a header its ``seq`` is
+  one more than the previous message's (1 for the first), so a camera that sends only images reads 1, 2, ...
+  ``teleop`` (``/v1/teleop`` only): keypoints or glove values, a base offset.
+- server → client: ``result``, ``teleop_state`` and ``error``.
+
+Incoming fields are the HTTP requests' types (``app.server.schemas``), so a bound or a choice is stated once
+for both. They are strict as the requests are, and each optional field may also be null; the routes give
+the defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from pydantic import ConfigDict, StrictFloat
+
+from app.server.errors import describe
+from app.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
+from app.server.transport import Binary, Header, Message
+
+_STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" for 1, no true for 1.0
+
+# ---- client → server --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class KeypointsMessage(Message):
+    """One hand; T hands (T, 21, 3) are well formed, and ``/v1/stream`` refuses them as one message."""
+
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "keypoints"
+    keypoints: Hand | Hands
+    seq: Seq | None = None
+    t: Timestamp | None = None
+    robot: RobotName | None = None
+    frame: Frame | None = None
+    landmarks: Landmarks | None = None
+    image_size: ImageSize | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrameHeader(Header):
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "frame"
+    seq: Seq | None = None
+    t: Timestamp | None = None
+    robot: RobotName | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImageMessage(Binary):
+    """The encoded image, and what its header, if any, said."""
+
+    type: ClassVar[str] = "image"
+    t: float | None = None
+    robot: str | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class TeleopCommandMessage(Message):
+    """``/v1/teleop``: one hand, as keypoints or as raw glove values, and where to move the hand's base."""
+
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "teleop"
+    keypoints: Hand | None = None
+    glove: list[StrictFloat] | None = None
+    frame: Frame | None = None
+    base: Point | None = None  # metres; the session bounds it
+    seq: Seq | None = None
+    t: Timestamp | None = None
+
+
+INCOMING: dict[str, type[Message]] = {m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage)}
+
+
+# ---- server → client --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class ResultMessage(Message):
+    type: ClassVar[str] = "result"
+    seq: int | None = None
+    t: float | None = None
+    robot: str | None = None
+    joint_names: list[str] | None = None
+    qpos: list[float] | None = None
+    cost: float | None = None
+    converged: bool | None = None
+    iterations: int | None = None
+    server_ms: float | None = None  # receipt of the message → reply ready
+    dropped: int = 0  # messages on this connection overwritten before they were solved, so far
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrameResultMessage(ResultMessage):
+    _keep_null: ClassVar[frozenset[str]] = frozenset({"hand"})
+    hand: dict | None = None  # None: no hand in the image, and ``reason`` says so
+    reason: str | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class TeleopStateMessage(Message):
+    """``/v1/teleop``'s answer: the command, the predictive display's state, the remote hand's state as
+    executed by now, and the remote state that has come back to the operator (each null when none yet)."""
+
+    type: ClassVar[str] = "teleop_state"
+    _keep_null: ClassVar[frozenset[str]] = frozenset({"master", "slave", "feedback"})
+    seq: int | None = None
+    t: float | None = None
+    robot: str | None = None
+    joint_names: list[str] | None = None
+    qpos: list[float] | None = None
+    master: dict | None = None
+    slave: dict | None = None
+    feedback: dict | None = None
+    in_flight: int = 0
+    clock_s: float | None = None  # the session's clock at this command (the client's t, or server seconds)
+    server_ms: float | None = None
+    dropped: int = 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ErrorMessage(Message):
+    type: ClassVar[str] = "error"
+    error: dict = field(default_factory=dict)  # {"code", "message"}, as the HTTP error body
+    seq: int | None = None
+
+
+def error_reply(exc: BaseException) -> ErrorMessage:
+    """Any exception as an error message, through the one mapping the HTTP routes use too."""
+    return ErrorMessage(error=describe(exc).body()["error"])

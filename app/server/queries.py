@@ -1,0 +1,53 @@
+"""The WebSocket routes' query strings, as models: a WebSocket route reads its query itself, before the
+handshake, so that a refusal is an HTTP answer with the usual error body.
+
+``token`` is not here: ``check_token`` reads it before these are parsed, so a client without it learns
+nothing of the rest.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from app.errors import InvalidInput
+from app.server.errors import summarise
+from app.server.schemas import RobotName, SessionId
+from app.teleop.delay import DelayParams
+
+Q = TypeVar("Q", bound="_Query")
+
+
+class _Query(BaseModel):
+    """Lax, since a query string is text ("0.5", "true"); unknown parameters are ignored and an empty value
+    is taken as absent, as a browser's form sends them."""
+
+    model_config = ConfigDict(frozen=True, extra="ignore", allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _empty_is_absent(cls, data):
+        return {k: v for k, v in data.items() if v != ""} if isinstance(data, dict) else data
+
+
+class StreamQuery(_Query):
+    robot: RobotName | None = Field(None, description="Default: the session's robot, else allegro_right.")
+    session: SessionId | None = Field(None, description="Use this HTTP session's streaming state.")
+    mirrored: bool = Field(False, description="Without a session: images are a mirrored (selfie) view.")
+
+
+class TeleopQuery(_Query):
+    robot: RobotName = Field("three_finger", description="A config with a grasp: section.")
+    display: bool = Field(True, description="Run the local predictive simulation.")
+    delay_s: float = Field(DelayParams.model_fields["constant_s"].default, description="T_m, the constant delay.")
+    seed: int = Field(DelayParams.model_fields["seed"].default, description="The jitter's seed.")
+
+
+def parse_query(model: type[Q], params: Mapping[str, str]) -> Q:
+    """The query as ``model``, or InvalidInput naming the bad parameter."""
+    try:
+        return model.model_validate(dict(params.items()))
+    except ValidationError as exc:
+        raise InvalidInput(f"query: {summarise(exc.errors())}") from None
