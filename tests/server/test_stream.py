@@ -10,7 +10,8 @@ import pytest
 from starlette.testclient import WebSocketDenialResponse
 
 from app.config import load_config
-from app.retarget.retargeter import Retargeter
+from app.retarget.vector import Retargeter
+from app.retarget.vector_config import VectorConfig
 from app.server.registry import RobotRegistry
 
 
@@ -152,13 +153,13 @@ def test_bad_images_and_oversized_messages(make_client, hand, hand_jpeg):
 
 
 class SlowRetargeter(Retargeter):
-    """Solves as usual after sleeping: a stand-in for an overloaded machine."""
+    """Steps a stream as usual after sleeping: a stand-in for an overloaded machine."""
 
     delay = 0.05
 
-    def _solve(self, *args, **kwargs):
+    def step(self, *args, **kwargs):
         time.sleep(self.delay)
-        return super()._solve(*args, **kwargs)
+        return super().step(*args, **kwargs)
 
 
 def collect_until(ws, last_seq: int) -> list[dict]:
@@ -178,7 +179,7 @@ def check_latest_wins(answers: list[dict], sent: int) -> None:
 
 
 def test_latest_wins_drops_keypoints_under_a_slow_solver(make_client, hand):
-    slow = RobotRegistry(loader=lambda name: SlowRetargeter(load_config(name)))
+    slow = RobotRegistry(loader=lambda name: SlowRetargeter(load_config(VectorConfig, name)))
     client = make_client(robots=slow)
     with client.websocket_connect("/v1/stream") as ws:
         for seq in range(1, 41):
