@@ -25,7 +25,7 @@ import numpy as np
 from app.errors import InvalidInput
 from app.human.grasp_demo import synergy
 from app.human.hand_model import HumanHandModel
-from app.retarget.five_to_three import FiveToThree
+from app.retarget.base import Mapper
 from app.robot.three_finger import N_FINGERS
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
@@ -63,7 +63,7 @@ class _Operator:
     """The operator's plan, one control period at a time: close, see all three fingers on the object for
     ``FIRM_TICKS`` states in a row, squeeze ``SQUEEZE`` further, lock, lift."""
 
-    def __init__(self, mapper: FiveToThree, p_world_base0: np.ndarray):
+    def __init__(self, mapper: Mapper, p_world_base0: np.ndarray):
         self.mapper, self.p0, self.model = mapper, p_world_base0, HumanHandModel()
         self.closure, self.locked_at, self.lift_from, self.firm = 0.0, None, None, 0
 
@@ -86,7 +86,7 @@ class _Operator:
         return self.lift_from is not None
 
 
-def run_delay_trial(mapper: FiveToThree, mode: str, seed: int, delay: DelayParams | None = None) -> DelayTrial:
+def run_delay_trial(mapper: Mapper, mode: str, seed: int, delay: DelayParams | None = None) -> DelayTrial:
     """One trial (see the module docstring); ``seed`` sets the delays and the object's pose error."""
     if mode not in MODES:
         raise InvalidInput(f"mode: {mode!r} is not one of {list(MODES)}")

@@ -61,8 +61,7 @@ TELEOP_FILTER = FilterParams(kind="lowpass", alpha=0.3)
 PALM_GAP_M = 0.005  # the object's top stays this far below the palm
 TABLE_CLEARANCE_M = 0.005  # and the pads this far above the table
 # the robot's aperture closes this much past the object's width: with position control, the grip force.
-# One value for every object, from one sweep over the suite, 3 trials per object: 3 cm 11/24, 4.5 cm 15/24,
-# 6 cm 12/24, 8 cm 12/24 successes.
+# One value for every object, chosen by a sweep over the suite (docs/benchmarks.md).
 SQUEEZE_M = 0.045
 _WORKING = {"power": ("index", "middle", "ring"), "tripod": ("index", "middle"), "pinch": ("index",)}
 PALM_FACE_X = 0.0117  # base frame: the palm's front face (the palm box's +x side)

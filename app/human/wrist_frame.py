@@ -17,7 +17,7 @@ from app.human.state import HandState
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise a × b for (T, 3) arrays; np.cross spends ~40 µs per call on axis bookkeeping at T = 1."""
+    """Row-wise a × b for (T, 3) arrays; at T = 1 np.cross spends most of its time on axis bookkeeping."""
     a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
     b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)

@@ -1,9 +1,9 @@
 """The same objective and solver as ``app.objective.cost`` + ``app.solver.lm``, compiled for the CPU.
 
-torch spends ~3 µs of dispatch on every op, and one Newton step of this objective is ~200 ops on 16×16
-matrices: a single frame costs milliseconds in torch however little arithmetic it holds. These numba loops
-do the identical arithmetic (the tests hold both paths to 1e-6 rad) in tens of microseconds, one frame per
-call for streaming and ``prange`` over frames for batches. The torch path stays the reference and the path
+torch pays a fixed dispatch cost on every op, and one Newton step of this objective is a few hundred ops on
+16×16 matrices: a single frame costs far more in torch than its arithmetic. These numba loops do the
+identical arithmetic (the tests hold both paths to 1e-6 rad), one frame per call for streaming and ``prange``
+over frames for batches. The torch path stays the reference and the path
 for GPUs.
 """
 

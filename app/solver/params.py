@@ -9,7 +9,7 @@ class SolverParams(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     max_iters: int = Field(60, ge=1, description="Cap for a cold start (batch).")
-    max_iters_stream: int = Field(50, ge=1, description="Cap for a warm-started streaming solve (99 % need ≤ 24).")
+    max_iters_stream: int = Field(50, ge=1, description="Cap for a warm-started streaming solve.")
     xtol: float = Field(1e-6, gt=0, description="Stop when no joint moves more than this (rad).")
     ftol: float = Field(1e-9, gt=0, description="Stop when the cost falls by less than this fraction.")
     gtol: float = Field(1e-10, gt=0, description="Stop when the projected gradient is below this.")

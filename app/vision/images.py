@@ -48,9 +48,8 @@ def decode_image(data: bytes, max_pixels: int = MAX_PIXELS, min_side: int | None
     """JPEG or PNG bytes → (H, W, 3) uint8 RGB; InvalidImage for anything else, truncated data or too many pixels.
 
     ``min_side``: a JPEG is decoded at 1/2, 1/4 or 1/8 scale (libjpeg does this almost for free) as long as its
-    shorter side stays ≥ min_side. A hand detector looks at a few hundred pixels anyway: on the shared 720p
-    video, half scale decodes in 3.1 instead of 7.5 ms and moves MediaPipe's world landmarks by 0.18 mm on
-    average.
+    shorter side stays ≥ min_side. A hand detector looks at a few hundred pixels anyway, and a reduced scale
+    decodes in a fraction of the time (docs/benchmarks.md).
     """
     if not data:
         raise InvalidImage("image: empty body")

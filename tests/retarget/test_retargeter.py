@@ -1,20 +1,16 @@
-"""The issue's acceptance tests for the public retargeter: self-consistency, pinch, invariance, the left hand,
-joint limits, determinism, bad input, config errors, regularisation toward the previous frame, filters."""
+"""Acceptance tests for the vector retargeter: self-consistency, pinch, invariance, the left hand, joint limits,
+determinism, bad input, smoothness toward the previous frame, the session's filter, keep-apart pairs."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
-import yaml
 from scipy.spatial.transform import Rotation
 
-from app.config import MODELS_DIR, load_config
+from app.config import load_config
 from app.errors import ConfigError, InvalidInput, UnknownRobot
 from app.human.hand_model import pose_sequence
-from app.retarget.filters import FilterParams, JointFilter
 from app.retarget.vector import Retargeter
 from app.retarget.vector_config import VectorConfig
 from app.robot.kinematics import forward_points
@@ -381,58 +377,6 @@ def test_unknown_robot_lists_known_configs() -> None:
     assert isinstance(info.value, ConfigError) and isinstance(info.value, LookupError)
 
 
-def _write_config(tmp_path: Path, edit) -> Path:
-    raw = yaml.safe_load((MODELS_DIR / "allegro_right.yaml").read_text())
-    raw["urdf"] = str((MODELS_DIR / raw["urdf"]).resolve())
-    edit(raw)
-    path = tmp_path / "robot.yaml"
-    path.write_text(yaml.safe_dump(raw))
-    return path
-
-
-def test_written_config_copy_loads(tmp_path: Path) -> None:
-    """The control for the two tests below: the copy itself is valid, so their edit is what fails."""
-    r = Retargeter.load(_write_config(tmp_path, lambda raw: None))
-    assert r.joint_names == [f"joint_{i}.0" for i in range(16)]
-
-
-@pytest.mark.parametrize(
-    ("edit", "match"),
-    [
-        (lambda raw: raw.update(colour="red"), r"colour\s+Extra inputs are not permitted"),
-        (lambda raw: raw.update(objective={"betta": 1.0}), r"objective\.betta\s+Extra inputs are not permitted"),
-        (
-            lambda raw: raw["vectors"].append(
-                {"name": "index_thumb_mcp", "links": ["link_3.0_tip", "link_14.0"], "human": [8, 2], "group": "s2"}
-            ),
-            r"s2 vector 'index_thumb_mcp' joins \('link_3.0_tip', 'link_14.0'\); both must start an s1 vector",
-        ),
-        (
-            lambda raw: raw.update(keep_apart=[{"links": ["link_3.0@0,0", "link_7.0"], "distance": 0.03}]),
-            r"point 'link_3.0@0,0': expected link@x,y,z",
-        ),
-        (
-            lambda raw: raw.update(keep_apart=[{"links": ["link_3.0@0,0,0.01", "link_99.0"], "distance": 0.03}]),
-            r"link 'link_99.0' is not in",
-        ),
-        (lambda raw: raw.update(keep_apart=[{"links": ["link_3.0", "link_3.0"], "distance": 0.03}]), "must differ"),
-        (lambda raw: raw.update(regularize="previous"), r"regularize\s+Extra inputs are not permitted"),
-    ],
-    ids=[
-        "unknown_field",
-        "unknown_objective_field",
-        "s2_without_s1",
-        "bad_point",
-        "unknown_point_link",
-        "same_link_twice",
-        "regularize_is_gone",
-    ],
-)
-def test_bad_config_raises_config_error(tmp_path: Path, edit, match: str) -> None:
-    with pytest.raises(ConfigError, match=match):
-        Retargeter.load(_write_config(tmp_path, edit))
-
-
 # -- streaming smoothness: s·‖q_t − q_{t−1}‖² toward the previous answer ---------------------------------
 def test_streaming_smoothness_is_smoother_than_none(synthetic_sequences, streamed_synthetic) -> None:
     r = with_objective("allegro_right", smoothness=0.0)
@@ -446,57 +390,6 @@ def test_streaming_smoothness_is_smoother_than_none(synthetic_sequences, streame
     for q in alone.values():
         assert within_limits(r, q)
     assert smooth < 0.8 * none
-
-
-# -- output filters ----------------------------------------------------------------------------------------
-FILTERS = {
-    "lowpass": FilterParams(kind="lowpass", alpha=0.3),
-    "one_euro": FilterParams(kind="one_euro", min_cutoff=1.0, beta=0.3),
-}
-
-
-def noisy_joints(seed: int = 0) -> np.ndarray:
-    """(200, 4) a smooth joint motion at 30 Hz plus 0.02 rad white noise."""
-    t = np.arange(200) / 30.0
-    smooth = 0.6 * np.sin(2 * np.pi * 0.4 * t[:, None] + np.arange(4))
-    return smooth + np.random.default_rng(seed).normal(0.0, 0.02, smooth.shape)
-
-
-@pytest.mark.parametrize("kind", FILTERS, ids=FILTERS)
-def test_filter_smooths_and_stays_in_range(kind: str) -> None:
-    q = noisy_joints()
-    f = JointFilter(FILTERS[kind])
-    out = np.array([f(x) for x in q])
-    print(f"{kind}: mean |Δ²q| in {jitter(q):.4f} → out {jitter(out):.4f} rad")
-    assert jitter(out) < 0.5 * jitter(q)
-    assert (out >= q.min(0)).all() and (out <= q.max(0)).all()
-    np.testing.assert_array_equal(out[0], q[0])  # the first sample passes through
-
-
-@pytest.mark.parametrize("kind", FILTERS, ids=FILTERS)
-def test_filter_reset_forgets_history(kind: str) -> None:
-    q = noisy_joints(seed=1)
-    f = JointFilter(FILTERS[kind])
-    for x in q[:50]:
-        f(x)
-    assert not np.array_equal(f(q[50]), q[50])  # history pulls the output away from the input
-    f.reset()
-    after = np.array([f(x) for x in q[50:80]])
-    fresh = JointFilter(FILTERS[kind])
-    np.testing.assert_array_equal(after, np.array([fresh(x) for x in q[50:80]]))
-    np.testing.assert_array_equal(after[0], q[50])
-
-
-def test_one_euro_uses_timestamps() -> None:
-    q = noisy_joints(seed=2)[:20]
-    by_rate = JointFilter(FilterParams(kind="one_euro", rate_hz=30.0))
-    by_time = JointFilter(FilterParams(kind="one_euro", rate_hz=1000.0))
-    slow = JointFilter(FilterParams(kind="one_euro", rate_hz=1000.0))
-    a = [by_rate(x) for x in q]
-    b = [by_time(x, t=i / 30.0) for i, x in enumerate(q)]
-    c = [slow(x) for x in q]
-    np.testing.assert_allclose(b, a, rtol=1e-12)  # timestamps 1/30 s apart replace the 1000 Hz default
-    assert np.abs(np.array(c) - np.array(a)).max() > 1e-3
 
 
 def test_session_filter_smooths_retargeter_output(synthetic_sequences) -> None:

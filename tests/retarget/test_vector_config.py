@@ -8,6 +8,7 @@ import yaml
 
 from app.config import MODELS_DIR, load_config
 from app.errors import ConfigError
+from app.retarget.vector import Retargeter
 from app.retarget.vector_config import KeepApartGroups, VectorConfig
 
 # The Allegro configs as they were written out by hand (88 explicit keep-apart pairs each, keypoint indices):
@@ -98,3 +99,55 @@ def test_groups_pair_every_point_less_the_skipped_ones() -> None:
 def test_bad_groups_name_the_problem(tmp_path: Path, keep_apart, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         load_config(VectorConfig, _write(tmp_path, keep_apart=keep_apart))
+
+
+def _write_config(tmp_path: Path, edit) -> Path:
+    raw = yaml.safe_load((MODELS_DIR / "allegro_right.yaml").read_text())
+    raw["urdf"] = str((MODELS_DIR / raw["urdf"]).resolve())
+    edit(raw)
+    path = tmp_path / "robot.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_written_config_copy_loads(tmp_path: Path) -> None:
+    """The control for the two tests below: the copy itself is valid, so their edit is what fails."""
+    r = Retargeter.load(_write_config(tmp_path, lambda raw: None))
+    assert r.joint_names == [f"joint_{i}.0" for i in range(16)]
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda raw: raw.update(colour="red"), r"colour\s+Extra inputs are not permitted"),
+        (lambda raw: raw.update(objective={"betta": 1.0}), r"objective\.betta\s+Extra inputs are not permitted"),
+        (
+            lambda raw: raw["vectors"].append(
+                {"name": "index_thumb_mcp", "links": ["link_3.0_tip", "link_14.0"], "human": [8, 2], "group": "s2"}
+            ),
+            r"s2 vector 'index_thumb_mcp' joins \('link_3.0_tip', 'link_14.0'\); both must start an s1 vector",
+        ),
+        (
+            lambda raw: raw.update(keep_apart=[{"links": ["link_3.0@0,0", "link_7.0"], "distance": 0.03}]),
+            r"point 'link_3.0@0,0': expected link@x,y,z",
+        ),
+        (
+            lambda raw: raw.update(keep_apart=[{"links": ["link_3.0@0,0,0.01", "link_99.0"], "distance": 0.03}]),
+            r"link 'link_99.0' is not in",
+        ),
+        (lambda raw: raw.update(keep_apart=[{"links": ["link_3.0", "link_3.0"], "distance": 0.03}]), "must differ"),
+        (lambda raw: raw.update(regularize="previous"), r"regularize\s+Extra inputs are not permitted"),
+    ],
+    ids=[
+        "unknown_field",
+        "unknown_objective_field",
+        "s2_without_s1",
+        "bad_point",
+        "unknown_point_link",
+        "same_link_twice",
+        "regularize_is_gone",
+    ],
+)
+def test_bad_config_raises_config_error(tmp_path: Path, edit, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        Retargeter.load(_write_config(tmp_path, edit))
