@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import ClassVar, Literal
 
 import numpy as np
 import pytest
 import torch
 
+from app.config import MODELS_DIR, MapperConfig
 from app.human.hand_model import POSE_KINDS
+from app.human.state import HandState
+from app.retarget.base import BatchResult, MapperBase, Step
 from app.retarget.vector import Retargeter
 
 # Small batched matrices gain nothing from intra-op threads, and on a 2-core machine shared with other jobs
@@ -85,3 +89,58 @@ def _read_video_frames(path) -> list:
 def read_video():
     """``read_video(path)`` → every frame of a video file as OpenCV reads it (BGR): the tests' one reader."""
     return _read_video_frames
+
+
+# -- a toy mapper of fingertip poses: what a new mapper needs to be, and an input part the others lack ------
+N_TIPS = 3
+
+
+class TipConfig(MapperConfig):
+    mapper: Literal["tip_height"] = "tip_height"
+
+
+class TipHeight(MapperBase):
+    """A toy mapper of fingertip poses: each joint is its fingertip's height, clipped into [0, 0.1]; the
+    streamed answer also counts the frames the session has seen (what ``step`` carries)."""
+
+    KIND: ClassVar[str] = "tip_height"
+    Config: ClassVar[type] = TipConfig
+    needs = frozenset({"fingertip_poses"})
+
+    def __init__(self, config: TipConfig):
+        super().__init__(config, np.zeros(N_TIPS), np.full(N_TIPS, 0.1))
+
+    def _q(self, state: HandState) -> np.ndarray:
+        return np.clip(state.T_device_tips[:, :, 2, 3], self.lower, self.upper)
+
+    def step(self, state, previous):
+        seen = 1 if previous is None else previous + 1
+        return Step(self._q(state)[0], 0.0, seen, True), seen
+
+    def solve_batch(self, state, **options):
+        q = self._q(state)
+        return BatchResult(q, np.zeros(len(q)), np.zeros(len(q), dtype=np.int64), np.ones(len(q), dtype=bool))
+
+
+def tip_poses(heights) -> np.ndarray:
+    """(T, 3) heights → (T, 3, 4, 4) fingertip poses."""
+    heights = np.atleast_2d(heights)
+    T = np.tile(np.eye(4), (*heights.shape, 1, 1))
+    T[..., 2, 3] = heights
+    return T
+
+
+@pytest.fixture
+def mapper() -> TipHeight:
+    return TipHeight(TipConfig(name="tips", urdf=MODELS_DIR, hand="right", joint_names=("a", "b", "c")))
+
+
+@pytest.fixture
+def tip_mapper() -> TipHeight:
+    return TipHeight(TipConfig(name="tips", urdf=MODELS_DIR, hand="right", joint_names=("a", "b", "c")))
+
+
+@pytest.fixture(scope="session")
+def tips():
+    """(T, 3) heights → (T, 3, 4, 4) fingertip poses, for ``tip_mapper``."""
+    return tip_poses
