@@ -17,6 +17,7 @@ from app.errors import MissingInput
 
 Part = Literal["keypoints", "joint_angles", "fingertip_poses"]
 PARTS: tuple[Part, ...] = ("keypoints", "joint_angles", "fingertip_poses")
+_FIELD = {"keypoints": "p_wrist_keypoints", "joint_angles": "joint_angles", "fingertip_poses": "T_device_tips"}
 
 
 @dataclass(frozen=True)
@@ -30,23 +31,18 @@ class HandState:
     single: bool = False  # the input was one hand, not a sequence: answers drop the frame axis
 
     def __post_init__(self) -> None:
-        if not self.parts():
+        if self.p_wrist_keypoints is None and self.joint_angles is None and self.T_device_tips is None:
             raise MissingInput("hand: the input carries none of " + ", ".join(PARTS))
 
     def __len__(self) -> int:
         return next(len(x) for x in (self.p_wrist_keypoints, self.joint_angles, self.T_device_tips) if x is not None)
 
     def parts(self) -> tuple[Part, ...]:
-        present = {
-            "keypoints": self.p_wrist_keypoints,
-            "joint_angles": self.joint_angles,
-            "fingertip_poses": self.T_device_tips,
-        }
-        return tuple(p for p in PARTS if present[p] is not None)
+        return tuple(p for p in PARTS if getattr(self, _FIELD[p]) is not None)
 
     def require(self, needs: Iterable[Part], who: str) -> None:
         """MissingInput naming what ``who`` needs and this input does not carry."""
-        missing = [p for p in needs if p not in self.parts()]
+        missing = [p for p in needs if getattr(self, _FIELD[p]) is None]
         if missing:
             raise MissingInput(
                 f"{who} needs {', '.join(missing)}; this input carries only {', '.join(self.parts())}"

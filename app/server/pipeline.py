@@ -107,8 +107,8 @@ def read_image(data: bytes, max_pixels: int) -> tuple[np.ndarray, tuple[int, int
 
 
 def hand_out(d: Detection) -> dict:
-    """Keypoints rounded to 6 decimals (1 µm in metres; MediaPipe's own noise is millimetres): half the JSON
-    of full float reprs, and 0.1 ms less to write per frame."""
+    """Keypoints rounded to 6 decimals (1 µm in metres; MediaPipe's own noise is millimetres): about half the
+    JSON of full float reprs, and less time to write per frame."""
     return {
         "handedness": d.handedness,
         "score": float(d.score),

@@ -294,7 +294,7 @@ def error_responses(*statuses: int) -> dict:
 
 # -- /v1/check ---------------------------------------------------------------------------------------------
 Angle = Annotated[float, Field(allow_inf_nan=False, ge=-100.0, le=100.0)]
-MAX_CHECK_FRAMES = 1_000  # ~9 s of PyBullet on this 2-core machine; longer trajectories: the check command
+MAX_CHECK_FRAMES = 1_000  # seconds of PyBullet per request (docs/benchmarks.md); longer: the check command
 
 
 class CheckRequest(_Request):

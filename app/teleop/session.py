@@ -50,15 +50,16 @@ class TeleopSession:
         self._seq, self._t = 0, None
         self._feedback: SceneState | None = None
 
-    def step(self, keypoints, *, frame: str = "world", t: float | None = None, base=None) -> TeleopStep:
-        """One hand (21, 3) → the command, sent; ``base`` (3,) m moves the hand's base from its start."""
+    def step(self, hand, *, frame: str = "world", t: float | None = None, base=None) -> TeleopStep:
+        """One hand — keypoints (21, 3) or a one-frame HandState — → the command, sent; ``base`` (3,) m moves
+        the hand's base from its start."""
         t = time.monotonic() - self._start if t is None else float(t)
         if not np.isfinite(t) or (self._t is not None and t < self._t):
             raise InvalidInput(f"t: {t!r} s; the session clock must be finite and never go back (last {self._t})")
         offset = np.zeros(3) if base is None else np.asarray(base, dtype=np.float64)
         if offset.shape != (3,) or not np.isfinite(offset).all() or np.abs(offset).max() > MAX_BASE_OFFSET_M:
             raise InvalidInput(f"base: expected 3 finite offsets (m) within ±{MAX_BASE_OFFSET_M}, got {base!r}")
-        q = self._stream.retarget(keypoints, frame=frame, timestamp=t).qpos
+        q = self._stream.retarget(hand, frame=frame, timestamp=t).qpos
         cmd = Command(self._seq, t, q, self.teleop.slave.p_world_base0 + offset)
         self._seq, self._t = self._seq + 1, t
         master = self.teleop.send(cmd)

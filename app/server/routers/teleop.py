@@ -72,19 +72,19 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
         raise
 
     def prepare(message: Message):
-        """On the event loop: the hand as (21, 3) keypoints and their frame (the message's fields are
+        """On the event loop: the hand (keypoints, or a glove's HandState) and its frame (the message's fields are
         validated already; what is left is the one choice of input a schema cannot say)."""
         if not isinstance(message, TeleopCommandMessage):
             raise BadMessage(f"type: {message.type!r}; /v1/teleop takes 'teleop' messages")
         if (message.keypoints is None) == (message.glove is None):
             raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
         if message.glove is not None:
-            return glove.keypoints(message.glove), "wrist"  # the hand model's wrist frame
+            return glove.state(message.glove), "wrist"  # joint angles and the keypoints they give
         return message.keypoints, message.frame or "world"
 
     def solve(message: TeleopCommandMessage, payload) -> Message:
-        keypoints, frame = payload
-        step = session.step(keypoints, frame=frame, t=message.t, base=message.base)
+        hand, frame = payload
+        step = session.step(hand, frame=frame, t=message.t, base=message.base)
         return TeleopStateMessage(
             robot=name, joint_names=session.mapper.joint_names, qpos=[float(x) for x in step.qpos],
             master=state_json(step.master), slave=state_json(step.slave), feedback=state_json(step.feedback),
