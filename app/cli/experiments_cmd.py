@@ -1,11 +1,15 @@
-"""``handretarget experiments grasp`` (the grasp suite on the simulated Allegro, as a table like Table 3) and
-``handretarget experiments delay`` (grasp and lift over a delayed link, direct against predictive display)."""
+"""``handretarget experiments grasp`` (the grasp suite on the simulated Allegro, as a table like Table 3),
+``handretarget experiments delay`` (grasp and lift over a delayed link, direct against predictive display) and
+``handretarget experiments reconstruction`` (exoskeleton joint reconstruction: arc fitting against the manual
+baseline)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+
+import numpy as np
 
 from app.cli.options import positive_int, seed_int
 
@@ -37,6 +41,22 @@ def add_parser(sub) -> None:
     d.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
     d.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
     d.set_defaults(run=run_delay)
+    r = which.add_parser(
+        "reconstruction",
+        help="exoskeleton joint reconstruction: arc-fitting calibration against manually measured bases",
+        description="Each trial: a simulated operator (hand size, phalanx proportions ±10 %, misplaced finger "
+        "bases, distal coupling off by up to 20 %, all seeded) sweeps each tracked finger for calibration, then "
+        "moves at random; the measured fingertip poses are reconstructed with the arc-fitting calibration and "
+        "with the nominal mounting and hand. Prints RMS and max error per joint, then how the RMS moves with "
+        "the sweep's arc and the noise. Trials use seeds SEED … SEED+N−1.",
+    )
+    r.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
+    r.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    r.add_argument("--span", type=float, default=90.0, help="calibration sweep, degrees (default 90)")
+    r.add_argument("--noise-mm", type=float, default=0.5, help="position noise σ per axis, mm (default 0.5)")
+    r.add_argument("--noise-deg", type=float, default=0.5, help="rotation noise σ, degrees (default 0.5)")
+    r.add_argument("--no-sweeps", action="store_true", help="only the main table, not the span and noise sweeps")
+    r.set_defaults(run=run_reconstruction)
 
 
 def _objects(text: str | None) -> list[str]:
@@ -110,4 +130,40 @@ def run_delay(args: argparse.Namespace) -> int:
         print(json.dumps({"trials": [vars(r) for r in results], "rows": [vars(r) for r in rows]}))
     else:
         print(format_delay_table(rows))
+    return 0
+
+
+def run_reconstruction(args: argparse.Namespace) -> int:
+    from app.errors import InvalidInput
+    from app.experiments.reconstruction import JOINTS, Condition, max_deg, rms_deg, run
+
+    if not (0 < args.span <= 180) or args.noise_mm < 0 or args.noise_deg < 0:
+        raise InvalidInput("--span must lie in (0, 180] degrees and the noises must be ≥ 0")
+    base = Condition(args.span, args.noise_mm, args.noise_deg)
+    errors = run(args.trials, base, args.seed)
+    rms = {m: rms_deg(e) for m, e in errors.items()}
+    worst = {m: max_deg(e) for m, e in errors.items()}
+    lines = [
+        f"{args.trials} operators × {base.frames} frames; sweep {args.span:g}°, noise {args.noise_mm:g} mm, "
+        f"{args.noise_deg:g}°; errors in degrees",
+        "",
+        "| joint | arc RMS | arc max | manual RMS | manual max |",
+        "|---|---|---|---|---|",
+    ]
+    for j, name in enumerate(JOINTS):
+        lines.append(
+            f"| {name} | {rms['arc'][j]:.2f} | {worst['arc'][j]:.1f} | {rms['manual'][j]:.2f} | "
+            f"{worst['manual'][j]:.1f} |"
+        )
+    if not args.no_sweeps:
+        key = [JOINTS.index(n) for n in ("index_mcp", "index_pip", "middle_mcp", "middle_pip")]
+        lines += ["", "RMS of index and middle MCP and PIP (degrees), arc / manual:", "",
+                  "| sweep (°) | noise (mm) | arc | manual |", "|---|---|---|---|"]  # fmt: skip
+        cases = [Condition(s, args.noise_mm, args.noise_deg) for s in (30.0, 60.0, 90.0, 120.0)]
+        cases += [Condition(args.span, n, n) for n in (0.0, 0.25, 1.0, 2.0)]
+        for c in cases:
+            e = run(args.trials, c, args.seed)
+            arc, manual = (float(np.sqrt((rms_deg(e[m])[key] ** 2).mean())) for m in ("arc", "manual"))
+            lines.append(f"| {c.span_deg:g} | {c.noise_mm:g} | {arc:.2f} | {manual:.2f} |")
+    print("\n".join(lines))
     return 0

@@ -1,0 +1,1 @@
+"""A hand exoskeleton as an input: fingertip poses → (calibration, finger IK) → the operator's joint angles."""

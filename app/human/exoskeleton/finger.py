@@ -1,0 +1,115 @@
+"""One finger of the exoskeleton's model: four revolute joints, forward and inverse kinematics.
+
+Frames and signs (every finger; the thumb's base is its CMC):
+- {B} at the base joint (MCP; thumb CMC). x_B: the finger's straight direction at θ = 0; y_B: the flexion
+  axis; z_B = x_B × y_B, the dorsal side (away from the palm).
+- Joint 1 (abduction) turns about z_B; θ1 > 0 turns the finger toward +y_B. Joints 2, 3, 4 (MCP, PIP, DIP;
+  thumb: CMC flexion, MCP, IP) turn about the rotated y axis; θ > 0 is flexion, toward −z_B (the palm).
+- {EE} on the fingertip, at the end of the distal phalanx: x_EE along the distal phalanx, y_EE the flexion
+  axis, z_EE its dorsal side; at θ = 0 it has {B}'s axes, d1 + d2 + d3 out along x_B.
+
+    ^B T_EE(θ) = Rz(θ1) · Ry(θ2) · Tx(d1) · Ry(θ3) · Tx(d2) · Ry(θ4) · Tx(d3)
+
+so the tip lies in the finger's plane at ρ = d1 c2 + d2 c23 + d3 c234 from the z_B axis and at height
+h = −(d1 s2 + d2 s23 + d3 s234), and θ4 = κ·θ3 couples the distal joint (κ per digit, ``COUPLING``).
+
+The inverse reads the seed's closed form: θ1 = atan2(r24, r14); the DIP joint lies d3 back along the measured
+x_EE (α = ρ − d3·r33, τ = −r34 + d3·r31); β = atan2(τ, α), and the law of cosines in the MCP–PIP–DIP triangle
+gives θ2 = β − γ and θ3 = π − φ. Two cases the printed form does not cover are handled: a fingertip curled
+behind its base (ρ < 0 in the finger's plane, where atan2(r24, r14) is off by π) is recognised from the
+measured flexion axis y_EE, which gives θ1 without the position (also used when the tip is within
+``NEAR_AXIS`` of the finger's length from the abduction axis, where its azimuth is noise); an unreachable DIP (farther than d1 + d2, or
+nearer than |d1 − d2|) clamps the cosines and is flagged. Never a NaN for finite input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+COUPLING = {"thumb": 0.6, "index": 0.32, "middle": 0.36, "ring": 0.16, "little": 0.25}  # κ = θ4 / θ3
+NEAR_AXIS = 0.25  # a tip nearer the abduction axis than this share of the finger's length: θ1 from y_EE
+
+
+@dataclass(frozen=True)
+class FingerLengths:
+    """Phalanges (m): proximal, middle, distal (thumb: metacarpal, proximal, distal), and the coupling κ."""
+
+    d1: float
+    d2: float
+    d3: float
+    kappa: float
+
+    @property
+    def total(self) -> float:
+        return self.d1 + self.d2 + self.d3
+
+
+@dataclass(frozen=True)
+class FingerIK:
+    """T frames: θ (T, 4) rad, and per frame whether the DIP was out of reach and by how much."""
+
+    theta: np.ndarray  # (T, 4): abduction, MCP, PIP, DIP (= κ·PIP)
+    reachable: np.ndarray  # (T,) bool
+    error_m: np.ndarray  # (T,) how far the DIP lies outside the reachable shell (0 when reachable)
+    behind: np.ndarray  # (T,) bool: the fingertip was curled behind the base (θ1 taken from the flexion axis)
+
+
+def _rz(a: np.ndarray) -> np.ndarray:
+    c, s, o, i = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
+    return np.stack([c, -s, o, s, c, o, o, o, i], -1).reshape(*np.shape(a), 3, 3)
+
+
+def _ry(a: np.ndarray) -> np.ndarray:
+    c, s, o, i = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
+    return np.stack([c, o, s, o, i, o, -s, o, c], -1).reshape(*np.shape(a), 3, 3)
+
+
+def forward(theta: np.ndarray, f: FingerLengths) -> np.ndarray:
+    """θ (..., 4) rad → ^B T_EE (..., 4, 4). θ4 is used as given (``couple`` makes it κ·θ3)."""
+    theta = np.asarray(theta, dtype=np.float64)
+    t1, t2, t3, t4 = np.moveaxis(theta, -1, 0)
+    a2, a3, a4 = t2, t2 + t3, t2 + t3 + t4
+    rho = f.d1 * np.cos(a2) + f.d2 * np.cos(a3) + f.d3 * np.cos(a4)
+    h = -(f.d1 * np.sin(a2) + f.d2 * np.sin(a3) + f.d3 * np.sin(a4))
+    T = np.zeros((*theta.shape[:-1], 4, 4))
+    T[..., :3, :3] = _rz(t1) @ _ry(a4)
+    T[..., 0, 3] = rho * np.cos(t1)
+    T[..., 1, 3] = rho * np.sin(t1)
+    T[..., 2, 3] = h
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def couple(theta: np.ndarray, f: FingerLengths) -> np.ndarray:
+    """θ (..., 4) with θ4 replaced by κ·θ3."""
+    out = np.array(theta, dtype=np.float64)
+    out[..., 3] = f.kappa * out[..., 2]
+    return out
+
+
+def inverse(T_B_EE: np.ndarray, f: FingerLengths) -> FingerIK:
+    """^B T_EE (T, 4, 4), finite → θ (T, 4) with θ4 = κ·θ3; see the module docstring."""
+    r = T_B_EE
+    x, y, z = r[:, 0, 3], r[:, 1, 3], r[:, 2, 3]
+    t1 = np.arctan2(y, x)
+    rho = np.hypot(x, y)
+    t1_axis = np.arctan2(-r[:, 0, 1], r[:, 1, 1])  # y_EE = Rz(θ1)·ŷ = (−sin θ1, cos θ1, 0)
+    behind = np.cos(t1 - t1_axis) < 0.0  # the tip lies on the far side of the abduction axis
+    rho = np.where(behind, -rho, rho)
+    # near the abduction axis the tip's azimuth says little (a millimetre of noise turns it by degrees): the
+    # flexion axis gives θ1 there, and wherever the tip is behind the base
+    t1 = np.where(behind | (rho < NEAR_AXIS * f.total), t1_axis, t1)
+    alpha = rho - f.d3 * r[:, 2, 2]
+    tau = -z + f.d3 * r[:, 2, 0]
+    delta = np.hypot(tau, alpha)
+    beta = np.arctan2(tau, alpha)
+    far, near = f.d1 + f.d2, abs(f.d1 - f.d2)
+    error = np.maximum(delta - far, 0.0) + np.maximum(near - delta, 0.0)
+    d = np.clip(delta, max(near, 1e-12), far)
+    gamma = np.arccos(np.clip((f.d1**2 + d**2 - f.d2**2) / (2.0 * f.d1 * d), -1.0, 1.0))
+    phi = np.arccos(np.clip((f.d1**2 + f.d2**2 - d**2) / (2.0 * f.d1 * f.d2), -1.0, 1.0))
+    t2, t3 = beta - gamma, np.pi - phi
+    theta = np.stack([t1, t2, t3, f.kappa * t3], -1)
+    return FingerIK(theta=theta, reachable=error <= 1e-9, error_m=error, behind=behind)

@@ -1,0 +1,129 @@
+"""Exoskeleton frames → the operator's joint angles: the fingertip poses in the device frame {W}, through each
+finger's calibrated base frame, into the finger IK; ring and little (not tracked) follow another finger.
+
+A frame is three fingertip poses ^W T_EE (thumb, index, middle), as 4×4 matrices or as position + quaternion
+(x, y, z, qw, qx, qy, qz; metres, scalar first). Rotations must be orthonormal within ``ROTATION_TOL``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.errors import InvalidInput
+from app.human.exoskeleton.calibration import TRACKED, Calibration
+from app.human.exoskeleton.finger import inverse
+from app.human.hand_model import FINGERS, JOINT_NAMES, HandShape, HumanHandModel
+from app.human.state import HandState
+
+ROTATION_TOL = 1e-3  # max |RᵀR − I| of a measured rotation: a pose off by more is not a rotation
+MAX_COORDINATE_M = 10.0
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternions, scalar first → (..., 3, 3)."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    ], -1).reshape(*q.shape[:-1], 3, 3)  # fmt: skip
+
+
+def read_poses(poses, name: str = "poses") -> tuple[np.ndarray, bool]:
+    """(3, 4, 4) / (T, 3, 4, 4) matrices or (3, 7) / (T, 3, 7) position + quaternion → ((T, 3, 4, 4), single);
+    InvalidInput naming the frame and the problem."""
+    try:
+        p = np.asarray(poses, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(f"{name}: not a numeric array ({exc})") from None
+    single = p.ndim in (2, 3) and p.shape[0] == len(TRACKED) and p.shape[-1] in (4, 7) and p.ndim == (
+        3 if p.shape[-1] == 4 else 2
+    )
+    p = p[None] if single else p
+    if p.ndim == 3 and p.shape[1:] == (len(TRACKED), 7):
+        if not np.isfinite(p).all():
+            raise InvalidInput(f"{name}: NaN or inf")
+        norm = np.linalg.norm(p[..., 3:], axis=-1)
+        if np.abs(norm - 1.0).max() > ROTATION_TOL:
+            raise InvalidInput(f"{name}: quaternions must have unit norm (within {ROTATION_TOL}); got {norm.ravel()}")
+        T = np.zeros((*p.shape[:2], 4, 4))
+        T[..., :3, :3] = _quat_matrix(p[..., 3:] / norm[..., None])
+        T[..., :3, 3] = p[..., :3]
+        T[..., 3, 3] = 1.0
+        p = T
+    if p.ndim != 4 or p.shape[1:] != (len(TRACKED), 4, 4) or len(p) == 0:
+        raise InvalidInput(
+            f"{name}: expected {len(TRACKED)} fingertip poses ({', '.join(TRACKED)}) per frame as 4×4 matrices or "
+            f"(x, y, z, qw, qx, qy, qz), got shape {np.shape(poses)}"
+        )
+    if not np.isfinite(p).all():
+        raise InvalidInput(f"{name}: frame {int(np.argmax(~np.isfinite(p).all((1, 2, 3))))} holds NaN or inf")
+    if np.abs(p[..., :3, 3]).max() > MAX_COORDINATE_M:
+        raise InvalidInput(f"{name}: positions must be metres within ±{MAX_COORDINATE_M:g}")
+    R = p[..., :3, :3]
+    off = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max((-1, -2))
+    bad_bottom = np.abs(p[..., 3, :] - [0.0, 0.0, 0.0, 1.0]).max(-1) > 1e-9
+    if (off > ROTATION_TOL).any() or (np.linalg.det(R) < 0).any() or bad_bottom.any():
+        t, k = np.argwhere((off > ROTATION_TOL) | (np.linalg.det(R) < 0) | bad_bottom)[0]
+        raise InvalidInput(
+            f"{name}: frame {t}, {TRACKED[k]}: not a rigid pose (rotation off orthonormal by {off[t, k]:.2e}, "
+            f"tolerance {ROTATION_TOL}; bottom row must be 0 0 0 1)"
+        )
+    return p, single
+
+
+@dataclass(frozen=True)
+class Reconstruction:
+    """T frames of the operator's joint angles and what the IK said of each tracked finger."""
+
+    joint_angles: np.ndarray  # (T, 20) rad, app.human.hand_model.JOINT_NAMES order
+    reachable: np.ndarray  # (T, 3) bool, thumb / index / middle
+    error_m: np.ndarray  # (T, 3)
+
+
+@dataclass(frozen=True)
+class Reconstructor:
+    """One operator's calibration and what the untracked fingers follow (a tracked digit, or "rest": zeros)."""
+
+    calibration: Calibration
+    follow: dict[str, str] = field(default_factory=lambda: {"ring": "middle", "little": "middle"})
+    side: str = "right"
+
+    def __post_init__(self) -> None:
+        for digit, leader in self.follow.items():
+            if digit not in FINGERS or digit in TRACKED:
+                raise InvalidInput(f"follow: {digit!r} is not an untracked finger (ring, little)")
+            if leader not in (*TRACKED, "rest"):
+                raise InvalidInput(f"follow.{digit}: {leader!r} is not one of {[*TRACKED, 'rest']}")
+
+    def joint_angles(self, poses) -> Reconstruction:
+        """^W T_EE of thumb, index, middle (see ``read_poses``) → the 20 joint angles per frame."""
+        T_W_EE, _ = read_poses(poses)
+        T = len(T_W_EE)
+        q = np.zeros((T, len(JOINT_NAMES)))
+        reachable, error = np.ones((T, len(TRACKED)), dtype=bool), np.zeros((T, len(TRACKED)))
+        theta = {}
+        for k, digit in enumerate(TRACKED):
+            cal = self.calibration.fingers[digit]
+            T_B_EE = np.linalg.inv(cal.T_W_B) @ T_W_EE[:, k]
+            ik = inverse(T_B_EE, cal.lengths)
+            theta[digit] = ik.theta
+            reachable[:, k], error[:, k] = ik.reachable, ik.error_m
+        theta["rest"] = np.zeros((T, 4))
+        for digit in FINGERS:
+            source = digit if digit in TRACKED else self.follow.get(digit, "rest")
+            i = FINGERS.index(digit) * 4
+            q[:, i : i + 4] = theta[source]
+        return Reconstruction(q, reachable, error)
+
+    def state(self, poses) -> HandState:
+        """Exoskeleton frames → the HandState of an exoskeleton input: the fingertip poses, the joint angles,
+        and the keypoints the parametric hand makes of them (a nominal hand: the keypoints carry the posture,
+        not the operator's size)."""
+        T_W_EE, single = read_poses(poses)
+        q = self.joint_angles(T_W_EE).joint_angles
+        model = HumanHandModel(HandShape(side=self.side))
+        return HandState(self.side, model.keypoints(model.clip(q)), joint_angles=q, T_device_tips=T_W_EE,
+                         single=single)  # fmt: skip

@@ -1,0 +1,119 @@
+"""A simulated exoskeleton and operator, for tests and the reconstruction experiment.
+
+Each operator (one seed) has a hand of random size (hand length U(0.165, 0.195) m) whose phalanges vary
+±10 % around the nominal proportions, distal joints that do not follow κ·PIP exactly (κ × U(0.8, 1.2)), and
+finger bases misplaced from the nominal mounting (``NOMINAL_T_W_B``) by N(0, 3 mm) per axis and a rotation of
+N(0, 3°) about a random axis. The fingers move as ``app.human.exoskeleton.finger`` says — the same model the
+reconstruction inverts, which is what a simulation can and cannot show (docs/exoskeleton.md). Measured poses
+get N(0, σ) position noise per axis and a rotation of N(0, σ_rot) about a random axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.human.exoskeleton.calibration import TRACKED, Calibration, FingerCalibration
+from app.human.exoskeleton.finger import COUPLING, FingerLengths, forward
+from app.human.hand_model import FINGERS, SEGMENT_RATIOS
+
+NOMINAL_HAND_LENGTH_M = 0.18
+
+
+def _pose(R: np.ndarray, p_mm) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, np.asarray(p_mm, dtype=np.float64) / 1e3
+    return T
+
+
+# The manually measured mounting of the seed's exoskeleton (mm). Its printed thumb rotation has equal first
+# and third rows ([0.5, 0.5, 0.707] twice), which no rotation has; read here as the rotation whose first two
+# rows are as printed and whose third is their cross product, [−0.5, −0.5, 0.707] (the printed one with
+# the signs of its first two entries lost), orthonormalised (0.707 stands for 1/√2).
+_r1, _r2 = np.array([0.5, 0.5, np.sqrt(0.5)]), np.array([-np.sqrt(0.5), np.sqrt(0.5), 0.0])
+NOMINAL_T_W_B = {
+    "thumb": _pose(np.stack([_r1, _r2, np.cross(_r1, _r2)]), (0.0, 20.0, -31.0)),
+    "index": _pose(np.eye(3), (70.0, 12.0, -17.0)),
+    "middle": _pose(np.eye(3), (70.0, -17.0, -17.0)),
+}
+# Ranges (rad) of the random motions, per joint θ1, θ2, θ3 (θ4 follows θ3 by the operator's own coupling).
+RANGES = {
+    "thumb": ((-0.3, 0.5), (0.0, 0.8), (0.0, 0.9)),
+    "index": ((-0.25, 0.25), (0.0, 1.4), (0.0, 1.6)),
+    "middle": ((-0.25, 0.25), (0.0, 1.4), (0.0, 1.6)),
+}
+
+
+def _rotation(axis_angle: np.ndarray) -> np.ndarray:
+    """(..., 3) rotation vectors → (..., 3, 3), Rodrigues."""
+    angle = np.linalg.norm(axis_angle, axis=-1, keepdims=True)
+    k = axis_angle / np.maximum(angle, 1e-15)
+    K = np.zeros((*axis_angle.shape[:-1], 3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
+    K = K - np.swapaxes(K, -1, -2)
+    a = angle[..., None]
+    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * K @ K
+
+
+def _random_rotation(rng: np.random.Generator, sigma_rad: float, shape=()) -> np.ndarray:
+    axis = rng.normal(size=(*shape, 3))
+    axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+    return _rotation(axis * rng.normal(0.0, sigma_rad, size=(*shape, 1)))
+
+
+def nominal_calibration() -> Calibration:
+    """The manual baseline: the nominal mounting and the nominal hand's phalanges."""
+    fingers = {}
+    for digit in TRACKED:
+        d1, d2, d3 = SEGMENT_RATIOS[FINGERS.index(digit)] * NOMINAL_HAND_LENGTH_M
+        lengths = FingerLengths(float(d1), float(d2), float(d3), COUPLING[digit])
+        fingers[digit] = FingerCalibration(digit, NOMINAL_T_W_B[digit], lengths, None)
+    return Calibration(fingers, "nominal")
+
+
+class SimulatedOperator:
+    """One operator wearing the exoskeleton; every random choice comes from ``seed``."""
+
+    def __init__(self, seed: int, *, base_mm: float = 3.0, base_deg: float = 3.0, coupling_spread: float = 0.2):
+        rng = np.random.default_rng(seed)
+        self.rng = rng
+        hand_length = rng.uniform(0.165, 0.195)
+        self.lengths, self.T_W_B = {}, {}
+        for digit in TRACKED:
+            d = SEGMENT_RATIOS[FINGERS.index(digit)] * hand_length * rng.uniform(0.9, 1.1, 3)
+            kappa = COUPLING[digit] * rng.uniform(1.0 - coupling_spread, 1.0 + coupling_spread)
+            self.lengths[digit] = FingerLengths(*map(float, d), kappa=float(kappa))
+            T = NOMINAL_T_W_B[digit].copy()
+            T[:3, :3] = T[:3, :3] @ _random_rotation(rng, np.radians(base_deg))
+            T[:3, 3] += rng.normal(0.0, base_mm / 1e3, 3)
+            self.T_W_B[digit] = T
+
+    def tips(self, digit: str, theta: np.ndarray) -> np.ndarray:
+        """θ (T, 4) of one finger → its exact fingertip poses ^W T_EE (T, 4, 4)."""
+        return self.T_W_B[digit] @ forward(theta, self.lengths[digit])
+
+    def measure(self, T_W_EE: np.ndarray, noise_m: float, noise_deg: float) -> np.ndarray:
+        """Exact poses (..., 4, 4) → as the exoskeleton reads them."""
+        out = T_W_EE.copy()
+        out[..., :3, :3] = _random_rotation(self.rng, np.radians(noise_deg), T_W_EE.shape[:-2]) @ out[..., :3, :3]
+        out[..., :3, 3] += self.rng.normal(0.0, noise_m, T_W_EE.shape[:-2] + (3,))
+        return out
+
+    def sweep(self, digit: str, span_deg: float, n: int = 100, noise_m: float = 0.0) -> np.ndarray:
+        """The calibration motion: the finger straight, flexed about its base from 0 to ``span_deg`` → (n, 3)
+        measured tip positions in {W}."""
+        theta = np.zeros((n, 4))
+        theta[:, 1] = np.radians(np.linspace(0.0, span_deg, n))
+        return self.measure(self.tips(digit, theta), noise_m, 0.0)[:, :3, 3]
+
+    def motion(self, frames: int, rate_hz: float = 50.0) -> dict[str, np.ndarray]:
+        """Random smooth joint motions {digit: θ (frames, 4)} within ``RANGES``; θ4 = the operator's κ·θ3."""
+        t = np.arange(frames) / rate_hz
+        out = {}
+        for digit in TRACKED:
+            theta = np.zeros((frames, 4))
+            for j, (lo, hi) in enumerate(RANGES[digit]):
+                f, phase = self.rng.uniform(0.2, 0.6), self.rng.uniform(0.0, 2 * np.pi)
+                theta[:, j] = lo + (hi - lo) * (0.5 + 0.5 * np.sin(2 * np.pi * f * t + phase))
+            theta[:, 3] = self.lengths[digit].kappa * theta[:, 2]
+            out[digit] = theta
+        return out

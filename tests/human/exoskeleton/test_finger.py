@@ -1,0 +1,69 @@
+"""The finger model: forward and inverse kinematics agree; the seed's θ1 reading is pinned; the DIP coupling,
+a tip curled behind its base and unreachable poses behave as the docstring says."""
+
+import numpy as np
+import pytest
+
+from app.human.exoskeleton.finger import FingerLengths, couple, forward, inverse
+
+F = FingerLengths(0.045, 0.026, 0.021, 0.36)
+
+
+def random_theta(n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    theta = np.stack([rng.uniform(-0.35, 0.35, n), rng.uniform(0.0, 1.5, n), rng.uniform(0.0, 1.9, n),
+                      np.zeros(n)], -1)  # fmt: skip
+    return couple(theta, F)
+
+
+def test_inverse_undoes_forward_including_fists() -> None:
+    theta = random_theta(2000)
+    ik = inverse(forward(theta, F), F)
+    assert ik.reachable.all() and ik.behind.any()  # some of these tips curl behind the base
+    assert np.abs(ik.theta - theta).max() < 1e-9
+
+
+def test_forward_is_the_documented_chain() -> None:
+    expected = np.eye(4)
+    expected[0, 3] = F.total  # straight: {B}'s axes, d1 + d2 + d3 out along x_B
+    np.testing.assert_allclose(forward(np.zeros(4), F), expected)
+    bent = forward(np.array([0.0, np.pi / 2, 0.0, 0.0]), F)  # MCP flexed 90°: the finger points to −z_B
+    np.testing.assert_allclose(bent[:3, 3], [0.0, 0.0, -F.total], atol=1e-15)
+    np.testing.assert_allclose(bent[:3, 0], [0.0, 0.0, -1.0], atol=1e-15)  # x_EE along the distal phalanx
+    turned = forward(np.array([0.3, 0.0, 0.0, 0.0]), F)  # abduction turns toward +y_B
+    assert turned[1, 3] > 0 and turned[1, 3] == pytest.approx(F.total * np.sin(0.3))
+
+
+def test_theta1_is_atan2_of_r24_and_r14() -> None:
+    """The printed θ1 collapsed two symbols ("atan(ε/ε)"); atan2(r24, r14) is the reading, and the other
+    order (atan2(r14, r24)) answers a different angle: this test tells them apart."""
+    theta = np.array([[0.2, 0.4, 0.5, 0.18]])
+    T = forward(theta, F)
+    assert np.arctan2(T[0, 1, 3], T[0, 0, 3]) == pytest.approx(0.2)
+    assert abs(np.arctan2(T[0, 0, 3], T[0, 1, 3]) - 0.2) > 1.0
+    assert inverse(T, F).theta[0, 0] == pytest.approx(0.2, abs=1e-12)
+
+
+def test_the_distal_joint_is_kappa_times_the_pip() -> None:
+    theta = np.array([[0.0, 0.3, 0.8, 0.8 * 0.5]])  # a DIP that does not follow κ: the IK answers κ·PIP
+    ik = inverse(forward(theta, F), F)
+    assert ik.theta[0, 3] == pytest.approx(F.kappa * ik.theta[0, 2])
+    np.testing.assert_allclose(ik.theta[0, 1:3], theta[0, 1:3], atol=1e-9)  # MCP, PIP from the DIP's position
+
+
+def test_unreachable_poses_are_flagged_with_finite_nearest_answers() -> None:
+    T = forward(np.array([[0.1, 0.4, 0.6, 0.6 * F.kappa], [0.1, 0.4, 0.6, 0.6 * F.kappa]]), F)
+    T[0, :3, 3] *= 1.6  # too far: the DIP beyond d1 + d2
+    T[1, :3, 3] = F.d3 * T[1, :3, 0]  # too close: the DIP on the base, nearer than |d1 − d2|
+    ik = inverse(T, F)
+    assert not ik.reachable.any()
+    assert (ik.error_m > 0.005).all() and np.isfinite(ik.theta).all()
+    assert ik.error_m[1] == pytest.approx(F.d1 - F.d2)
+
+
+def test_never_a_nan_on_the_abduction_axis() -> None:
+    T = forward(np.array([[0.0, np.pi / 2, 0.0, 0.0]]), F)  # the tip straight below the base: azimuth undefined
+    T[0, :2, 3] = 0.0
+    ik = inverse(T, F)
+    assert np.isfinite(ik.theta).all()
+    assert ik.theta[0, 0] == pytest.approx(0.0, abs=1e-12)  # θ1 from the flexion axis there
