@@ -29,3 +29,7 @@ class InvalidImage(InvalidInput):
 
 class MissingInput(InvalidInput):
     """A mapper needs a part of the human hand (keypoints, joint angles, fingertip poses) the input lacks."""
+
+
+class UnknownCalibration(RetargetError, LookupError):
+    """A calibration id that no stored calibration has."""

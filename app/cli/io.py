@@ -31,7 +31,7 @@ class KeypointInput:
     description: str  # what was read, for reports
 
 
-def _load_npz(path: Path) -> dict[str, np.ndarray]:
+def load_npz(path: Path) -> dict[str, np.ndarray]:
     try:
         with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
@@ -60,7 +60,7 @@ def read_keypoints(path: str | Path) -> np.ndarray:
         raise InvalidInput(f"{path}: no such file")
     suffix = path.suffix.lower()
     if suffix == ".npz":
-        arrays = _load_npz(path)
+        arrays = load_npz(path)
         if "keypoints" not in arrays:
             raise InvalidInput(f"{path}: no array 'keypoints' (arrays: {sorted(arrays)})")
         raw = arrays["keypoints"]
@@ -75,7 +75,7 @@ def default_input() -> KeypointInput:
     """The real recording (wrist frame) when shared/ is beside the repository, else the generated sequences."""
     if RECORDING.is_file():
         return KeypointInput(read_keypoints(RECORDING), "wrist", f"recording {RECORDING.name}")
-    arrays = _load_npz(SYNTHETIC)
+    arrays = load_npz(SYNTHETIC)
     p = np.concatenate([arrays[k] for k in SYNTHETIC_KEYS])
     return KeypointInput(as_keypoints(p)[0], "wrist", f"synthetic {SYNTHETIC.name} ({'+'.join(SYNTHETIC_KEYS)})")
 
@@ -101,7 +101,7 @@ def read_trajectory(path: str | Path) -> tuple[np.ndarray, list[str]]:
     path = Path(path)
     if not path.is_file():
         raise InvalidInput(f"{path}: no such file")
-    data = _load_npz(path)
+    data = load_npz(path)
     missing = [k for k in ("qpos", "joint_names") if k not in data]
     if missing:
         raise InvalidInput(f"{path}: missing array(s) {missing} (has {sorted(data)})")

@@ -12,6 +12,7 @@ import sys
 
 from app.cli import (
     bench_cmd,
+    calibrate_cmd,
     check_cmd,
     demo_cmd,
     experiments_cmd,
@@ -28,7 +29,10 @@ EXIT_USAGE = 2
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handretarget", description="Human hand keypoints → robot hand joints.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for command in (retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, experiments_cmd):
+    commands = (
+        retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, experiments_cmd,
+    )  # fmt: skip
+    for command in commands:
         command.add_parser(sub)
     return parser
 

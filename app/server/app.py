@@ -13,19 +13,34 @@ import logging
 import anyio
 from fastapi import FastAPI
 
+from app.human.exoskeleton.store import CalibrationStore
 from app.server import errors
 from app.server.deps import Authorized
 from app.server.detectors import DetectorFactory, Detectors
 from app.server.limits import BodyLimit
 from app.server.registry import RobotRegistry
-from app.server.routers import check, frames, health, retarget, robots, sessions, stream, teleop
+from app.server.routers import (
+    calibrations,
+    check,
+    exoskeleton,
+    frames,
+    health,
+    retarget,
+    robots,
+    sessions,
+    stream,
+    teleop,
+)
 from app.server.sessions import SessionStore
 from app.server.settings import Settings
 
 log = logging.getLogger(__name__)
 
 # routers that need the token when one is set
-PROTECTED_ROUTERS = (robots.router, retarget.router, frames.router, sessions.router, check.router)
+PROTECTED_ROUTERS = (
+    robots.router, retarget.router, frames.router, sessions.router, check.router, calibrations.router,
+    exoskeleton.router,
+)  # fmt: skip
 DEFAULT = object()  # "build the default": MediaPipe when app.vision has it
 
 
@@ -55,6 +70,7 @@ def create_app(
         detectors = Detectors(factory, reason=reason)
         store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s)
         app.state.robots, app.state.detectors, app.state.sessions = registry, detectors, store
+        app.state.calibrations = CalibrationStore(settings.data_dir / "calibrations")
         async with anyio.create_task_group() as tg:
             tg.start_soon(_expire_sessions, store)
             try:

@@ -8,6 +8,7 @@ from typing import Annotated
 from fastapi import Depends
 from starlette.requests import HTTPConnection
 
+from app.human.exoskeleton.store import CalibrationStore
 from app.server.detectors import Detectors
 from app.server.errors import Unauthorized
 from app.server.registry import RobotRegistry
@@ -31,7 +32,12 @@ def get_detectors(conn: HTTPConnection) -> Detectors:
     return conn.app.state.detectors
 
 
+def get_calibrations(conn: HTTPConnection) -> CalibrationStore:
+    return conn.app.state.calibrations
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
+CalibrationsDep = Annotated[CalibrationStore, Depends(get_calibrations)]
 RobotsDep = Annotated[RobotRegistry, Depends(get_robots)]
 SessionsDep = Annotated[SessionStore, Depends(get_sessions)]
 DetectorsDep = Annotated[Detectors, Depends(get_detectors)]

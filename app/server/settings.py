@@ -9,6 +9,7 @@ from __future__ import annotations
 import ipaddress
 import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, field_validator, model_validator
@@ -40,6 +41,9 @@ class Settings(BaseModel):
     udp_rate_hz: float = Field(200.0, gt=0, le=10_000, allow_inf_nan=False, description="UDP send rate (Hz).")
     udp_format: Literal["json", "binary"] = Field("json", description="UDP packet layout (app/teleop/udp.py).")
     glove: str = Field("cyberglove_18", description="Glove calibration (models/gloves/<name>.yaml) for /v1/teleop.")
+    data_dir: Path = Field(
+        Path("~/.handretarget"), description="Where the server keeps what it stores (exoskeleton calibrations)."
+    )
     preload: tuple[str, ...] = Field(
         ("allegro_right",), description="Robot configs loaded and warmed up at start (comma-separated in env)."
     )
@@ -51,6 +55,11 @@ class Settings(BaseModel):
             value = value.strip()
             return value or None
         return value
+
+    @field_validator("data_dir")
+    @classmethod
+    def _expand(cls, value: Path) -> Path:
+        return value.expanduser()
 
     @field_validator("preload", mode="before")
     @classmethod

@@ -90,12 +90,14 @@ def factory() -> FakeFactory:
 
 
 @pytest.fixture
-def make_client(robots, factory):
-    """``make_client(robots=..., detector_factory=..., **settings)`` → a started TestClient, closed after."""
+def make_client(robots, factory, tmp_path):
+    """``make_client(robots=..., detector_factory=..., **settings)`` → a started TestClient, closed after; what
+    it stores goes to a temporary ``data_dir``."""
     clients = []
 
     def make(*, robots=robots, detector_factory=factory, **settings) -> TestClient:
         settings.setdefault("preload", ())
+        settings.setdefault("data_dir", tmp_path / "server-data")
         app = create_app(Settings(**settings), robots=robots, detector_factory=detector_factory)
         client = TestClient(app)
         client.__enter__()

@@ -8,6 +8,8 @@ app is built here and a module fixture runs its lifespan around the tests.
 
 from __future__ import annotations
 
+import tempfile
+
 import numpy as np
 import pytest
 import schemathesis
@@ -36,7 +38,9 @@ class _Detector(HandDetector):
         pass
 
 
-app = create_app(Settings(preload=(), max_sessions=16), detector_factory=_Detector)
+# what the generated requests store (calibrations) goes to a directory removed at exit, not the user's home
+_DATA = tempfile.TemporaryDirectory(prefix="handretarget-schemathesis-")
+app = create_app(Settings(preload=(), max_sessions=16, data_dir=_DATA.name), detector_factory=_Detector)
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 
 

@@ -20,12 +20,12 @@ MAX_BODY = 64 * 1024
 
 
 @pytest.fixture
-def live(robots, factory, token):
+def live(robots, factory, token, tmp_path):
     """(base address "127.0.0.1:PORT", token) of a server running in a thread; stopped afterwards."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
-    settings = Settings(port=port, token=token, preload=(), max_body_bytes=MAX_BODY)
+    settings = Settings(port=port, token=token, preload=(), max_body_bytes=MAX_BODY, data_dir=tmp_path)
     app = create_app(settings, robots=robots, detector_factory=factory)
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning", ws_max_size=MAX_BODY, lifespan="on"))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)

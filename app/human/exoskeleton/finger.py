@@ -18,8 +18,9 @@ x_EE (α = ρ − d3·r33, τ = −r34 + d3·r31); β = atan2(τ, α), and the l
 gives θ2 = β − γ and θ3 = π − φ. Two cases the printed form does not cover are handled: a fingertip curled
 behind its base (ρ < 0 in the finger's plane, where atan2(r24, r14) is off by π) is recognised from the
 measured flexion axis y_EE, which gives θ1 without the position (also used when the tip is within
-``NEAR_AXIS`` of the finger's length from the abduction axis, where its azimuth is noise); an unreachable DIP (farther than d1 + d2, or
-nearer than |d1 − d2|) clamps the cosines and is flagged. Never a NaN for finite input.
+``NEAR_AXIS`` of the finger's length from the abduction axis, where its azimuth is noise); an unreachable
+DIP (farther than d1 + d2, or nearer than |d1 − d2|) clamps the cosines and is flagged. Never a NaN for
+finite input.
 """
 
 from __future__ import annotations

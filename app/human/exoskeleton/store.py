@@ -1,0 +1,66 @@
+"""Calibrations kept per operator: one JSON file each in a data directory, chosen later by id.
+
+Files are written to a temporary name and renamed, so a crash never leaves half a calibration behind; ids are
+``<operator>-<random>``, so a directory listing groups them by operator.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import secrets
+import threading
+from pathlib import Path
+
+from app.errors import InvalidInput, UnknownCalibration
+from app.human.exoskeleton.calibration import Calibration
+
+_ID = re.compile(r"^[A-Za-z0-9_.-]{1,80}$")
+_OPERATOR = re.compile(r"^[A-Za-z0-9_.-]{0,40}$")
+
+
+class CalibrationStore:
+    def __init__(self, directory: str | os.PathLike):
+        self.directory = Path(directory)
+        self._lock = threading.Lock()
+
+    def _path(self, calibration_id: str) -> Path:
+        if not _ID.match(calibration_id):
+            raise InvalidInput(f"calibration: {calibration_id!r} is not a calibration id (letters, digits, _ . -)")
+        return self.directory / f"{calibration_id}.json"
+
+    def save(self, calibration: Calibration) -> str:
+        """Store it; returns its new id. OSError (an unwritable directory, a full disk) as it comes."""
+        if not _OPERATOR.match(calibration.operator):
+            raise InvalidInput(f"operator: {calibration.operator!r}: at most 40 letters, digits, _ . -")
+        calibration_id = f"{calibration.operator or 'operator'}-{secrets.token_hex(4)}"
+        self.directory.mkdir(parents=True, exist_ok=True)
+        path = self._path(calibration_id)
+        tmp = path.with_suffix(".tmp")
+        with self._lock:
+            tmp.write_text(json.dumps(calibration.to_json()))
+            os.replace(tmp, path)
+        return calibration_id
+
+    def get(self, calibration_id: str) -> Calibration:
+        path = self._path(calibration_id)
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise UnknownCalibration(f"calibration: no stored calibration {calibration_id!r}") from None
+        except (OSError, ValueError) as exc:
+            raise InvalidInput(f"calibration {calibration_id!r}: unreadable ({exc})") from None
+        return Calibration.from_json(data)
+
+    def ids(self, operator: str | None = None) -> list[str]:
+        if not self.directory.is_dir():
+            return []
+        names = sorted(p.stem for p in self.directory.glob("*.json"))
+        return [n for n in names if operator is None or n.rsplit("-", 1)[0] == operator]
+
+    def delete(self, calibration_id: str) -> None:
+        try:
+            self._path(calibration_id).unlink()
+        except FileNotFoundError:
+            raise UnknownCalibration(f"calibration: no stored calibration {calibration_id!r}") from None
