@@ -22,6 +22,7 @@ from app.server.registry import RobotRegistry
 from app.server.routers import (
     calibrations,
     check,
+    exo_stream,
     exoskeleton,
     frames,
     health,
@@ -95,6 +96,7 @@ def create_app(
         app.include_router(router, dependencies=[Authorized])
     app.include_router(stream.router)  # checks the token itself: a WebSocket may carry it as ?token=
     app.include_router(teleop.router)  # likewise
+    app.include_router(exo_stream.router)  # likewise
     return app
 
 

@@ -21,6 +21,7 @@ from typing import ClassVar
 from pydantic import ConfigDict, StrictFloat
 
 from app.server.errors import describe
+from app.server.exo_schemas import FramePoses
 from app.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
 from app.server.transport import Binary, Header, Message
 
@@ -76,7 +77,20 @@ class TeleopCommandMessage(Message):
     t: Timestamp | None = None
 
 
-INCOMING: dict[str, type[Message]] = {m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage)}
+@dataclass(frozen=True, kw_only=True)
+class ExoMessage(Message):
+    """``/v1/exoskeleton``: one exoskeleton frame, the thumb, index and middle fingertip poses."""
+
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "exo"
+    poses: FramePoses
+    seq: Seq | None = None
+    t: Timestamp | None = None
+
+
+INCOMING: dict[str, type[Message]] = {
+    m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage, ExoMessage)
+}
 
 
 # ---- server → client --------------------------------------------------------------------------------------
@@ -121,6 +135,22 @@ class TeleopStateMessage(Message):
     feedback: dict | None = None
     in_flight: int = 0
     clock_s: float | None = None  # the session's clock at this command (the client's t, or server seconds)
+    server_ms: float | None = None
+    dropped: int = 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class HumanJointsMessage(Message):
+    """``/v1/exoskeleton``'s answer: the operator's joint angles, and the robot's joints when one is driven."""
+
+    type: ClassVar[str] = "human_joints"
+    seq: int | None = None
+    t: float | None = None
+    joint_names: list[str] | None = None
+    joint_angles: list[float] | None = None
+    reachable: list[bool] | None = None  # thumb, index, middle
+    robot: str | None = None
+    qpos: list[float] | None = None
     server_ms: float | None = None
     dropped: int = 0
 

@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from app.errors import InvalidInput
 from app.server.errors import summarise
+from app.server.exo_schemas import CalibrationId
 from app.server.schemas import RobotName, SessionId
 from app.teleop.delay import DelayParams
 
@@ -36,6 +37,11 @@ class StreamQuery(_Query):
     robot: RobotName | None = Field(None, description="Default: the session's robot, else allegro_right.")
     session: SessionId | None = Field(None, description="Use this HTTP session's streaming state.")
     mirrored: bool = Field(False, description="Without a session: images are a mirrored (selfie) view.")
+
+
+class ExoQuery(_Query):
+    calibration: CalibrationId = Field(description="An id from POST /v1/calibrations.")
+    robot: RobotName | None = Field(None, description="Also drive this robot from the reconstructed hand.")
 
 
 class TeleopQuery(_Query):

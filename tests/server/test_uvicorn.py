@@ -82,3 +82,27 @@ def test_websocket_over_a_real_server(live, hand, hand_jpeg):
         with pytest.raises(ConnectionClosedError) as closed:
             ws.recv(timeout=10)
     assert closed.value.rcvd.code == 1009
+
+
+def test_exoskeleton_over_a_real_server(live):
+    """Calibrate over HTTP, then stream exoskeleton frames over the WebSocket, on a real uvicorn."""
+    import numpy as np
+
+    from app.human.exoskeleton.calibration import TRACKED
+    from app.human.exoskeleton.simulated import SimulatedOperator
+
+    address, token = live
+    operator = SimulatedOperator(5)
+    arcs = {d: operator.sweep(d, 90.0, n=60).tolist() for d in TRACKED}
+    with httpx.Client(base_url=f"http://{address}", timeout=10) as http:
+        r = http.post("/v1/calibrations", json={"operator": "ada", "arcs": arcs},
+                      headers={"authorization": f"Bearer {token}"})  # fmt: skip
+    assert r.status_code == 201, r.text
+    motion = operator.motion(3)
+    frames = np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)
+    with connect(f"ws://{address}/v1/exoskeleton?calibration={r.json()['id']}&token={token}") as ws:
+        for i, frame in enumerate(frames):
+            ws.send(json.dumps({"type": "exo", "poses": frame.tolist(), "seq": i}))
+            reply = json.loads(ws.recv(timeout=10))
+            assert reply["type"] == "human_joints" and reply["seq"] == i and len(reply["joint_angles"]) == 20
+            assert all(reply["reachable"])

@@ -24,7 +24,6 @@ from app.server.messages import (
     ImageMessage,
     KeypointsMessage,
     ResultMessage,
-    TeleopCommandMessage,
     error_reply,
 )
 from app.server.queries import StreamQuery, parse_query
@@ -62,8 +61,9 @@ async def stream(
 
     def prepare(message: Message):
         """On the event loop: cheap checks, so a bad message never overwrites a good one waiting."""
-        if isinstance(message, TeleopCommandMessage):
-            raise BadMessage("type: 'teleop' messages go to /v1/teleop; /v1/stream takes keypoints or images")
+        if not isinstance(message, (KeypointsMessage, ImageMessage)):
+            where = {"teleop": "/v1/teleop", "exo": "/v1/exoskeleton"}.get(message.type, "another route")
+            raise BadMessage(f"type: {message.type!r} messages go to {where}; /v1/stream takes keypoints or images")
         name = robot_of(message)
         if isinstance(message, KeypointsMessage) and np.ndim(message.keypoints) != 2:
             raise InvalidInput(f"keypoints: one hand (21, 3) per message, got {np.shape(message.keypoints)}")

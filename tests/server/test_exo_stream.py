@@ -1,0 +1,91 @@
+"""``/v1/exoskeleton`` (WebSocket): frames in, joint angles out (and a robot's joints, and UDP), refusals."""
+
+import json
+import socket
+
+import numpy as np
+import pytest
+from starlette.testclient import WebSocketDenialResponse
+
+from app.human.exoskeleton.calibration import TRACKED, calibrate
+from app.human.exoskeleton.reconstruct import Reconstructor
+from app.human.exoskeleton.simulated import SimulatedOperator
+from app.teleop.udp import decode_binary
+
+
+@pytest.fixture(scope="module")
+def operator() -> SimulatedOperator:
+    return SimulatedOperator(11)
+
+
+@pytest.fixture(scope="module")
+def arcs(operator) -> dict:
+    return {d: operator.sweep(d, 90.0, noise_m=0.0003) for d in TRACKED}
+
+
+@pytest.fixture
+def listener():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(5.0)
+    yield sock
+    sock.close()
+
+
+def poses(operator, n: int) -> np.ndarray:
+    motion = operator.motion(n)
+    return np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)
+
+
+def test_frames_in_joint_angles_and_robot_joints_out(make_client, arcs, operator, robots) -> None:
+    client = make_client()
+    cal_id = client.post("/v1/calibrations", json={"arcs": {d: a.tolist() for d, a in arcs.items()}}).json()["id"]
+    frames = poses(operator, 6)
+    expected = Reconstructor(calibrate(arcs)).joint_angles(frames).joint_angles
+    session = robots.get("allegro_right").new_session()
+    rec = Reconstructor(calibrate(arcs))
+    with client.websocket_connect(f"/v1/exoskeleton?calibration={cal_id}&robot=allegro_right") as ws:
+        for i, frame in enumerate(frames):
+            ws.send_json({"type": "exo", "poses": frame.tolist(), "seq": i, "t": i / 100})
+            reply = ws.receive_json()
+            assert reply["type"] == "human_joints" and reply["seq"] == i and reply["robot"] == "allegro_right"
+            np.testing.assert_allclose(reply["joint_angles"], expected[i], atol=1e-12)
+            np.testing.assert_allclose(reply["qpos"], session.retarget(rec.state(frame)).qpos, atol=1e-9)
+        ws.send_json({"type": "exo", "poses": np.zeros((3, 4, 4)).tolist(), "seq": 99})
+        bad = ws.receive_json()
+        ws.send_json({"type": "keypoints", "keypoints": [[0.0] * 3] * 21})
+        wrong = ws.receive_json()
+    assert bad["type"] == "error" and bad["seq"] == 99 and "not a rigid pose" in bad["error"]["message"]
+    assert wrong["error"]["code"] == "bad_message" and "'exo' messages" in wrong["error"]["message"]
+
+
+def test_joint_angles_go_out_over_udp(make_client, arcs, operator, listener) -> None:
+    client = make_client(udp_port=listener.getsockname()[1], udp_format="binary", udp_rate_hz=200.0)
+    cal_id = client.post("/v1/calibrations", json={"arcs": {d: a.tolist() for d, a in arcs.items()}}).json()["id"]
+    frame = poses(operator, 1)[0]
+    with client.websocket_connect(f"/v1/exoskeleton?calibration={cal_id}") as ws:
+        ws.send_json({"type": "exo", "poses": frame.tolist(), "seq": 7, "t": 1.5})
+        reply = ws.receive_json()
+        seq, t, q = decode_binary(listener.recv(4096))
+    assert "qpos" not in reply and (seq, t) == (7, 1.5)  # no robot asked: no robot joints
+    np.testing.assert_allclose(q, reply["joint_angles"])
+
+
+@pytest.mark.parametrize(
+    ("query", "status", "code"),
+    [("", 422, "invalid_input"), ("?calibration=nobody-0", 404, "unknown_calibration"),
+     ("?calibration=x&robot=nope", 404, "unknown_robot")],
+    ids=["no_calibration", "unknown_calibration", "unknown_robot"],
+)  # fmt: skip
+def test_refused_before_the_handshake(make_client, query: str, status: int, code: str) -> None:
+    client = make_client()
+    with pytest.raises(WebSocketDenialResponse) as denied, client.websocket_connect(f"/v1/exoskeleton{query}"):
+        pass
+    assert denied.value.status_code == status and json.loads(denied.value.content)["error"]["code"] == code
+
+
+def test_exo_messages_sent_to_the_hand_stream_are_pointed_to_their_route(make_client) -> None:
+    with make_client().websocket_connect("/v1/stream") as ws:
+        ws.send_json({"type": "exo", "poses": np.tile(np.eye(4), (3, 1, 1)).tolist(), "seq": 3})
+        reply = ws.receive_json()
+    assert reply["error"]["code"] == "bad_message" and "go to /v1/exoskeleton" in reply["error"]["message"]
