@@ -37,10 +37,10 @@ NEAR_AXIS = 0.25  # a tip nearer the abduction axis than this share of the finge
 class FingerLengths:
     """Phalanges (m): proximal, middle, distal (thumb: metacarpal, proximal, distal), and the coupling κ."""
 
-    d1: float
-    d2: float
-    d3: float
-    kappa: float
+    d1: float | np.ndarray
+    d2: float | np.ndarray
+    d3: float | np.ndarray
+    kappa: float | np.ndarray
 
     @property
     def total(self) -> float:
@@ -91,7 +91,8 @@ def couple(theta: np.ndarray, f: FingerLengths) -> np.ndarray:
 
 
 def inverse(T_B_EE: np.ndarray, f: FingerLengths) -> FingerIK:
-    """^B T_EE (T, 4, 4), finite → θ (T, 4) with θ4 = κ·θ3; see the module docstring."""
+    """^B T_EE (T, 4, 4), finite → θ (T, 4) with θ4 = κ·θ3; see the module docstring. ``f``'s fields may be
+    (T,) arrays, one finger per row (several fingers in one call)."""
     r = T_B_EE
     x, y, z = r[:, 0, 3], r[:, 1, 3], r[:, 2, 3]
     t1 = np.arctan2(y, x)
@@ -106,9 +107,9 @@ def inverse(T_B_EE: np.ndarray, f: FingerLengths) -> FingerIK:
     tau = -z + f.d3 * r[:, 2, 0]
     delta = np.hypot(tau, alpha)
     beta = np.arctan2(tau, alpha)
-    far, near = f.d1 + f.d2, abs(f.d1 - f.d2)
+    far, near = f.d1 + f.d2, np.abs(f.d1 - f.d2)
     error = np.maximum(delta - far, 0.0) + np.maximum(near - delta, 0.0)
-    d = np.clip(delta, max(near, 1e-12), far)
+    d = np.clip(delta, np.maximum(near, 1e-12), far)
     gamma = np.arccos(np.clip((f.d1**2 + d**2 - f.d2**2) / (2.0 * f.d1 * d), -1.0, 1.0))
     phi = np.arccos(np.clip((f.d1**2 + f.d2**2 - d**2) / (2.0 * f.d1 * f.d2), -1.0, 1.0))
     t2, t3 = beta - gamma, np.pi - phi

@@ -7,14 +7,14 @@ A frame is three fingertip poses ^W T_EE (thumb, index, middle), as 4×4 matrice
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from app.errors import InvalidInput
 from app.human.exoskeleton.calibration import TRACKED, Calibration
-from app.human.exoskeleton.finger import inverse
-from app.human.hand_model import FINGERS, JOINT_NAMES, HandShape, HumanHandModel
+from app.human.exoskeleton.finger import FingerLengths, inverse
+from app.human.hand_model import FINGERS, HandShape, HumanHandModel
 from app.human.state import HandState
 
 ROTATION_TOL = 1e-3  # max |RᵀR − I| of a measured rotation: a pose off by more is not a rotation
@@ -83,40 +83,42 @@ class Reconstruction:
     error_m: np.ndarray  # (T, 3)
 
 
-@dataclass(frozen=True)
 class Reconstructor:
     """One operator's calibration and what the untracked fingers follow (a tracked digit, or "rest": zeros)."""
 
-    calibration: Calibration
-    follow: dict[str, str] = field(default_factory=lambda: {"ring": "middle", "little": "middle"})
-    side: str = "right"
-
-    def __post_init__(self) -> None:
+    def __init__(self, calibration: Calibration, follow: dict[str, str] | None = None, side: str = "right"):
+        self.calibration, self.side = calibration, side
+        self.follow = {"ring": "middle", "little": "middle"} if follow is None else dict(follow)
         for digit, leader in self.follow.items():
             if digit not in FINGERS or digit in TRACKED:
                 raise InvalidInput(f"follow: {digit!r} is not an untracked finger (ring, little)")
             if leader not in (*TRACKED, "rest"):
                 raise InvalidInput(f"follow.{digit}: {leader!r} is not one of {[*TRACKED, 'rest']}")
+        fingers = [calibration.fingers[d] for d in TRACKED]
+        self._T_B_W = np.stack([np.linalg.inv(f.T_W_B) for f in fingers])  # (3, 4, 4)
+        self._lengths = [f.lengths for f in fingers]
+        self._model = HumanHandModel(HandShape(side=side))
+        # each of the 20 joint columns: which tracked finger's θ it takes (−1: zero)
+        source = [d if d in TRACKED else self.follow.get(d, "rest") for d in FINGERS]
+        self._columns = np.array([TRACKED.index(s) if s in TRACKED else -1 for s in source])
+        self._one_frame = self._ik_lengths(1)  # a stream's every call
+
+    def _ik_lengths(self, frames: int) -> FingerLengths:
+        """The three fingers' lengths as (frames · 3,) rows, frame-major, for one IK call over all of them."""
+        def row(name):
+            return np.tile([getattr(f, name) for f in self._lengths], frames)
+
+        return FingerLengths(row("d1"), row("d2"), row("d3"), row("kappa"))
 
     def joint_angles(self, poses) -> Reconstruction:
         """^W T_EE of thumb, index, middle (see ``read_poses``) → the 20 joint angles per frame."""
         T_W_EE, _ = read_poses(poses)
         T = len(T_W_EE)
-        q = np.zeros((T, len(JOINT_NAMES)))
-        reachable, error = np.ones((T, len(TRACKED)), dtype=bool), np.zeros((T, len(TRACKED)))
-        theta = {}
-        for k, digit in enumerate(TRACKED):
-            cal = self.calibration.fingers[digit]
-            T_B_EE = np.linalg.inv(cal.T_W_B) @ T_W_EE[:, k]
-            ik = inverse(T_B_EE, cal.lengths)
-            theta[digit] = ik.theta
-            reachable[:, k], error[:, k] = ik.reachable, ik.error_m
-        theta["rest"] = np.zeros((T, 4))
-        for digit in FINGERS:
-            source = digit if digit in TRACKED else self.follow.get(digit, "rest")
-            i = FINGERS.index(digit) * 4
-            q[:, i : i + 4] = theta[source]
-        return Reconstruction(q, reachable, error)
+        lengths = self._one_frame if T == 1 else self._ik_lengths(T)
+        ik = inverse((self._T_B_W @ T_W_EE).reshape(-1, 4, 4), lengths)
+        theta = ik.theta.reshape(T, len(TRACKED), 4)
+        q = np.where(self._columns[None, :, None] >= 0, theta[:, self._columns.clip(0)], 0.0).reshape(T, -1)
+        return Reconstruction(q, ik.reachable.reshape(T, -1), ik.error_m.reshape(T, -1))
 
     def state(self, poses) -> HandState:
         """Exoskeleton frames → the HandState of an exoskeleton input: the fingertip poses, the joint angles,
@@ -124,6 +126,5 @@ class Reconstructor:
         not the operator's size)."""
         T_W_EE, single = read_poses(poses)
         q = self.joint_angles(T_W_EE).joint_angles
-        model = HumanHandModel(HandShape(side=self.side))
-        return HandState(self.side, model.keypoints(model.clip(q)), joint_angles=q, T_device_tips=T_W_EE,
-                         single=single)  # fmt: skip
+        keypoints = self._model.keypoints(self._model.clip(q))
+        return HandState(self.side, keypoints, joint_angles=q, T_device_tips=T_W_EE, single=single)
