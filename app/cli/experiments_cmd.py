@@ -135,7 +135,7 @@ def run_delay(args: argparse.Namespace) -> int:
 
 def run_reconstruction(args: argparse.Namespace) -> int:
     from app.errors import InvalidInput
-    from app.experiments.reconstruction import JOINTS, Condition, max_deg, rms_deg, run
+    from app.experiments.reconstruction import JOINTS, METHODS, Condition, max_deg, rms_deg, run
 
     if not (0 < args.span <= 180) or args.noise_mm < 0 or args.noise_deg < 0:
         raise InvalidInput("--span must lie in (0, 180] degrees and the noises must be ≥ 0")
@@ -147,23 +147,23 @@ def run_reconstruction(args: argparse.Namespace) -> int:
         f"{args.trials} operators × {base.frames} frames; sweep {args.span:g}°, noise {args.noise_mm:g} mm, "
         f"{args.noise_deg:g}°; errors in degrees",
         "",
-        "| joint | arc RMS | arc max | manual RMS | manual max |",
-        "|---|---|---|---|---|",
+        "| joint | arc RMS | arc max | arc, closed-form IK RMS | manual RMS | manual max |",
+        "|---|---|---|---|---|---|",
     ]
     for j, name in enumerate(JOINTS):
         lines.append(
-            f"| {name} | {rms['arc'][j]:.2f} | {worst['arc'][j]:.1f} | {rms['manual'][j]:.2f} | "
-            f"{worst['manual'][j]:.1f} |"
+            f"| {name} | {rms['arc'][j]:.2f} | {worst['arc'][j]:.1f} | {rms['arc_closed_form'][j]:.2f} | "
+            f"{rms['manual'][j]:.2f} | {worst['manual'][j]:.1f} |"
         )
     if not args.no_sweeps:
         key = [JOINTS.index(n) for n in ("index_mcp", "index_pip", "middle_mcp", "middle_pip")]
-        lines += ["", "RMS of index and middle MCP and PIP (degrees), arc / manual:", "",
-                  "| sweep (°) | noise (mm) | arc | manual |", "|---|---|---|---|"]  # fmt: skip
+        lines += ["", "RMS of index and middle MCP and PIP (degrees):", ""]
+        lines += ["| sweep (°) | noise (mm, °) | arc | arc, closed-form IK | manual |", "|---|---|---|---|---|"]
         cases = [Condition(s, args.noise_mm, args.noise_deg) for s in (30.0, 60.0, 90.0, 120.0)]
         cases += [Condition(args.span, n, n) for n in (0.0, 0.25, 1.0, 2.0)]
         for c in cases:
             e = run(args.trials, c, args.seed)
-            arc, manual = (float(np.sqrt((rms_deg(e[m])[key] ** 2).mean())) for m in ("arc", "manual"))
-            lines.append(f"| {c.span_deg:g} | {c.noise_mm:g} | {arc:.2f} | {manual:.2f} |")
+            arc, closed, manual = (float(np.sqrt((rms_deg(e[m])[key] ** 2).mean())) for m in METHODS)
+            lines.append(f"| {c.span_deg:g} | {c.noise_mm:g} | {arc:.2f} | {closed:.2f} | {manual:.2f} |")
     print("\n".join(lines))
     return 0

@@ -2,8 +2,9 @@
 baseline (the nominal mounting and a nominal hand), on simulated operators (``SimulatedOperator``).
 
 A trial: one operator (seed), a calibration sweep per tracked finger, then random smooth joint motions measured
-by the exoskeleton; both calibrations reconstruct the same measured frames, and the error is reconstructed −
-true, per joint, over every frame.
+by the exoskeleton; the calibrations reconstruct the same measured frames, and the error is reconstructed −
+true, per joint, over every frame. The fused IK is told the condition's noise (what a user would set for
+their exoskeleton); ``arc_closed_form`` is the seed's closed form alone.
 """
 
 from __future__ import annotations
@@ -13,11 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.human.exoskeleton.calibration import TRACKED, calibrate
+from app.human.exoskeleton.finger import NoiseModel
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator, nominal_calibration
 from app.human.hand_model import FINGERS, JOINT_NAMES
 
-METHODS = ("arc", "manual")
+METHODS = ("arc", "arc_closed_form", "manual")  # calibration, and the IK (fused unless it says closed form)
 # the 12 tracked joints, as the parametric hand names them (thumb CMC abd/flex, MCP, IP; finger abd, MCP, PIP, DIP)
 JOINTS = tuple(JOINT_NAMES[FINGERS.index(d) * 4 + j] for d in TRACKED for j in range(4))
 
@@ -38,11 +40,14 @@ def trial_errors(seed: int, c: Condition) -> dict[str, np.ndarray]:
     poses = np.stack([op.measure(op.tips(d, motion[d]), c.noise_mm / 1e3, c.noise_deg) for d in TRACKED], 1)
     truth = np.concatenate([motion[d] for d in TRACKED], 1)
     columns = [FINGERS.index(d) * 4 + j for d in TRACKED for j in range(4)]
-    out = {}
-    for method, cal in (("arc", calibrate(arcs)), ("manual", nominal_calibration())):
-        q = Reconstructor(cal).joint_angles(poses).joint_angles
-        out[method] = q[:, columns] - truth
-    return out
+    arc = calibrate(arcs)
+    noise = NoiseModel(position_m=max(c.noise_mm, 0.01) / 1e3, rotation_rad=np.radians(max(c.noise_deg, 0.01)))
+    ways = {
+        "arc": Reconstructor(arc, noise=noise),
+        "arc_closed_form": Reconstructor(arc, noise=None),
+        "manual": Reconstructor(nominal_calibration(), noise=noise),
+    }
+    return {m: r.joint_angles(poses).joint_angles[:, columns] - truth for m, r in ways.items()}
 
 
 def run(trials: int, c: Condition = Condition(), seed: int = 0) -> dict[str, np.ndarray]:

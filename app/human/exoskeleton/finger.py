@@ -48,6 +48,16 @@ class FingerLengths:
 
 
 @dataclass(frozen=True)
+class NoiseModel:
+    """What the fused IK expects of a measurement: σ of positions (per axis) and of rotations, and how far the
+    operator's distal coupling may be from κ (a fraction of κ)."""
+
+    position_m: float = 0.0005
+    rotation_rad: float = np.radians(0.5)
+    coupling: float = 0.2
+
+
+@dataclass(frozen=True)
 class FingerIK:
     """T frames: θ (T, 4) rad, and per frame whether the DIP was out of reach and by how much."""
 
@@ -90,9 +100,10 @@ def couple(theta: np.ndarray, f: FingerLengths) -> np.ndarray:
     return out
 
 
-def inverse(T_B_EE: np.ndarray, f: FingerLengths) -> FingerIK:
+def inverse(T_B_EE: np.ndarray, f: FingerLengths, noise: NoiseModel | None = None) -> FingerIK:
     """^B T_EE (T, 4, 4), finite → θ (T, 4) with θ4 = κ·θ3; see the module docstring. ``f``'s fields may be
-    (T,) arrays, one finger per row (several fingers in one call)."""
+    (T,) arrays, one finger per row (several fingers in one call). With ``noise``, θ2 and θ3 also use the
+    distal phalanx's measured orientation (``_fuse``); without, they are the closed form's."""
     r = T_B_EE
     x, y, z = r[:, 0, 3], r[:, 1, 3], r[:, 2, 3]
     t1 = np.arctan2(y, x)
@@ -113,5 +124,37 @@ def inverse(T_B_EE: np.ndarray, f: FingerLengths) -> FingerIK:
     gamma = np.arccos(np.clip((f.d1**2 + d**2 - f.d2**2) / (2.0 * f.d1 * d), -1.0, 1.0))
     phi = np.arccos(np.clip((f.d1**2 + f.d2**2 - d**2) / (2.0 * f.d1 * f.d2), -1.0, 1.0))
     t2, t3 = beta - gamma, np.pi - phi
+    if noise is not None:
+        psi = np.arctan2(-r[:, 2, 0], r[:, 2, 2])  # the distal phalanx's angle below x_B: θ2 + θ3 + θ4
+        expected = t2 + (1.0 + f.kappa) * t3  # a curled finger turns it past π: take the turn nearest this
+        psi = psi + 2.0 * np.pi * np.round((expected - psi) / (2.0 * np.pi))
+        t2, t3 = _fuse(t3, beta, psi, delta, f, noise)
     theta = np.stack([t1, t2, t3, f.kappa * t3], -1)
     return FingerIK(theta=theta, reachable=error <= 1e-9, error_m=error, behind=behind)
+
+
+def _gamma(t3: np.ndarray, f: FingerLengths) -> tuple[np.ndarray, np.ndarray]:
+    """The MCP→DIP line's angle below the proximal phalanx at PIP flexion θ3, and its derivative in θ3."""
+    c = np.cos(t3)
+    delta2 = f.d1**2 + f.d2**2 + 2.0 * f.d1 * f.d2 * c
+    return np.arctan2(f.d2 * np.sin(t3), f.d1 + f.d2 * c), f.d2 * (f.d2 + f.d1 * c) / delta2
+
+
+def _fuse(t3_cos, beta, psi, delta, f: FingerLengths, noise: NoiseModel):
+    """θ3 from the law of cosines (the DIP's distance: flat where the finger is straight) and from the distal
+    phalanx's measured angle (ψ − β = (1 + κ)·θ3 − γ(θ3): steep everywhere, but it trusts θ4 = κ·θ3),
+    weighted by the variance each has under ``noise``; θ2 = β − γ(θ3)."""
+    s_dip2 = noise.position_m**2 + (f.d3 * noise.rotation_rad) ** 2  # the DIP's position, per axis
+    t3 = t3_cos.copy()
+    for _ in range(4):  # Newton on g(θ3) = (1 + κ)θ3 − γ(θ3) − (ψ − β); g' ≥ 1 + κ − d2/(d1 − d2) > 0 here
+        gamma, d_gamma = _gamma(t3, f)
+        t3 = t3 - ((1.0 + f.kappa) * t3 - gamma - (psi - beta)) / (1.0 + f.kappa - d_gamma)
+    _, d_gamma = _gamma(t3, f)
+    slope = 1.0 + f.kappa - d_gamma
+    var_angle = (noise.rotation_rad**2 + s_dip2 / np.maximum(delta, 1e-6) ** 2 + (noise.coupling * f.kappa * t3) ** 2)
+    var_angle = var_angle / slope**2
+    d_delta = f.d1 * f.d2 * np.abs(np.sin(t3_cos)) / np.maximum(delta, 1e-6)  # ∂δ/∂θ3
+    var_cos = s_dip2 / np.maximum(d_delta, 1e-9) ** 2
+    w = var_angle / (var_angle + var_cos)  # the law of cosines' share
+    fused = w * t3_cos + (1.0 - w) * t3
+    return beta - _gamma(fused, f)[0], fused

@@ -13,7 +13,7 @@ import numpy as np
 
 from app.errors import InvalidInput
 from app.human.exoskeleton.calibration import TRACKED, Calibration
-from app.human.exoskeleton.finger import FingerLengths, inverse
+from app.human.exoskeleton.finger import FingerLengths, NoiseModel, inverse
 from app.human.hand_model import FINGERS, HandShape, HumanHandModel
 from app.human.state import HandState
 
@@ -84,10 +84,18 @@ class Reconstruction:
 
 
 class Reconstructor:
-    """One operator's calibration and what the untracked fingers follow (a tracked digit, or "rest": zeros)."""
+    """One operator's calibration and what the untracked fingers follow (a tracked digit, or "rest": zeros).
+    ``noise``: the measurement model of the fused IK (``app.human.exoskeleton.finger.inverse``); None gives
+    the closed form alone."""
 
-    def __init__(self, calibration: Calibration, follow: dict[str, str] | None = None, side: str = "right"):
-        self.calibration, self.side = calibration, side
+    def __init__(
+        self,
+        calibration: Calibration,
+        follow: dict[str, str] | None = None,
+        side: str = "right",
+        noise: NoiseModel | None = NoiseModel(),  # noqa: B008 (frozen, shared safely)
+    ):
+        self.calibration, self.side, self.noise = calibration, side, noise
         self.follow = {"ring": "middle", "little": "middle"} if follow is None else dict(follow)
         for digit, leader in self.follow.items():
             if digit not in FINGERS or digit in TRACKED:
@@ -115,7 +123,7 @@ class Reconstructor:
         T_W_EE, _ = read_poses(poses)
         T = len(T_W_EE)
         lengths = self._one_frame if T == 1 else self._ik_lengths(T)
-        ik = inverse((self._T_B_W @ T_W_EE).reshape(-1, 4, 4), lengths)
+        ik = inverse((self._T_B_W @ T_W_EE).reshape(-1, 4, 4), lengths, self.noise)
         theta = ik.theta.reshape(T, len(TRACKED), 4)
         q = np.where(self._columns[None, :, None] >= 0, theta[:, self._columns.clip(0)], 0.0).reshape(T, -1)
         return Reconstruction(q, ik.reachable.reshape(T, -1), ik.error_m.reshape(T, -1))

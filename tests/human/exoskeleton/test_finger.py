@@ -4,7 +4,7 @@ a tip curled behind its base and unreachable poses behave as the docstring says.
 import numpy as np
 import pytest
 
-from app.human.exoskeleton.finger import FingerLengths, couple, forward, inverse
+from app.human.exoskeleton.finger import FingerLengths, NoiseModel, couple, forward, inverse
 
 F = FingerLengths(0.045, 0.026, 0.021, 0.36)
 
@@ -67,3 +67,18 @@ def test_never_a_nan_on_the_abduction_axis() -> None:
     ik = inverse(T, F)
     assert np.isfinite(ik.theta).all()
     assert ik.theta[0, 0] == pytest.approx(0.0, abs=1e-12)  # θ1 from the flexion axis there
+
+
+def test_the_fused_inverse_is_exact_on_exact_poses_and_steadier_on_noisy_ones() -> None:
+    theta = random_theta(400, seed=3)
+    T = forward(theta, F)
+    np.testing.assert_allclose(inverse(T, F, NoiseModel()).theta, theta, atol=1e-6)
+    rng = np.random.default_rng(4)
+    noisy = T.copy()
+    noisy[:, :3, 3] += rng.normal(0.0, 0.0005, (len(T), 3))
+    straight = theta[:, 2] < 0.3  # a nearly straight PIP: the law of cosines is flat there
+    closed = np.abs(inverse(noisy, F).theta[:, 2] - theta[:, 2])
+    fused = np.abs(inverse(noisy, F, NoiseModel()).theta[:, 2] - theta[:, 2])
+    print(f"PIP error RMS, nearly straight: closed form {np.degrees(np.sqrt((closed[straight] ** 2).mean())):.2f}°, "
+          f"fused {np.degrees(np.sqrt((fused[straight] ** 2).mean())):.2f}°")
+    assert np.sqrt((fused[straight] ** 2).mean()) < 0.5 * np.sqrt((closed[straight] ** 2).mean())
