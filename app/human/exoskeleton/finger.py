@@ -25,8 +25,10 @@ finite input.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 COUPLING = {"thumb": 0.6, "index": 0.32, "middle": 0.36, "ring": 0.16, "little": 0.25}  # κ = θ4 / θ3
@@ -104,57 +106,81 @@ def inverse(T_B_EE: np.ndarray, f: FingerLengths, noise: NoiseModel | None = Non
     """^B T_EE (T, 4, 4), finite → θ (T, 4) with θ4 = κ·θ3; see the module docstring. ``f``'s fields may be
     (T,) arrays, one finger per row (several fingers in one call). With ``noise``, θ2 and θ3 also use the
     distal phalanx's measured orientation (``_fuse``); without, they are the closed form's."""
-    r = T_B_EE
-    x, y, z = r[:, 0, 3], r[:, 1, 3], r[:, 2, 3]
-    t1 = np.arctan2(y, x)
-    rho = np.hypot(x, y)
-    t1_axis = np.arctan2(-r[:, 0, 1], r[:, 1, 1])  # y_EE = Rz(θ1)·ŷ = (−sin θ1, cos θ1, 0)
-    behind = np.cos(t1 - t1_axis) < 0.0  # the tip lies on the far side of the abduction axis
-    rho = np.where(behind, -rho, rho)
-    # near the abduction axis the tip's azimuth says little (a millimetre of noise turns it by degrees): the
-    # flexion axis gives θ1 there, and wherever the tip is behind the base
-    t1 = np.where(behind | (rho < NEAR_AXIS * f.total), t1_axis, t1)
-    alpha = rho - f.d3 * r[:, 2, 2]
-    tau = -z + f.d3 * r[:, 2, 0]
-    delta = np.hypot(tau, alpha)
-    beta = np.arctan2(tau, alpha)
-    far, near = f.d1 + f.d2, np.abs(f.d1 - f.d2)
-    error = np.maximum(delta - far, 0.0) + np.maximum(near - delta, 0.0)
-    d = np.clip(delta, np.maximum(near, 1e-12), far)
-    gamma = np.arccos(np.clip((f.d1**2 + d**2 - f.d2**2) / (2.0 * f.d1 * d), -1.0, 1.0))
-    phi = np.arccos(np.clip((f.d1**2 + f.d2**2 - d**2) / (2.0 * f.d1 * f.d2), -1.0, 1.0))
-    t2, t3 = beta - gamma, np.pi - phi
-    if noise is not None:
-        psi = np.arctan2(-r[:, 2, 0], r[:, 2, 2])  # the distal phalanx's angle below x_B: θ2 + θ3 + θ4
-        expected = t2 + (1.0 + f.kappa) * t3  # a curled finger turns it past π: take the turn nearest this
-        psi = psi + 2.0 * np.pi * np.round((expected - psi) / (2.0 * np.pi))
-        t2, t3 = _fuse(t3, beta, psi, delta, f, noise)
-    theta = np.stack([t1, t2, t3, f.kappa * t3], -1)
+    T = np.ascontiguousarray(T_B_EE, dtype=np.float64)
+    n = T.shape[0]
+
+    def rows(x):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)))
+
+    fused = noise is not None
+    noise = noise or NoiseModel()
+    theta, error, behind = np.empty((n, 4)), np.empty(n), np.empty(n, dtype=np.bool_)
+    _inverse_rows(
+        T, rows(f.d1), rows(f.d2), rows(f.d3), rows(f.kappa), fused, noise.position_m, noise.rotation_rad,
+        noise.coupling, theta, error, behind,
+    )  # fmt: skip
     return FingerIK(theta=theta, reachable=error <= 1e-9, error_m=error, behind=behind)
 
 
-def _gamma(t3: np.ndarray, f: FingerLengths) -> tuple[np.ndarray, np.ndarray]:
+@nb.njit(cache=True, nogil=True)
+def _gamma(t3: float, d1: float, d2: float) -> tuple[float, float]:
     """The MCP→DIP line's angle below the proximal phalanx at PIP flexion θ3, and its derivative in θ3."""
-    c = np.cos(t3)
-    delta2 = f.d1**2 + f.d2**2 + 2.0 * f.d1 * f.d2 * c
-    return np.arctan2(f.d2 * np.sin(t3), f.d1 + f.d2 * c), f.d2 * (f.d2 + f.d1 * c) / delta2
+    c = math.cos(t3)
+    delta2 = d1 * d1 + d2 * d2 + 2.0 * d1 * d2 * c
+    return math.atan2(d2 * math.sin(t3), d1 + d2 * c), d2 * (d2 + d1 * c) / delta2
 
 
-def _fuse(t3_cos, beta, psi, delta, f: FingerLengths, noise: NoiseModel):
+@nb.njit(cache=True, nogil=True)
+def _fuse(t3_cos, beta, psi, delta, d1, d2, d3, kappa, s_pos, s_rot, s_coupling):
     """θ3 from the law of cosines (the DIP's distance: flat where the finger is straight) and from the distal
     phalanx's measured angle (ψ − β = (1 + κ)·θ3 − γ(θ3): steep everywhere, but it trusts θ4 = κ·θ3),
-    weighted by the variance each has under ``noise``; θ2 = β − γ(θ3)."""
-    s_dip2 = noise.position_m**2 + (f.d3 * noise.rotation_rad) ** 2  # the DIP's position, per axis
-    t3 = t3_cos.copy()
+    weighted by the variance each has under the noise model; θ2 = β − γ(θ3)."""
+    s_dip2 = s_pos * s_pos + (d3 * s_rot) ** 2  # the DIP's position, per axis
+    t3 = t3_cos
     for _ in range(4):  # Newton on g(θ3) = (1 + κ)θ3 − γ(θ3) − (ψ − β); g' ≥ 1 + κ − d2/(d1 − d2) > 0 here
-        gamma, d_gamma = _gamma(t3, f)
-        t3 = t3 - ((1.0 + f.kappa) * t3 - gamma - (psi - beta)) / (1.0 + f.kappa - d_gamma)
-    _, d_gamma = _gamma(t3, f)
-    slope = 1.0 + f.kappa - d_gamma
-    var_angle = (noise.rotation_rad**2 + s_dip2 / np.maximum(delta, 1e-6) ** 2 + (noise.coupling * f.kappa * t3) ** 2)
-    var_angle = var_angle / slope**2
-    d_delta = f.d1 * f.d2 * np.abs(np.sin(t3_cos)) / np.maximum(delta, 1e-6)  # ∂δ/∂θ3
-    var_cos = s_dip2 / np.maximum(d_delta, 1e-9) ** 2
+        gamma, d_gamma = _gamma(t3, d1, d2)
+        t3 = t3 - ((1.0 + kappa) * t3 - gamma - (psi - beta)) / (1.0 + kappa - d_gamma)
+    d_gamma = _gamma(t3, d1, d2)[1]
+    slope = 1.0 + kappa - d_gamma
+    dd = max(delta, 1e-6)
+    var_angle = (s_rot * s_rot + s_dip2 / (dd * dd) + (s_coupling * kappa * t3) ** 2) / (slope * slope)
+    d_delta = max(d1 * d2 * abs(math.sin(t3_cos)) / dd, 1e-9)  # ∂δ/∂θ3
+    var_cos = s_dip2 / (d_delta * d_delta)
     w = var_angle / (var_angle + var_cos)  # the law of cosines' share
-    fused = w * t3_cos + (1.0 - w) * t3
-    return beta - _gamma(fused, f)[0], fused
+    t3 = w * t3_cos + (1.0 - w) * t3
+    return beta - _gamma(t3, d1, d2)[0], t3
+
+
+@nb.njit(cache=True, nogil=True)
+def _inverse_rows(T, d1s, d2s, d3s, kappas, fused, s_pos, s_rot, s_coupling, theta, error, behind):
+    for i in range(T.shape[0]):
+        r = T[i]
+        d1, d2, d3, kappa = d1s[i], d2s[i], d3s[i], kappas[i]
+        x, y, z = r[0, 3], r[1, 3], r[2, 3]
+        t1 = math.atan2(y, x)
+        rho = math.hypot(x, y)
+        t1_axis = math.atan2(-r[0, 1], r[1, 1])  # y_EE = Rz(θ1)·ŷ = (−sin θ1, cos θ1, 0)
+        back = math.cos(t1 - t1_axis) < 0.0  # the tip lies on the far side of the abduction axis
+        if back:
+            rho = -rho
+        # near the abduction axis the tip's azimuth says little (a millimetre of noise turns it by degrees):
+        # the flexion axis gives θ1 there, and wherever the tip is behind the base
+        if back or rho < NEAR_AXIS * (d1 + d2 + d3):
+            t1 = t1_axis
+        alpha = rho - d3 * r[2, 2]
+        tau = -z + d3 * r[2, 0]
+        delta = math.hypot(tau, alpha)
+        beta = math.atan2(tau, alpha)
+        far, near = d1 + d2, abs(d1 - d2)
+        error[i] = max(delta - far, 0.0) + max(near - delta, 0.0)
+        d = min(max(delta, max(near, 1e-12)), far)
+        gamma = math.acos(min(max((d1 * d1 + d * d - d2 * d2) / (2.0 * d1 * d), -1.0), 1.0))
+        phi = math.acos(min(max((d1 * d1 + d2 * d2 - d * d) / (2.0 * d1 * d2), -1.0), 1.0))
+        t2, t3 = beta - gamma, math.pi - phi
+        if fused:
+            psi = math.atan2(-r[2, 0], r[2, 2])  # the distal phalanx's angle below x_B: θ2 + θ3 + θ4
+            expected = t2 + (1.0 + kappa) * t3  # a curled finger turns it past π: take the turn nearest this
+            psi += 2.0 * math.pi * np.round((expected - psi) / (2.0 * math.pi))
+            t2, t3 = _fuse(t3, beta, psi, delta, d1, d2, d3, kappa, s_pos, s_rot, s_coupling)
+        theta[i, 0], theta[i, 1], theta[i, 2], theta[i, 3] = t1, t2, t3, kappa * t3
+        behind[i] = back
