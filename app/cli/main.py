@@ -15,6 +15,7 @@ from app.cli import (
     calibrate_cmd,
     check_cmd,
     demo_cmd,
+    exo_cmd,
     experiments_cmd,
     render_cmd,
     retarget_cmd,
@@ -30,7 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handretarget", description="Human hand keypoints → robot hand joints.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = (
-        retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, experiments_cmd,
+        retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
+        experiments_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)

@@ -1,0 +1,61 @@
+"""``handretarget exo CAL.json``: the exoskeleton's UDP relay — frames in, the operator's joint angles out."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from app.errors import InvalidInput
+
+
+def _address(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected HOST:PORT")
+    return host or "127.0.0.1", int(port)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "exo",
+        help="exoskeleton UDP relay: fingertip-pose frames in, the operator's 20 joint angles out",
+        description="Listens for exoskeleton frames (thumb, index, middle fingertip poses; JSON or the binary "
+        "HREX layout of docs/exoskeleton.md) and sends the reconstructed joint angles, the latest at a steady "
+        "rate, to --udp (JSON or the binary HRJQ layout). CAL.json: a calibration from 'handretarget calibrate'. "
+        "Runs until interrupted, or for --seconds; prints what it relayed as JSON at the end.",
+    )
+    p.add_argument("calibration", metavar="CAL.json")
+    p.add_argument("--listen", type=_address, default=("127.0.0.1", 9871), help="HOST:PORT (default 127.0.0.1:9871)")
+    p.add_argument("--udp", type=_address, default=("127.0.0.1", 9870), help="HOST:PORT (default 127.0.0.1:9870)")
+    p.add_argument("--rate", type=float, default=200.0, help="send rate, Hz (default 200)")
+    p.add_argument("--format", choices=("json", "binary"), default="json", help="output layout (default json)")
+    p.add_argument("--seconds", type=float, help="stop after this long (default: run until interrupted)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.human.exoskeleton.calibration import Calibration
+    from app.human.exoskeleton.reconstruct import Reconstructor
+    from app.teleop.exo_relay import UdpRelay
+
+    try:
+        data = json.loads(Path(args.calibration).read_text())
+    except (OSError, ValueError) as exc:
+        raise InvalidInput(f"{args.calibration}: not a readable calibration ({exc})") from None
+    reconstructor = Reconstructor(Calibration.from_json(data))
+    with UdpRelay(reconstructor, args.listen, args.udp, args.rate, args.format) as relay:
+        host, port = relay.address
+        print(f"handretarget exo: listening on {host}:{port}, sending to {args.udp[0]}:{args.udp[1]}",
+              file=sys.stderr, flush=True)  # fmt: skip
+        try:
+            if args.seconds is None:
+                while True:
+                    time.sleep(3600)
+            time.sleep(max(0.0, args.seconds))
+        except KeyboardInterrupt:
+            pass
+    print(json.dumps({"received": relay.received, "dropped": relay.dropped}))
+    return 0

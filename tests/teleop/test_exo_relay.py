@@ -1,0 +1,111 @@
+"""The exoskeleton's UDP path: frame layouts round-trip, the relay turns frames into joint angles on another
+socket, bad datagrams are dropped and counted; and the ``handretarget exo`` command end to end."""
+
+import json
+import socket
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from app.errors import InvalidInput
+from app.human.exoskeleton.calibration import TRACKED, calibrate
+from app.human.exoskeleton.reconstruct import Reconstructor
+from app.human.exoskeleton.simulated import SimulatedOperator
+from app.human.exoskeleton.udp_input import PACKET, decode_frame, encode_frame
+from app.teleop.exo_relay import UdpRelay
+from app.teleop.udp import decode_binary
+
+
+def as_quaternions(T: np.ndarray) -> np.ndarray:
+    """(3, 4, 4) → (3, 7) x y z qw qx qy qz (rotations here have trace > −1)."""
+    out = []
+    for R, p in zip(T[:, :3, :3], T[:, :3, 3], strict=True):
+        w = np.sqrt(max(1.0 + np.trace(R), 1e-12)) / 2.0
+        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
+        out.append([*p, w, x, y, z])
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def operator() -> SimulatedOperator:
+    return SimulatedOperator(2)
+
+
+@pytest.fixture(scope="module")
+def calibration(operator):
+    return calibrate({d: operator.sweep(d, 90.0) for d in TRACKED})
+
+
+@pytest.fixture(scope="module")
+def frame(operator) -> np.ndarray:
+    motion = operator.motion(1)
+    return np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)[0]  # (3, 4, 4)
+
+
+@pytest.fixture
+def listener():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(5.0)
+    yield sock
+    sock.close()
+
+
+@pytest.mark.parametrize("fmt", ["json", "binary"])
+def test_frame_layouts_round_trip(frame, fmt: str) -> None:
+    data = encode_frame(5, 0.25, as_quaternions(frame), fmt)
+    assert fmt == "json" or len(data) == PACKET.size == 184
+    got = decode_frame(data)
+    assert (got.seq, got.t) == (5, 0.25)
+    np.testing.assert_allclose(got.T_W_EE, frame, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [(b"HREX" + bytes(10), "14 bytes"), (b"{bad", "neither an HREX frame nor JSON"),
+     (json.dumps({"seq": 1, "t": 0.0, "poses": [[0.0] * 7] * 3}).encode(), "unit norm")],
+    ids=["short", "not_json", "not_rigid"],
+)  # fmt: skip
+def test_bad_datagrams_name_the_problem(data: bytes, match: str) -> None:
+    with pytest.raises(InvalidInput, match=match):
+        decode_frame(data)
+
+
+def test_the_relay_sends_the_reconstructed_angles(calibration, frame, listener) -> None:
+    expected = Reconstructor(calibration).joint_angles(frame).joint_angles[0]
+    out = listener.getsockname()
+    with UdpRelay(Reconstructor(calibration), ("127.0.0.1", 0), out, rate_hz=200.0, fmt="binary") as relay:
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        tx.sendto(b"junk", relay.address)
+        tx.sendto(encode_frame(3, 1.0, as_quaternions(frame), "binary"), relay.address)
+        seq, t, q = decode_binary(listener.recv(4096))
+        tx.close()
+    assert (seq, t) == (3, 1.0) and relay.received == 1 and relay.dropped == 1
+    np.testing.assert_allclose(q, expected, atol=1e-9)
+
+
+def test_the_exo_command_relays_until_its_time_is_up(calibration, frame, listener, tmp_path) -> None:
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps(calibration.to_json()))
+    port = listener.getsockname()[1]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli.main", "exo", str(cal), "--listen", "127.0.0.1:0", "--udp",
+         f"127.0.0.1:{port}", "--seconds", "3"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        line = proc.stderr.readline()
+        assert "listening on 127.0.0.1:" in line, line
+        relay_port = int(line.split("listening on 127.0.0.1:")[1].split(",")[0])
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        tx.sendto(encode_frame(1, 0.5, as_quaternions(frame), "json"), ("127.0.0.1", relay_port))
+        packet = json.loads(listener.recv(65536))
+        tx.close()
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert packet["seq"] == 1 and len(packet["qpos"]) == 20 and packet["joint_names"][0] == "thumb_cmc_abd"
+    assert json.loads(out) == {"received": 1, "dropped": 0}
+    assert proc.returncode == 0  # it ended by itself when --seconds ran out
