@@ -31,5 +31,9 @@ class MissingInput(InvalidInput):
     """A mapper needs a part of the human hand (keypoints, joint angles, fingertip poses) the input lacks."""
 
 
+class StorageError(RetargetError, OSError):
+    """What was to be stored could not be written (an unwritable directory, a full disk); nothing was stored."""
+
+
 class UnknownCalibration(RetargetError, LookupError):
     """A calibration id that no stored calibration has."""

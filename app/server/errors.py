@@ -16,7 +16,15 @@ from fastapi.responses import JSONResponse
 from pydantic import ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from app.errors import ConfigError, InvalidImage, InvalidInput, RetargetError, UnknownCalibration, UnknownRobot
+from app.errors import (
+    ConfigError,
+    InvalidImage,
+    InvalidInput,
+    RetargetError,
+    StorageError,
+    UnknownCalibration,
+    UnknownRobot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -56,12 +64,6 @@ class DetectorUnavailable(ServiceError):
     status, code = 503, "detector_unavailable"
 
 
-class StorageUnavailable(ServiceError):
-    """The server could not write to its data directory (unwritable, full); nothing was stored."""
-
-    status, code = 507, "storage_unavailable"
-
-
 class BadMessage(ServiceError):
     """A WebSocket message that is not valid JSON, has an unknown ``type`` or mistyped fields."""
 
@@ -82,6 +84,7 @@ class ErrorInfo:
 _LIBRARY_ERRORS: tuple[tuple[type[RetargetError], int, str], ...] = (
     (UnknownRobot, 404, "unknown_robot"),
     (UnknownCalibration, 404, "unknown_calibration"),
+    (StorageError, 507, "storage_unavailable"),
     (InvalidImage, 422, "invalid_image"),
     (InvalidInput, 422, "invalid_input"),
     (ConfigError, 422, "config_error"),

@@ -21,7 +21,7 @@ from typing import ClassVar
 from pydantic import ConfigDict, StrictFloat
 
 from app.server.errors import describe
-from app.server.exo_schemas import FramePoses
+from app.server.exo_schemas import FramePoses, Operator
 from app.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
 from app.server.transport import Binary, Header, Message
 
@@ -88,8 +88,18 @@ class ExoMessage(Message):
     t: Timestamp | None = None
 
 
+@dataclass(frozen=True, kw_only=True)
+class ExoCalibrateMessage(Message):
+    """``/v1/exoskeleton``: calibrate from the frames recorded on this connection, and switch to it."""
+
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "exo_calibrate"
+    operator: Operator = ""
+    seq: Seq | None = None
+
+
 INCOMING: dict[str, type[Message]] = {
-    m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage, ExoMessage)
+    m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage, ExoMessage, ExoCalibrateMessage)
 }
 
 
@@ -146,11 +156,37 @@ class HumanJointsMessage(Message):
     type: ClassVar[str] = "human_joints"
     seq: int | None = None
     t: float | None = None
+    calibration: str | None = None
     joint_names: list[str] | None = None
     joint_angles: list[float] | None = None
     reachable: list[bool] | None = None  # thumb, index, middle
     robot: str | None = None
     qpos: list[float] | None = None
+    server_ms: float | None = None
+    dropped: int = 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordedMessage(Message):
+    """``/v1/exoskeleton`` before a calibration: how many frames are recorded for it."""
+
+    type: ClassVar[str] = "recorded"
+    seq: int | None = None
+    t: float | None = None
+    frames: int = 0
+    server_ms: float | None = None
+    dropped: int = 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class CalibrationMessage(Message):
+    """``/v1/exoskeleton``'s answer to ``exo_calibrate``: the stored calibration, as ``GET /v1/calibrations/{id}``."""
+
+    type: ClassVar[str] = "calibration"
+    seq: int | None = None
+    id: str = ""
+    operator: str = ""
+    fingers: dict = field(default_factory=dict)
     server_ms: float | None = None
     dropped: int = 0
 

@@ -40,7 +40,7 @@ class StreamQuery(_Query):
 
 
 class ExoQuery(_Query):
-    calibration: CalibrationId = Field(description="An id from POST /v1/calibrations.")
+    calibration: CalibrationId | None = Field(None, description="An id from POST /v1/calibrations; none: record one.")
     robot: RobotName | None = Field(None, description="Also drive this robot from the reconstructed hand.")
 
 

@@ -56,7 +56,7 @@ def test_frames_in_joint_angles_and_robot_joints_out(make_client, arcs, operator
         ws.send_json({"type": "keypoints", "keypoints": [[0.0] * 3] * 21})
         wrong = ws.receive_json()
     assert bad["type"] == "error" and bad["seq"] == 99 and "not a rigid pose" in bad["error"]["message"]
-    assert wrong["error"]["code"] == "bad_message" and "'exo' messages" in wrong["error"]["message"]
+    assert wrong["error"]["code"] == "bad_message" and "takes 'exo' and 'exo_calibrate'" in wrong["error"]["message"]
 
 
 def test_joint_angles_go_out_over_udp(make_client, arcs, operator, listener) -> None:
@@ -73,9 +73,9 @@ def test_joint_angles_go_out_over_udp(make_client, arcs, operator, listener) -> 
 
 @pytest.mark.parametrize(
     ("query", "status", "code"),
-    [("", 422, "invalid_input"), ("?calibration=nobody-0", 404, "unknown_calibration"),
+    [("?calibration=a/b", 422, "invalid_input"), ("?calibration=nobody-0", 404, "unknown_calibration"),
      ("?calibration=x&robot=nope", 404, "unknown_robot")],
-    ids=["no_calibration", "unknown_calibration", "unknown_robot"],
+    ids=["bad_calibration_id", "unknown_calibration", "unknown_robot"],
 )  # fmt: skip
 def test_refused_before_the_handshake(make_client, query: str, status: int, code: str) -> None:
     client = make_client()
@@ -89,3 +89,31 @@ def test_exo_messages_sent_to_the_hand_stream_are_pointed_to_their_route(make_cl
         ws.send_json({"type": "exo", "poses": np.tile(np.eye(4), (3, 1, 1)).tolist(), "seq": 3})
         reply = ws.receive_json()
     assert reply["error"]["code"] == "bad_message" and "go to /v1/exoskeleton" in reply["error"]["message"]
+
+
+def test_record_a_sweep_calibrate_then_stream_on_one_connection(make_client, operator) -> None:
+    """Without ?calibration= the connection records; exo_calibrate fits the recorded sweep, stores it, and the
+    frames after it are reconstructed through it."""
+    client = make_client()
+    n = 60
+    sweep = np.zeros((n, 4))
+    sweep[:, 1] = np.radians(np.linspace(0.0, 90.0, n))  # every finger swept at once, straight
+    frames = np.stack([operator.tips(d, sweep) for d in TRACKED], 1)
+    expected = calibrate({d: frames[:, k, :3, 3] for k, d in enumerate(TRACKED)}).to_json()
+    motion = poses(operator, 2)
+    with client.websocket_connect("/v1/exoskeleton") as ws:
+        ws.send_json({"type": "exo_calibrate", "seq": 0})
+        early = ws.receive_json()
+        for i, frame in enumerate(frames):
+            ws.send_json({"type": "exo", "poses": frame.tolist(), "seq": i + 1})
+            ws.receive_json()  # "recorded" (some answers may be skipped; no frame is)
+        ws.send_json({"type": "exo_calibrate", "operator": "ada", "seq": 100})
+        made = ws.receive_json()
+        ws.send_json({"type": "exo", "poses": motion[0].tolist(), "seq": 101})
+        reply = ws.receive_json()
+    assert early["type"] == "error" and "0 frames recorded" in early["error"]["message"]
+    assert made["type"] == "calibration" and made["id"].startswith("ada-") and made["seq"] == 100
+    for d in TRACKED:
+        np.testing.assert_allclose(made["fingers"][d]["T_W_B"], expected["fingers"][d]["T_W_B"], atol=1e-12)
+    assert reply["type"] == "human_joints" and reply["calibration"] == made["id"]
+    assert client.get(f"/v1/calibrations/{made['id']}").status_code == 200  # stored, as over REST

@@ -13,7 +13,7 @@ import secrets
 import threading
 from pathlib import Path
 
-from app.errors import InvalidInput, UnknownCalibration
+from app.errors import InvalidInput, StorageError, UnknownCalibration
 from app.human.exoskeleton.calibration import Calibration
 
 _ID = re.compile(r"^[A-Za-z0-9_.-]{1,80}$")
@@ -31,16 +31,21 @@ class CalibrationStore:
         return self.directory / f"{calibration_id}.json"
 
     def save(self, calibration: Calibration) -> str:
-        """Store it; returns its new id. OSError (an unwritable directory, a full disk) as it comes."""
+        """Store it; returns its new id. StorageError when it cannot be written (nothing is stored then)."""
         if not _OPERATOR.match(calibration.operator):
             raise InvalidInput(f"operator: {calibration.operator!r}: at most 40 letters, digits, _ . -")
         calibration_id = f"{calibration.operator or 'operator'}-{secrets.token_hex(4)}"
-        self.directory.mkdir(parents=True, exist_ok=True)
         path = self._path(calibration_id)
         tmp = path.with_suffix(".tmp")
-        with self._lock:
-            tmp.write_text(json.dumps(calibration.to_json()))
-            os.replace(tmp, path)
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            with self._lock:
+                tmp.write_text(json.dumps(calibration.to_json()))
+                os.replace(tmp, path)
+        except OSError as exc:
+            if tmp.parent.is_dir():
+                tmp.unlink(missing_ok=True)
+            raise StorageError(f"calibration: could not be stored in {self.directory} ({exc.strerror})") from None
         return calibration_id
 
     def get(self, calibration_id: str) -> Calibration:

@@ -8,7 +8,6 @@ from fastapi import APIRouter, Path, Query
 
 from app.human.exoskeleton.calibration import calibrate
 from app.server.deps import CalibrationsDep
-from app.server.errors import StorageUnavailable
 from app.server.exo_schemas import (
     CalibrationCreate,
     CalibrationDeleted,
@@ -32,11 +31,7 @@ def _response(calibration_id: str, cal) -> CalibrationResponse:
 def create_calibration(body: CalibrationCreate, store: CalibrationsDep) -> CalibrationResponse:
     """Arc-fit each finger's sweep (see docs/exoskeleton.md) and store the calibration."""
     cal = calibrate(body.arcs.model_dump(), operator=body.operator)
-    try:
-        calibration_id = store.save(cal)
-    except OSError as exc:
-        raise StorageUnavailable(f"calibration: could not be stored in {store.directory} ({exc.strerror})") from None
-    return _response(calibration_id, cal)
+    return _response(store.save(cal), cal)
 
 
 @router.get("/calibrations", response_model=CalibrationList, responses=error_responses(401, 422))

@@ -3,21 +3,38 @@ joints when ``?robot=`` names one, solved on this connection's streaming session
 ``udp_port`` set the joint angles also go out over UDP at ``udp_rate_hz`` (``app/teleop/udp.py``'s layouts,
 the human hand's 20 joint names).
 
-Query: ``calibration`` (required), ``robot``, ``token``.
+Without ``?calibration=`` the connection first records: each ``exo`` frame is kept (answered ``recorded``)
+until an ``exo_calibrate`` message arc-fits each finger over the recorded frames, stores the calibration and
+switches the connection to it. Recording and calibrating happen as messages arrive, so the latest-wins buffer
+that may skip answers never skips a recorded frame or a calibration.
+
+Query: ``calibration``, ``robot``, ``token``.
 """
 
 from __future__ import annotations
 
 import anyio
+import numpy as np
 from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
-from app.errors import RetargetError
-from app.human.exoskeleton.reconstruct import Reconstructor
+from app.errors import InvalidInput, RetargetError
+from app.human.exoskeleton.calibration import TRACKED, calibrate
+from app.human.exoskeleton.reconstruct import Reconstructor, read_poses
 from app.human.hand_model import JOINT_NAMES
 from app.server.deps import CalibrationsDep, RobotsDep, SettingsDep, check_token
 from app.server.errors import BadMessage, error_response
-from app.server.messages import INCOMING, ExoMessage, HumanJointsMessage, ImageMessage, error_reply
+from app.server.exo_schemas import MAX_SWEEP_POINTS
+from app.server.messages import (
+    INCOMING,
+    CalibrationMessage,
+    ExoCalibrateMessage,
+    ExoMessage,
+    HumanJointsMessage,
+    ImageMessage,
+    RecordedMessage,
+    error_reply,
+)
 from app.server.queries import ExoQuery, parse_query
 from app.server.transport import Message, pump
 from app.teleop.udp import UdpSender
@@ -31,11 +48,14 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         check_token(settings, websocket, allow_query=True)
         q = parse_query(ExoQuery, websocket.query_params)
         mapper = None if q.robot is None else await run_in_threadpool(robots.get, robots.check(q.robot))
-        calibration = await run_in_threadpool(store.get, q.calibration)
+        calibration = None if q.calibration is None else await run_in_threadpool(store.get, q.calibration)
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body
         await websocket.send_denial_response(error_response(exc))
         return
-    reconstructor = Reconstructor(calibration, side="right" if mapper is None else mapper.config.hand)
+    side = "right" if mapper is None else mapper.config.hand
+    reconstructor = None if calibration is None else Reconstructor(calibration, side=side)
+    state = {"id": q.calibration, "reconstructor": reconstructor}  # changed by exo_calibrate
+    recorded: list[np.ndarray] = []
     session = None if mapper is None else mapper.new_session()
     udp = None
     if settings.udp_port is not None:
@@ -43,21 +63,47 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
                         settings.udp_format)  # fmt: skip
     await websocket.accept()
 
-    def prepare(message: Message):
-        if not isinstance(message, ExoMessage):
-            raise BadMessage(f"type: {message.type!r}; /v1/exoskeleton takes 'exo' messages")
-        return None
+    def calibrate_recorded(message: ExoCalibrateMessage):
+        if len(recorded) < 5:
+            raise InvalidInput(f"exo_calibrate: {len(recorded)} frames recorded; send the sweep's exo frames first")
+        frames = np.stack(recorded)  # (N, 3, 4, 4)
+        cal = calibrate({d: frames[:, k, :3, 3] for k, d in enumerate(TRACKED)}, operator=message.operator)
+        calibration_id = store.save(cal)
+        recorded.clear()
+        state["id"], state["reconstructor"] = calibration_id, Reconstructor(cal, side=side)
+        return calibration_id, cal
 
-    def solve(message: ExoMessage, _) -> Message:
-        state = reconstructor.state(message.poses)
-        out = reconstructor.joint_angles(state.T_device_tips)
+    def prepare(message: Message):
+        """On the event loop, so nothing recorded is skipped: record, calibrate, or pass a frame on."""
+        if isinstance(message, ExoCalibrateMessage):
+            return calibrate_recorded(message)
+        if not isinstance(message, ExoMessage):
+            raise BadMessage(f"type: {message.type!r}; /v1/exoskeleton takes 'exo' and 'exo_calibrate' messages")
+        if state["reconstructor"] is not None:
+            return None
+        if len(recorded) >= MAX_SWEEP_POINTS:
+            raise InvalidInput(f"exo: {MAX_SWEEP_POINTS} frames recorded, the most a calibration takes")
+        recorded.append(read_poses(message.poses)[0][0])
+        return len(recorded)
+
+    def solve(message: Message, payload) -> Message:
+        if isinstance(message, ExoCalibrateMessage):
+            calibration_id, cal = payload
+            body = cal.to_json()
+            return CalibrationMessage(id=calibration_id, operator=body["operator"], fingers=body["fingers"])
+        if payload is not None:
+            return RecordedMessage(frames=payload)
+        rec = state["reconstructor"]
+        hand = rec.state(message.poses)
+        out = rec.joint_angles(hand.T_device_tips)
         angles = out.joint_angles[0]
         if udp is not None:
             udp.update(message.seq or 0, 0.0 if message.t is None else message.t, angles)
-        robot = None if session is None else session.retarget(state, timestamp=message.t)
+        robot = None if session is None else session.retarget(hand, timestamp=message.t)
         return HumanJointsMessage(
-            joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(), reachable=out.reachable[0].tolist(),
-            robot=None if robot is None else q.robot, qpos=None if robot is None else robot.qpos.tolist(),
+            calibration=state["id"], joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
+            reachable=out.reachable[0].tolist(), robot=None if robot is None else q.robot,
+            qpos=None if robot is None else robot.qpos.tolist(),
         )  # fmt: skip
 
     try:
