@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 from pathlib import Path
 from typing import ClassVar, Literal
 
@@ -144,3 +145,13 @@ def tip_mapper() -> TipHeight:
 def tips():
     """(T, 3) heights → (T, 3, 4, 4) fingertip poses, for ``tip_mapper``."""
     return tip_poses
+
+
+@pytest.fixture
+def listener():
+    """A UDP socket on a free 127.0.0.1 port, 5 s receive timeout: where a test's sender sends."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(5.0)
+    yield sock
+    sock.close()

@@ -23,7 +23,7 @@ from pydantic import ConfigDict, StrictFloat
 from app.server.errors import describe
 from app.server.exo_schemas import FramePoses, Operator
 from app.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
-from app.server.transport import Binary, Header, Message
+from app.server.transport import Binary, Header, Message, pump
 
 _STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" for 1, no true for 1.0
 
@@ -201,3 +201,11 @@ class ErrorMessage(Message):
 def error_reply(exc: BaseException) -> ErrorMessage:
     """Any exception as an error message, through the one mapping the HTTP routes use too."""
     return ErrorMessage(error=describe(exc).body()["error"])
+
+
+async def serve(websocket, *, prepare, solve, max_bytes: int) -> None:
+    """``transport.pump`` with this module's messages and error replies: what every WebSocket route runs."""
+    await pump(
+        websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,
+        max_bytes=max_bytes,
+    )  # fmt: skip

@@ -1,7 +1,6 @@
 """``/v1/exoskeleton`` (WebSocket): frames in, joint angles out (and a robot's joints, and UDP), refusals."""
 
 import json
-import socket
 
 import numpy as np
 import pytest
@@ -21,15 +20,6 @@ def operator() -> SimulatedOperator:
 @pytest.fixture(scope="module")
 def arcs(operator) -> dict:
     return {d: operator.sweep(d, 90.0, noise_m=0.0003) for d in TRACKED}
-
-
-@pytest.fixture
-def listener():
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(5.0)
-    yield sock
-    sock.close()
 
 
 def poses(operator, n: int) -> np.ndarray:

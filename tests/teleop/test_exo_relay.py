@@ -44,15 +44,6 @@ def frame(operator) -> np.ndarray:
     return np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)[0]  # (3, 4, 4)
 
 
-@pytest.fixture
-def listener():
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(5.0)
-    yield sock
-    sock.close()
-
-
 @pytest.mark.parametrize("fmt", ["json", "binary"])
 def test_frame_layouts_round_trip(frame, fmt: str) -> None:
     data = encode_frame(5, 0.25, as_quaternions(frame), fmt)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import socket
 
 import numpy as np
 import pytest
@@ -12,15 +11,6 @@ from app.errors import InvalidInput
 from app.teleop.udp import UdpSender, decode_binary, encode
 
 NAMES = [f"j{i}" for i in range(9)]
-
-
-@pytest.fixture
-def listener():
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(5.0)
-    yield sock
-    sock.close()
 
 
 def test_binary_layout_round_trips() -> None:

@@ -26,17 +26,15 @@ from app.server.deps import CalibrationsDep, RobotsDep, SettingsDep, check_token
 from app.server.errors import BadMessage, error_response
 from app.server.exo_schemas import MAX_SWEEP_POINTS
 from app.server.messages import (
-    INCOMING,
     CalibrationMessage,
     ExoCalibrateMessage,
     ExoMessage,
     HumanJointsMessage,
-    ImageMessage,
     RecordedMessage,
-    error_reply,
+    serve,
 )
 from app.server.queries import ExoQuery, parse_query
-from app.server.transport import Message, pump
+from app.server.transport import Message
 from app.teleop.udp import UdpSender
 
 router = APIRouter()
@@ -107,10 +105,7 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         )  # fmt: skip
 
     try:
-        await pump(
-            websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,
-            max_bytes=settings.max_body_bytes,
-        )  # fmt: skip
+        await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
     finally:
         if udp is not None:
             with anyio.CancelScope(shield=True):

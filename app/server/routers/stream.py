@@ -19,16 +19,15 @@ from app.server import pipeline
 from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep, check_token
 from app.server.errors import BadMessage, SessionConflict, error_response
 from app.server.messages import (
-    INCOMING,
     FrameResultMessage,
     ImageMessage,
     KeypointsMessage,
     ResultMessage,
-    error_reply,
+    serve,
 )
 from app.server.queries import StreamQuery, parse_query
 from app.server.sessions import StreamState
-from app.server.transport import Message, pump
+from app.server.transport import Message
 
 log = logging.getLogger(__name__)
 router = APIRouter()
@@ -97,10 +96,7 @@ async def stream(
         )
 
     try:
-        await pump(
-            websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,
-            max_bytes=settings.max_body_bytes,
-        )  # fmt: skip
+        await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
     finally:
         if bound is None:
             with anyio.CancelScope(shield=True):  # a cancelled handler must still release its detector

@@ -19,9 +19,9 @@ from app.human.glove import Glove, GloveCalibration
 from app.human.hand_model import HandShape, HumanHandModel
 from app.server.deps import RobotsDep, SettingsDep, check_token
 from app.server.errors import BadMessage, error_response
-from app.server.messages import INCOMING, ImageMessage, TeleopCommandMessage, TeleopStateMessage, error_reply
+from app.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
 from app.server.queries import TeleopQuery, parse_query
-from app.server.transport import Message, pump
+from app.server.transport import Message
 from app.teleop.delay import DelayParams
 from app.teleop.session import TeleopSession, state_json
 from app.teleop.udp import UdpSender
@@ -92,10 +92,7 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
         )  # fmt: skip
 
     try:
-        await pump(
-            websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,
-            max_bytes=settings.max_body_bytes,
-        )  # fmt: skip
+        await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
     finally:
         with anyio.CancelScope(shield=True):
             await run_in_threadpool(session.close)
