@@ -38,12 +38,23 @@ class CalibrationCreate(_Request):
     arcs: Arcs = Field(description="One sweep per tracked finger: fingertip positions (m, {W}), in time order.")
 
 
+Leader = Literal["thumb", "index", "middle", "rest"]
+
+
+class Follow(_Request):
+    """What the untracked fingers follow: a tracked finger's angles, or "rest" (zeros)."""
+
+    ring: Leader = "middle"
+    little: Leader = "middle"
+
+
 class ExoFrames(_Request):
     calibration: CalibrationId = Field(description="An id from POST /v1/calibrations.")
     poses: FramePoses | Annotated[list[FramePoses], Field(min_length=1, max_length=MAX_EXO_FRAMES)] = Field(
         description="One frame: thumb, index, middle fingertip poses (4×4, or x y z qw qx qy qz); or T frames."
     )
     robot: RobotName | None = Field(None, description="Also retarget the reconstructed hand onto this robot.")
+    follow: Follow = Follow()
     seq: Seq | None = None
     t: Timestamp | None = None
 

@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from app.errors import InvalidInput
 from app.server.errors import summarise
-from app.server.exo_schemas import CalibrationId
+from app.server.exo_schemas import CalibrationId, Leader
 from app.server.schemas import RobotName, SessionId
 from app.teleop.delay import DelayParams
 
@@ -42,6 +42,8 @@ class StreamQuery(_Query):
 class ExoQuery(_Query):
     calibration: CalibrationId | None = Field(None, description="An id from POST /v1/calibrations; none: record one.")
     robot: RobotName | None = Field(None, description="Also drive this robot from the reconstructed hand.")
+    ring: Leader = Field("middle", description="What the ring finger follows (a tracked finger, or rest).")
+    little: Leader = Field("middle", description="What the little finger follows.")
 
 
 class TeleopQuery(_Query):

@@ -1,6 +1,6 @@
-"""The exoskeleton's UDP relay: frames in on one port (``app.human.exoskeleton.udp_input``'s layouts), the
+"""The exoskeleton over UDP: the relay — frames in on one port (``app.human.exoskeleton.udp_input``'s layouts), the
 operator's joint angles out to another address at a steady rate (``app.teleop.udp``'s layouts, the human
-hand's 20 joint names): what drives a virtual hand at 200 Hz.
+hand's 20 joint names), what drives a virtual hand at 200 Hz — and the recorder of a calibration motion.
 
 A datagram that is not a frame, or a frame the reconstruction refuses, is counted in ``dropped`` and logged at
 debug level: UDP has no one to answer.
@@ -11,28 +11,31 @@ from __future__ import annotations
 import logging
 import socket
 import threading
+from collections.abc import Callable
+
+import numpy as np
 
 from app.errors import InvalidInput
+from app.human.exoskeleton.calibration import TRACKED
 from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.udp_input import decode_frame
+from app.human.exoskeleton.udp_input import ExoFrame, decode_frame
 from app.human.hand_model import JOINT_NAMES
 from app.teleop.udp import Format, UdpSender
 
 log = logging.getLogger(__name__)
 
 
-class UdpRelay:
-    """Listens on ``listen`` for exoskeleton frames and sends the joint angles to ``out`` at ``rate_hz``."""
+class FrameListener:
+    """Receives exoskeleton frames on ``listen`` in a thread and hands each valid one to ``on_frame``;
+    ``received`` and ``dropped`` count them."""
 
-    def __init__(self, reconstructor: Reconstructor, listen: tuple[str, int], out: tuple[str, int],
-                 rate_hz: float = 200.0, fmt: Format = "json"):  # fmt: skip
-        self.reconstructor = reconstructor
+    def __init__(self, listen: tuple[str, int], on_frame: Callable[[ExoFrame], None]):
         self.received = self.dropped = 0
+        self._on_frame = on_frame
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._socket.bind(listen)
         self._socket.settimeout(0.1)
         self.address = self._socket.getsockname()
-        self._sender = UdpSender(list(JOINT_NAMES), out[0], out[1], rate_hz, fmt)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="handretarget-exo-udp", daemon=True)
         self._thread.start()
@@ -46,22 +49,56 @@ class UdpRelay:
             except OSError:
                 return
             try:
-                frame = decode_frame(data)
-                q = self.reconstructor.joint_angles(frame.T_W_EE).joint_angles[0]
+                self._on_frame(decode_frame(data))
             except InvalidInput as exc:
                 self.dropped += 1
                 log.debug("exoskeleton datagram dropped: %s", exc)
                 continue
             self.received += 1
-            self._sender.update(frame.seq, frame.t, q)
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=1.0)
         self._socket.close()
+
+
+class UdpRelay(FrameListener):
+    """Listens on ``listen`` for exoskeleton frames and sends the joint angles to ``out`` at ``rate_hz``."""
+
+    def __init__(self, reconstructor: Reconstructor, listen: tuple[str, int], out: tuple[str, int],
+                 rate_hz: float = 200.0, fmt: Format = "json"):  # fmt: skip
+        self.reconstructor = reconstructor
+        self._sender = UdpSender(list(JOINT_NAMES), out[0], out[1], rate_hz, fmt)
+        super().__init__(listen, self._relay)
+
+    def _relay(self, frame: ExoFrame) -> None:
+        q = self.reconstructor.joint_angles(frame.T_W_EE).joint_angles[0]
+        self._sender.update(frame.seq, frame.t, q)
+
+    def close(self) -> None:
+        super().close()
         self._sender.close()
 
     def __enter__(self) -> UdpRelay:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class SweepRecorder(FrameListener):
+    """Records the frames of a calibration motion: ``arcs()`` gives each tracked finger's tip positions, in the
+    order they arrived, as ``calibrate`` takes them."""
+
+    def __init__(self, listen: tuple[str, int]):
+        self.frames: list[np.ndarray] = []
+        super().__init__(listen, lambda frame: self.frames.append(frame.T_W_EE[:, :3, 3]))
+
+    def arcs(self) -> dict[str, np.ndarray]:
+        p = np.array(self.frames).reshape(-1, len(TRACKED), 3)
+        return {d: p[:, k] for k, d in enumerate(TRACKED)}
+
+    def __enter__(self) -> SweepRecorder:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -53,12 +53,14 @@ def test_joint_angles_go_out_over_udp(make_client, arcs, operator, listener) -> 
     client = make_client(udp_port=listener.getsockname()[1], udp_format="binary", udp_rate_hz=200.0)
     cal_id = client.post("/v1/calibrations", json={"arcs": {d: a.tolist() for d, a in arcs.items()}}).json()["id"]
     frame = poses(operator, 1)[0]
-    with client.websocket_connect(f"/v1/exoskeleton?calibration={cal_id}") as ws:
+    with client.websocket_connect(f"/v1/exoskeleton?calibration={cal_id}&ring=rest") as ws:
         ws.send_json({"type": "exo", "poses": frame.tolist(), "seq": 7, "t": 1.5})
         reply = ws.receive_json()
         seq, t, q = decode_binary(listener.recv(4096))
     assert "qpos" not in reply and (seq, t) == (7, 1.5)  # no robot asked: no robot joints
     np.testing.assert_allclose(q, reply["joint_angles"])
+    ring = reply["joint_names"].index("ring_abd")
+    assert reply["joint_angles"][ring : ring + 4] == [0.0] * 4  # ?ring=rest
 
 
 @pytest.mark.parametrize(

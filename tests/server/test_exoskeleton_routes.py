@@ -67,6 +67,12 @@ def test_reconstruct_one_frame_many_frames_and_onto_a_robot(exo_client, arcs, op
     allegro = robots.get("allegro_right")
     assert q.shape == (5, 16) and (q >= allegro.lower - 1e-12).all() and (q <= allegro.upper + 1e-12).all()
     assert robot["robot_joint_names"] == allegro.joint_names
+    rest = exo_client.post("/v1/exoskeleton", json={"calibration": cal_id, "poses": poses[0].tolist(),
+                                                    "follow": {"ring": "rest", "little": "index"}}).json()  # fmt: skip
+    names = one.json()["joint_names"]
+    angles, index = np.array(rest["joint_angles"]), names.index("index_abd")
+    assert (angles[names.index("ring_abd") : names.index("ring_dip") + 1] == 0).all()
+    np.testing.assert_array_equal(angles[names.index("little_abd") :], angles[index : index + 4])
 
 
 @pytest.mark.parametrize(

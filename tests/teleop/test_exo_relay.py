@@ -5,6 +5,7 @@ import json
 import socket
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from app.human.exoskeleton.calibration import TRACKED, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator
 from app.human.exoskeleton.udp_input import PACKET, decode_frame, encode_frame
-from app.teleop.exo_relay import UdpRelay
+from app.teleop.exo_relay import SweepRecorder, UdpRelay
 from app.teleop.udp import decode_binary
 
 
@@ -100,3 +101,25 @@ def test_the_exo_command_relays_until_its_time_is_up(calibration, frame, listene
     assert packet["seq"] == 1 and len(packet["qpos"]) == 20 and packet["joint_names"][0] == "thumb_cmc_abd"
     assert json.loads(out) == {"received": 1, "dropped": 0}
     assert proc.returncode == 0  # it ended by itself when --seconds ran out
+
+
+def test_a_recorded_calibration_motion_calibrates_like_its_positions(operator) -> None:
+    n = 40
+    sweep = np.zeros((n, 4))
+    sweep[:, 1] = np.radians(np.linspace(0.0, 90.0, n))
+    frames = np.stack([operator.tips(d, sweep) for d in TRACKED], 1)  # every finger swept at once
+    with SweepRecorder(("127.0.0.1", 0)) as recorder:
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        for i, f in enumerate(frames):
+            tx.sendto(encode_frame(i, i / 100, as_quaternions(f), "binary"), recorder.address)
+            time.sleep(0.002)  # loopback keeps order; the pause keeps the receive buffer from overflowing
+        tx.close()
+        deadline = time.monotonic() + 5
+        while recorder.received < n and time.monotonic() < deadline:
+            time.sleep(0.01)
+    arcs = recorder.arcs()
+    assert recorder.received == n and arcs["index"].shape == (n, 3)
+    expected = calibrate({d: frames[:, k, :3, 3] for k, d in enumerate(TRACKED)}).to_json()
+    got = calibrate(arcs).to_json()
+    for d in TRACKED:
+        np.testing.assert_allclose(got["fingers"][d]["T_W_B"], expected["fingers"][d]["T_W_B"], atol=1e-9)

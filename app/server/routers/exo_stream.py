@@ -8,7 +8,7 @@ until an ``exo_calibrate`` message arc-fits each finger over the recorded frames
 switches the connection to it. Recording and calibrating happen as messages arrive, so the latest-wins buffer
 that may skip answers never skips a recorded frame or a calibration.
 
-Query: ``calibration``, ``robot``, ``token``.
+Query: ``calibration``, ``robot``, ``ring`` and ``little`` (what they follow, default middle), ``token``.
 """
 
 from __future__ import annotations
@@ -51,7 +51,8 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         await websocket.send_denial_response(error_response(exc))
         return
     side = "right" if mapper is None else mapper.config.hand
-    reconstructor = None if calibration is None else Reconstructor(calibration, side=side)
+    follow = {"ring": q.ring, "little": q.little}
+    reconstructor = None if calibration is None else Reconstructor(calibration, follow=follow, side=side)
     state = {"id": q.calibration, "reconstructor": reconstructor}  # changed by exo_calibrate
     recorded: list[np.ndarray] = []
     session = None if mapper is None else mapper.new_session()
@@ -68,7 +69,7 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         cal = calibrate({d: frames[:, k, :3, 3] for k, d in enumerate(TRACKED)}, operator=message.operator)
         calibration_id = store.save(cal)
         recorded.clear()
-        state["id"], state["reconstructor"] = calibration_id, Reconstructor(cal, side=side)
+        state["id"], state["reconstructor"] = calibration_id, Reconstructor(cal, follow=follow, side=side)
         return calibration_id, cal
 
     def prepare(message: Message):

@@ -19,7 +19,7 @@ def reconstruct(body: ExoFrames, store: CalibrationsDep, robots: RobotsDep) -> E
     """Stateless: every frame on its own (a robot's joints from a cold batch solve)."""
     mapper = None if body.robot is None else robots.get(robots.check(body.robot))
     side = "right" if mapper is None else mapper.config.hand
-    rec = Reconstructor(store.get(body.calibration), side=side)
+    rec = Reconstructor(store.get(body.calibration), follow=body.follow.model_dump(), side=side)
     state = rec.state(body.poses)
     out = rec.joint_angles(state.T_device_tips)
     one = state.single
