@@ -42,7 +42,8 @@ class Settings(BaseModel):
     udp_format: Literal["json", "binary"] = Field("json", description="UDP packet layout (app/teleop/udp.py).")
     glove: str = Field("cyberglove_18", description="Glove calibration (models/gloves/<name>.yaml) for /v1/teleop.")
     data_dir: Path = Field(
-        Path("~/.handretarget"), description="Where the server keeps what it stores (exoskeleton calibrations)."
+        Path("~/.handretarget"), validate_default=True,  # so that the default's ~ is expanded too
+        description="Where the server keeps what it stores (exoskeleton calibrations).",
     )
     preload: tuple[str, ...] = Field(
         ("allegro_right",), description="Robot configs loaded and warmed up at start (comma-separated in env)."

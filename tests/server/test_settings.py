@@ -63,3 +63,10 @@ def test_serve_refuses_a_public_bind_without_a_token(monkeypatch, capsys):
     assert main(["serve", "--host", "0.0.0.0"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("handretarget: error: invalid settings: binding to '0.0.0.0'") and "Traceback" not in err
+
+
+def test_the_data_dir_is_expanded_default_included() -> None:
+    from pathlib import Path
+
+    assert Settings().data_dir == Path.home() / ".handretarget"
+    assert Settings.from_env({"HANDRETARGET_DATA_DIR": "~/hr"}).data_dir == Path.home() / "hr"
