@@ -41,6 +41,7 @@ def trial_errors(seed: int, c: Condition) -> dict[str, np.ndarray]:
     truth = np.concatenate([motion[d] for d in TRACKED], 1)
     columns = [FINGERS.index(d) * 4 + j for d in TRACKED for j in range(4)]
     arc = calibrate(arcs)
+    # the fused IK is told the condition's noise; a noise-free condition gets a floor, as a σ must be positive
     noise = NoiseModel(position_m=max(c.noise_mm, 0.01) / 1e3, rotation_rad=np.radians(max(c.noise_deg, 0.01)))
     ways = {
         "arc": Reconstructor(arc, noise=noise),

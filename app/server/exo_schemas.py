@@ -60,10 +60,16 @@ class ExoFrames(_Request):
 
 
 class FingerFit(BaseModel):
+    plane_normal: list[float]
+    plane_offset_m: float
+    plane_method: Literal["z-form", "svd"]
+    plane_condition: float | None = Field(description="of the z-form's design matrix; null: unbounded")
     residual_rms_m: float
     out_of_plane_rms_m: float
     span_deg: float
-    plane_method: Literal["z-form", "svd"]
+    kkt_condition: float | None
+    base_std_m: float | None = Field(description="σ of the fitted base (m), how well the sweep fixed it; null: not")
+    sweep_sign: float
 
 
 class FingerOut(BaseModel):

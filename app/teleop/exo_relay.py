@@ -54,12 +54,22 @@ class FrameListener:
                 self.dropped += 1
                 log.debug("exoskeleton datagram dropped: %s", exc)
                 continue
+            except Exception:  # a bug must not silence the stream: count it, say it, go on listening
+                self.dropped += 1
+                log.exception("exoskeleton datagram failed")
+                continue
             self.received += 1
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=1.0)
         self._socket.close()
+
+    def __enter__(self) -> FrameListener:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 class UdpRelay(FrameListener):
@@ -79,12 +89,6 @@ class UdpRelay(FrameListener):
         super().close()
         self._sender.close()
 
-    def __enter__(self) -> UdpRelay:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
 
 class SweepRecorder(FrameListener):
     """Records the frames of a calibration motion: ``arcs()`` gives each tracked finger's tip positions, in the
@@ -97,9 +101,3 @@ class SweepRecorder(FrameListener):
     def arcs(self) -> dict[str, np.ndarray]:
         p = np.array(self.frames).reshape(-1, len(TRACKED), 3)
         return {d: p[:, k] for k, d in enumerate(TRACKED)}
-
-    def __enter__(self) -> SweepRecorder:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()

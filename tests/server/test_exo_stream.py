@@ -96,16 +96,16 @@ def test_record_a_sweep_calibrate_then_stream_on_one_connection(make_client, ope
     with client.websocket_connect("/v1/exoskeleton") as ws:
         ws.send_json({"type": "exo_calibrate", "seq": 0})
         early = ws.receive_json()
-        for i, frame in enumerate(frames):
+        for i, frame in enumerate(frames):  # all at once: answers may be skipped, recorded frames may not
             ws.send_json({"type": "exo", "poses": frame.tolist(), "seq": i + 1})
-            ws.receive_json()  # "recorded" (some answers may be skipped; no frame is)
         ws.send_json({"type": "exo_calibrate", "operator": "ada", "seq": 100})
-        made = ws.receive_json()
         ws.send_json({"type": "exo", "poses": motion[0].tolist(), "seq": 101})
-        reply = ws.receive_json()
+        answers = [ws.receive_json()]
+        while answers[-1].get("seq") != 101:
+            answers.append(ws.receive_json())
     assert early["type"] == "error" and "0 frames recorded" in early["error"]["message"]
-    assert made["type"] == "calibration" and made["id"].startswith("ada-") and made["seq"] == 100
-    for d in TRACKED:
-        np.testing.assert_allclose(made["fingers"][d]["T_W_B"], expected["fingers"][d]["T_W_B"], atol=1e-12)
-    assert reply["type"] == "human_joints" and reply["calibration"] == made["id"]
-    assert client.get(f"/v1/calibrations/{made['id']}").status_code == 200  # stored, as over REST
+    reply = answers[-1]
+    assert reply["type"] == "human_joints" and reply["calibration"].startswith("ada-")
+    stored = client.get(f"/v1/calibrations/{reply['calibration']}").json()  # stored, as over REST
+    for d in TRACKED:  # every recorded frame went into the fit: the same calibration as from all positions
+        np.testing.assert_allclose(stored["fingers"][d]["T_W_B"], expected["fingers"][d]["T_W_B"], atol=1e-12)

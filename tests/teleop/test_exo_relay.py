@@ -15,7 +15,7 @@ from app.human.exoskeleton.calibration import TRACKED, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator
 from app.human.exoskeleton.udp_input import PACKET, decode_frame, encode_frame
-from app.teleop.exo_relay import SweepRecorder, UdpRelay
+from app.teleop.exo_relay import FrameListener, SweepRecorder, UdpRelay
 from app.teleop.udp import decode_binary
 
 
@@ -57,12 +57,32 @@ def test_frame_layouts_round_trip(frame, fmt: str) -> None:
 @pytest.mark.parametrize(
     ("data", "match"),
     [(b"HREX" + bytes(10), "14 bytes"), (b"{bad", "neither an HREX frame nor JSON"),
-     (json.dumps({"seq": 1, "t": 0.0, "poses": [[0.0] * 7] * 3}).encode(), "unit norm")],
-    ids=["short", "not_json", "not_rigid"],
+     (json.dumps({"seq": 1, "t": 0.0, "poses": [[0.0] * 7] * 3}).encode(), "unit norm"),
+     (b'{"seq": 1e400, "t": 0, "poses": []}', "neither an HREX frame"), (b"[" * 60000, "neither an HREX frame")],
+    ids=["short", "not_json", "not_rigid", "huge_seq", "deep_nesting"],
 )  # fmt: skip
 def test_bad_datagrams_name_the_problem(data: bytes, match: str) -> None:
     with pytest.raises(InvalidInput, match=match):
         decode_frame(data)
+
+
+def test_the_listener_survives_a_frame_its_handler_fails_on(frame) -> None:
+    calls = []
+
+    def handler(f):
+        calls.append(f.seq)
+        if f.seq == 1:
+            raise RuntimeError("a bug in the handler")
+
+    with FrameListener(("127.0.0.1", 0), handler) as listener:
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        for seq in (1, 2):
+            tx.sendto(encode_frame(seq, 0.0, as_quaternions(frame), "json"), listener.address)
+        tx.close()
+        deadline = time.monotonic() + 5
+        while len(calls) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    assert calls == [1, 2] and (listener.received, listener.dropped) == (1, 1)
 
 
 def test_the_relay_sends_the_reconstructed_angles(calibration, frame, listener) -> None:

@@ -12,6 +12,9 @@ one plane through the base. Three steps, each a linear least-squares problem:
    n·(a, b, c) + 2e = 0 (for the z-form: a0·a + a1·b − c − 2a2 = 0). Minimising Σ e_j², e_j = X² + Y² + Z²
    + a X + b Y + c Z + d, under it is one linear KKT system (a Lagrange multiplier).
 3. The base P = (−a/2, −b/2, −c/2), the length L = √(|P|² − d).
+
+Then a few Gauss–Newton steps on the geometric distances ‖p − P‖ − L, with P kept on the plane, remove the
+algebraic fit's pull toward a smaller circle on short arcs (kept only where they lower the geometric cost).
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ class ArcFit:
     out_of_plane_rms: float  # m, RMS distance of the points from the plane
     span_deg: float  # the arc's angle about the base
     kkt_condition: float
+    base_std_m: float  # how well the points fix the base: σ of P from the fit's own residuals (linearised)
+    sweep_sign: float  # +1 if the sweep turns right-handed about ``plane.normal``, −1 if the other way
 
 
 def check_points(points, name: str) -> np.ndarray:
@@ -102,17 +107,66 @@ def fit_arc(points, name: str = "arc") -> ArcFit:
     p = check_points(points, name)
     plane = fit_plane(p)
     centre, radius, kkt = fit_sphere_on_plane(p, plane)
+    centre, radius = _refine(p, plane, centre, radius)
     v = p - centre
     v_in = v - np.outer(v @ plane.normal, plane.normal)
     e1 = v_in[0] / max(np.linalg.norm(v_in[0]), 1e-12)
     e2 = np.cross(plane.normal, e1)
     angle = np.unwrap(np.arctan2(v_in @ e2, v_in @ e1))
+    farthest = angle[np.argmax(np.abs(angle))]  # the sweep's direction: where it got to, not where it lingered
+    residual = np.linalg.norm(v, axis=1) - radius
     return ArcFit(
         p_W_base=centre,
         length=radius,
         plane=plane,
-        residual_rms=float(np.sqrt(np.mean((np.linalg.norm(v, axis=1) - radius) ** 2))),
+        residual_rms=float(np.sqrt(np.mean(residual**2))),
         out_of_plane_rms=float(np.sqrt(np.mean((p @ plane.normal - plane.offset) ** 2))),
         span_deg=float(np.degrees(angle.max() - angle.min())),
         kkt_condition=kkt,
+        base_std_m=_base_std(v_in, e1, e2, float(np.sqrt(np.mean(residual**2)))),
+        sweep_sign=1.0 if farthest >= 0 else -1.0,
     )
+
+
+def _refine(p: np.ndarray, plane: Plane, centre: np.ndarray, radius: float) -> tuple[np.ndarray, float]:
+    """Gauss–Newton on the geometric residuals ‖p − P‖ − L (P kept on the plane) from the algebraic fit. The
+    algebraic error e_j weighs points by their distance from the centre and pulls a short arc's circle
+    inward; the geometric fit does not. Kept only if it lowers the geometric cost."""
+    n = plane.normal
+    e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    origin = plane.offset * n
+    xy = np.column_stack([(p - origin) @ e1, (p - origin) @ e2])
+    c, L = np.array([(centre - origin) @ e1, (centre - origin) @ e2]), radius
+
+    def cost(c, L):
+        return float(((np.linalg.norm(xy - c, axis=1) - L) ** 2).sum())
+
+    best = cost(c, L)
+    for _ in range(20):
+        d = xy - c
+        rho = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
+        J = np.column_stack([-d / rho[:, None], -np.ones(len(rho))])
+        step = np.linalg.lstsq(J, -(rho - L), rcond=None)[0]
+        c_new, L_new = c + step[:2], L + step[2]
+        new = cost(c_new, L_new)
+        if not new < best:
+            break
+        c, L, best = c_new, L_new, new
+        if np.abs(step).max() < 1e-12:
+            break
+    return origin + c[0] * e1 + c[1] * e2, float(abs(L))
+
+
+def _base_std(v_in: np.ndarray, e1: np.ndarray, e2: np.ndarray, sigma: float) -> float:
+    """σ of the fitted base within the plane: the circle fit's linearised covariance σ²(JᵀJ)⁻¹, J the
+    derivatives of the residuals ‖p − P‖ − L by (P in the plane, L). A short arc leaves P free along its
+    chord's normal, which the span measured about a misplaced centre does not show."""
+    u = np.column_stack([v_in @ e1, v_in @ e2])
+    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+    J = np.column_stack([-u, -np.ones(len(u))])
+    JtJ = J.T @ J
+    if np.linalg.cond(JtJ) > 1e12:
+        return float("inf")
+    return float(sigma * np.sqrt(np.trace(np.linalg.inv(JtJ)[:2, :2])))

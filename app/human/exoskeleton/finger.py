@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from app.errors import InvalidInput
+
 COUPLING = {"thumb": 0.6, "index": 0.32, "middle": 0.36, "ring": 0.16, "little": 0.25}  # κ = θ4 / θ3
 NEAR_AXIS = 0.25  # a tip nearer the abduction axis than this share of the finger's length: θ1 from y_EE
 
@@ -58,6 +60,11 @@ class NoiseModel:
     rotation_rad: float = np.radians(0.5)
     coupling: float = 0.2
 
+    def __post_init__(self) -> None:
+        values = (self.position_m, self.rotation_rad, self.coupling)
+        if not all(np.isfinite(v) and v > 0 for v in values):
+            raise InvalidInput(f"noise: every σ must be positive and finite, got {values}")
+
 
 @dataclass(frozen=True)
 class FingerIK:
@@ -67,6 +74,7 @@ class FingerIK:
     reachable: np.ndarray  # (T,) bool
     error_m: np.ndarray  # (T,) how far the DIP lies outside the reachable shell (0 when reachable)
     behind: np.ndarray  # (T,) bool: the fingertip was curled behind the base (θ1 taken from the flexion axis)
+    consistent: np.ndarray  # (T,) bool: the fused IK's two θ3 estimates agree within 3σ (always, closed form)
 
 
 def _rz(a: np.ndarray) -> np.ndarray:
@@ -112,21 +120,26 @@ def inverse(T_B_EE: np.ndarray, f: FingerLengths, noise: NoiseModel | None = Non
     def rows(x):
         return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)))
 
+    lengths = np.stack([rows(f.d1), rows(f.d2), rows(f.d3)])
+    if not (np.isfinite(lengths).all() and (lengths > 0).all() and np.isfinite(rows(f.kappa)).all()):
+        raise InvalidInput("finger lengths: every phalanx must be a positive finite length, κ finite")
+
     fused = noise is not None
     noise = noise or NoiseModel()
-    theta, error, behind = np.empty((n, 4)), np.empty(n), np.empty(n, dtype=np.bool_)
+    theta, error = np.empty((n, 4)), np.empty(n)
+    behind, consistent = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     _inverse_rows(
         T, rows(f.d1), rows(f.d2), rows(f.d3), rows(f.kappa), fused, noise.position_m, noise.rotation_rad,
-        noise.coupling, theta, error, behind,
+        noise.coupling, theta, error, behind, consistent,
     )  # fmt: skip
-    return FingerIK(theta=theta, reachable=error <= 1e-9, error_m=error, behind=behind)
+    return FingerIK(theta=theta, reachable=error <= 1e-9, error_m=error, behind=behind, consistent=consistent)
 
 
 @nb.njit(cache=True, nogil=True)
 def _gamma(t3: float, d1: float, d2: float) -> tuple[float, float]:
     """The MCP→DIP line's angle below the proximal phalanx at PIP flexion θ3, and its derivative in θ3."""
     c = math.cos(t3)
-    delta2 = d1 * d1 + d2 * d2 + 2.0 * d1 * d2 * c
+    delta2 = max(d1 * d1 + d2 * d2 + 2.0 * d1 * d2 * c, 1e-24)  # 0 only for d1 = d2 folded flat
     return math.atan2(d2 * math.sin(t3), d1 + d2 * c), d2 * (d2 + d1 * c) / delta2
 
 
@@ -146,13 +159,14 @@ def _fuse(t3_cos, beta, psi, delta, d1, d2, d3, kappa, s_pos, s_rot, s_coupling)
     var_angle = (s_rot * s_rot + s_dip2 / (dd * dd) + (s_coupling * kappa * t3) ** 2) / (slope * slope)
     d_delta = max(d1 * d2 * abs(math.sin(t3_cos)) / dd, 1e-9)  # ∂δ/∂θ3
     var_cos = s_dip2 / (d_delta * d_delta)
+    consistent = (t3 - t3_cos) ** 2 <= 9.0 * (var_angle + var_cos)  # within 3σ: else a DIP off κ·PIP, say
     w = var_angle / (var_angle + var_cos)  # the law of cosines' share
-    t3 = w * t3_cos + (1.0 - w) * t3
-    return beta - _gamma(t3, d1, d2)[0], t3
+    t3 = min(max(w * t3_cos + (1.0 - w) * t3, 0.0), math.pi)  # the model's range: no hyperextension
+    return beta - _gamma(t3, d1, d2)[0], t3, consistent
 
 
 @nb.njit(cache=True, nogil=True)
-def _inverse_rows(T, d1s, d2s, d3s, kappas, fused, s_pos, s_rot, s_coupling, theta, error, behind):
+def _inverse_rows(T, d1s, d2s, d3s, kappas, fused, s_pos, s_rot, s_coupling, theta, error, behind, consistent):
     for i in range(T.shape[0]):
         r = T[i]
         d1, d2, d3, kappa = d1s[i], d2s[i], d3s[i], kappas[i]
@@ -177,10 +191,11 @@ def _inverse_rows(T, d1s, d2s, d3s, kappas, fused, s_pos, s_rot, s_coupling, the
         gamma = math.acos(min(max((d1 * d1 + d * d - d2 * d2) / (2.0 * d1 * d), -1.0), 1.0))
         phi = math.acos(min(max((d1 * d1 + d2 * d2 - d * d) / (2.0 * d1 * d2), -1.0), 1.0))
         t2, t3 = beta - gamma, math.pi - phi
+        consistent[i] = True
         if fused:
             psi = math.atan2(-r[2, 0], r[2, 2])  # the distal phalanx's angle below x_B: θ2 + θ3 + θ4
             expected = t2 + (1.0 + kappa) * t3  # a curled finger turns it past π: take the turn nearest this
             psi += 2.0 * math.pi * np.round((expected - psi) / (2.0 * math.pi))
-            t2, t3 = _fuse(t3, beta, psi, delta, d1, d2, d3, kappa, s_pos, s_rot, s_coupling)
+            t2, t3, consistent[i] = _fuse(t3, beta, psi, delta, d1, d2, d3, kappa, s_pos, s_rot, s_coupling)
         theta[i, 0], theta[i, 1], theta[i, 2], theta[i, 3] = t1, t2, t3, kappa * t3
         behind[i] = back

@@ -81,6 +81,7 @@ class Reconstruction:
     joint_angles: np.ndarray  # (T, 20) rad, app.human.hand_model.JOINT_NAMES order
     reachable: np.ndarray  # (T, 3) bool, thumb / index / middle
     error_m: np.ndarray  # (T, 3)
+    consistent: np.ndarray  # (T, 3) bool: the fused IK's two PIP estimates agreed (finger.FingerIK)
 
 
 class Reconstructor:
@@ -126,7 +127,9 @@ class Reconstructor:
         ik = inverse((self._T_B_W @ T_W_EE).reshape(-1, 4, 4), lengths, self.noise)
         theta = ik.theta.reshape(T, len(TRACKED), 4)
         q = np.where(self._columns[None, :, None] >= 0, theta[:, self._columns.clip(0)], 0.0).reshape(T, -1)
-        return Reconstruction(q, ik.reachable.reshape(T, -1), ik.error_m.reshape(T, -1))
+        return Reconstruction(
+            q, ik.reachable.reshape(T, -1), ik.error_m.reshape(T, -1), ik.consistent.reshape(T, -1)
+        )
 
     def state(self, poses) -> HandState:
         """Exoskeleton frames → the HandState of an exoskeleton input: the fingertip poses, the joint angles,

@@ -6,6 +6,7 @@ Files are written to a temporary name and renamed, so a crash never leaves half 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -34,17 +35,22 @@ class CalibrationStore:
         """Store it; returns its new id. StorageError when it cannot be written (nothing is stored then)."""
         if not _OPERATOR.match(calibration.operator):
             raise InvalidInput(f"operator: {calibration.operator!r}: at most 40 letters, digits, _ . -")
-        calibration_id = f"{calibration.operator or 'operator'}-{secrets.token_hex(4)}"
-        path = self._path(calibration_id)
-        tmp = path.with_suffix(".tmp")
+        tmp = None
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             with self._lock:
+                while True:  # a new id, never one on disk
+                    calibration_id = f"{calibration.operator or 'operator'}-{secrets.token_hex(8)}"
+                    path = self._path(calibration_id)
+                    if not path.exists():
+                        break
+                tmp = path.with_suffix(".tmp")
                 tmp.write_text(json.dumps(calibration.to_json()))
                 os.replace(tmp, path)
         except OSError as exc:
-            if tmp.parent.is_dir():
-                tmp.unlink(missing_ok=True)
+            if tmp is not None:
+                with contextlib.suppress(OSError):
+                    tmp.unlink(missing_ok=True)
             raise StorageError(f"calibration: could not be stored in {self.directory} ({exc.strerror})") from None
         return calibration_id
 
@@ -59,10 +65,17 @@ class CalibrationStore:
         return Calibration.from_json(data)
 
     def ids(self, operator: str | None = None) -> list[str]:
+        """Every stored id, or those of one operator (as stored: "" for anonymous calibrations)."""
         if not self.directory.is_dir():
             return []
         names = sorted(p.stem for p in self.directory.glob("*.json"))
-        return [n for n in names if operator is None or n.rsplit("-", 1)[0] == operator]
+        return [n for n in names if operator is None or self._operator(n) == operator]
+
+    def _operator(self, calibration_id: str) -> str | None:
+        try:
+            return str(json.loads(self._path(calibration_id).read_text()).get("operator", ""))
+        except (OSError, ValueError, AttributeError):
+            return None
 
     def delete(self, calibration_id: str) -> None:
         try:

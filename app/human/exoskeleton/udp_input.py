@@ -53,7 +53,7 @@ def decode_frame(data: bytes) -> ExoFrame:
         try:
             obj = json.loads(data)
             seq, t, poses = int(obj["seq"]), float(obj["t"]), obj["poses"]
-        except (ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError, OverflowError, RecursionError) as exc:
             kind = f"neither an {MAGIC.decode()} frame nor JSON with seq, t, poses"
             raise InvalidInput(f"packet: {kind} ({exc})") from None
     if not np.isfinite(t):

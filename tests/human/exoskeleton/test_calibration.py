@@ -103,3 +103,44 @@ def test_position_and_quaternion_equal_the_matrix() -> None:
     c, s = np.cos(angle), np.sin(angle)
     np.testing.assert_allclose(T[0, 0, :3, :3], [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-15)
     np.testing.assert_allclose(T[0, 0, :3, 3], [0.01, 0.02, 0.03])
+
+
+def test_a_noisy_short_sweep_warns_that_it_does_not_fix_the_base() -> None:
+    """Measured about a misplaced centre a short noisy arc can look long; the fit's own σ of the base tells."""
+    warned = 0
+    for seed in range(10):
+        op = SimulatedOperator(seed)
+        f = calibrate({d: op.sweep(d, 20.0, noise_m=0.0005) for d in TRACKED}).fingers["index"]
+        warned += any("fixes the base only to" in w for w in f.warnings)
+    assert warned == 10
+    op = SimulatedOperator(0)
+    good = calibrate({d: op.sweep(d, 90.0, noise_m=0.0005) for d in TRACKED}).fingers["index"]
+    assert good.warnings == () and good.fit.base_std_m < 0.002
+    assert np.linalg.norm(good.T_W_B[:3, 3] - op.T_W_B["index"][:3, 3]) < 0.003
+
+
+def test_a_sweep_that_extends_is_warned_about(operator) -> None:
+    backwards = {d: operator.sweep(d, 90.0)[::-1] for d in TRACKED}  # from bent to straight: an extension
+    f = calibrate(backwards).fingers["index"]
+    assert any("toward the back of the hand" in w for w in f.warnings)
+    long = {d: operator.sweep(d, 270.0) for d in TRACKED}  # past half a turn: still read as flexion
+    np.testing.assert_allclose(calibrate(long).fingers["index"].T_W_B, operator.T_W_B["index"], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda j: j["fingers"].pop("middle"), r"fingers \['middle'\] missing"),
+        (lambda j: j.update(fingers=[1, 2, 3]), "not a calibration"),
+        (lambda j: j["fingers"]["index"].update(phalanges_m=[0.04, float("nan"), 0.02]), "positive lengths"),
+        (lambda j: j["fingers"]["index"].update(phalanges_m=[0.04, 0.0, 0.02]), "positive lengths"),
+        (lambda j: j["fingers"]["index"].update(T_W_B=np.diag([2.0, 1.0, 1.0, 1.0]).tolist()), "rigid transform"),
+        (lambda j: j["fingers"]["index"].update(T_W_B=np.zeros((4, 4)).tolist()), "rigid transform"),
+    ],
+    ids=["missing_finger", "fingers_list", "nan_phalanx", "zero_phalanx", "scaled", "singular"],
+)
+def test_a_bad_calibration_file_is_refused(operator, edit, match: str) -> None:
+    data = calibrate({d: operator.sweep(d, 90.0) for d in TRACKED}).to_json()
+    edit(data)
+    with pytest.raises(InvalidInput, match=match):
+        Calibration.from_json(data)

@@ -4,6 +4,7 @@ a tip curled behind its base and unreachable poses behave as the docstring says.
 import numpy as np
 import pytest
 
+from app.errors import InvalidInput
 from app.human.exoskeleton.finger import FingerLengths, NoiseModel, couple, forward, inverse
 
 F = FingerLengths(0.045, 0.026, 0.021, 0.36)
@@ -82,3 +83,55 @@ def test_the_fused_inverse_is_exact_on_exact_poses_and_steadier_on_noisy_ones() 
     print(f"PIP error RMS, nearly straight: closed form {np.degrees(np.sqrt((closed[straight] ** 2).mean())):.2f}°, "
           f"fused {np.degrees(np.sqrt((fused[straight] ** 2).mean())):.2f}°")
     assert np.sqrt((fused[straight] ** 2).mean()) < 0.5 * np.sqrt((closed[straight] ** 2).mean())
+
+
+def test_a_dip_far_off_the_coupling_is_flagged_and_the_closed_form_is_exact_there() -> None:
+    theta = np.array([[0.0, 0.3, 0.5, -0.35], [0.1, 0.4, 0.9, -1.0], [0.1, 0.4, 0.9, 0.9 * F.kappa]])
+    T = forward(theta, F)
+    fused = inverse(T, F, NoiseModel())
+    assert fused.consistent.tolist() == [False, False, True]  # hyperextended DIPs: the estimates disagree
+    assert (fused.theta[:, 2] >= 0).all()
+    closed = inverse(T, F)
+    np.testing.assert_allclose(closed.theta[:, :3], theta[:, :3], atol=1e-9)
+    assert closed.consistent.all()
+
+
+def test_the_fused_inverse_stays_in_the_model_s_range_under_noise() -> None:
+    theta = random_theta(5000, seed=5)
+    T = forward(theta, F)
+    rng = np.random.default_rng(6)
+    T[:, :3, 3] += rng.normal(0.0, 0.0005, (len(T), 3))
+    axis = rng.normal(size=(len(T), 3))
+    angle = np.radians(0.5) * rng.normal(size=len(T))
+    for i in range(len(T)):  # and a rotation of N(0, 0.5°) about a random axis
+        k = axis[i] / np.linalg.norm(axis[i])
+        K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        T[i, :3, :3] = (np.eye(3) + np.sin(angle[i]) * K + (1 - np.cos(angle[i])) * K @ K) @ T[i, :3, :3]
+    ik = inverse(T, F, NoiseModel())
+    assert np.isfinite(ik.theta).all() and (ik.theta[:, 2] >= 0).all() and (ik.theta[:, 2] <= np.pi).all()
+    closed = inverse(T, F)
+    err = np.degrees(np.sqrt(((ik.theta[:, 1:3] - theta[:, 1:3]) ** 2).mean(0)))
+    err_closed = np.degrees(np.sqrt(((closed.theta[:, 1:3] - theta[:, 1:3]) ** 2).mean(0)))
+    print(f"MCP, PIP RMS: fused {err.round(2)}°, closed form {err_closed.round(2)}°")
+    assert (err < err_closed).all()
+
+
+@pytest.mark.parametrize(
+    ("lengths", "noise"),
+    [(FingerLengths(0.0, 0.026, 0.021, 0.36), None), (FingerLengths(0.045, np.nan, 0.021, 0.36), None)],
+    ids=["zero", "nan"],
+)
+def test_bad_lengths_are_refused_not_divided_by(lengths, noise) -> None:
+    with pytest.raises(InvalidInput, match="positive finite length"):
+        inverse(forward(np.zeros((1, 4)), F), lengths, noise)
+
+
+def test_a_noise_model_needs_positive_sigmas() -> None:
+    with pytest.raises(InvalidInput, match="positive and finite"):
+        NoiseModel(0.0, 0.0)
+
+
+def test_equal_phalanges_folded_flat_give_no_error() -> None:
+    same = FingerLengths(0.03, 0.03, 0.02, 0.36)
+    T = forward(np.array([[0.0, 0.2, np.pi, 0.0]]), same)  # the DIP back on the base
+    assert np.isfinite(inverse(T, same, NoiseModel()).theta).all()
