@@ -43,6 +43,12 @@ def test_calibrate_store_list_get_delete(exo_client, arcs) -> None:
         assert made["fingers"][d]["warnings"] == []
     assert exo_client.get("/v1/calibrations").json() == {"calibrations": [made["id"]]}
     assert exo_client.get("/v1/calibrations", params={"operator": "bob"}).json() == {"calibrations": []}
+    anonymous = exo_client.post("/v1/calibrations", json={"arcs": body["arcs"]}).json()["id"]
+    named = exo_client.post("/v1/calibrations", json={"operator": "operator", "arcs": body["arcs"]}).json()["id"]
+    assert exo_client.get("/v1/calibrations", params={"operator": ""}).json() == {"calibrations": [anonymous]}
+    assert exo_client.get("/v1/calibrations", params={"operator": "operator"}).json() == {"calibrations": [named]}
+    exo_client.delete(f"/v1/calibrations/{anonymous}")
+    exo_client.delete(f"/v1/calibrations/{named}")
     assert exo_client.get(f"/v1/calibrations/{made['id']}").json() == made
     assert exo_client.delete(f"/v1/calibrations/{made['id']}").json() == {"id": made["id"], "deleted": True}
     gone = exo_client.get(f"/v1/calibrations/{made['id']}")
