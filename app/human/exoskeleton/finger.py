@@ -46,6 +46,11 @@ class FingerLengths:
     d3: float | np.ndarray
     kappa: float | np.ndarray
 
+    def __post_init__(self) -> None:
+        lengths = np.array([self.d1, self.d2, self.d3], dtype=np.float64)
+        if not (np.isfinite(lengths).all() and (lengths > 0).all() and np.isfinite(self.kappa).all()):
+            raise InvalidInput("finger lengths: every phalanx must be a positive finite length, κ finite")
+
     @property
     def total(self) -> float:
         return self.d1 + self.d2 + self.d3
@@ -120,9 +125,6 @@ def inverse(T_B_EE: np.ndarray, f: FingerLengths, noise: NoiseModel | None = Non
     def rows(x):
         return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)))
 
-    lengths = np.stack([rows(f.d1), rows(f.d2), rows(f.d3)])
-    if not (np.isfinite(lengths).all() and (lengths > 0).all() and np.isfinite(rows(f.kappa)).all()):
-        raise InvalidInput("finger lengths: every phalanx must be a positive finite length, κ finite")
 
     fused = noise is not None
     noise = noise or NoiseModel()

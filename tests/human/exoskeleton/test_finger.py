@@ -116,14 +116,11 @@ def test_the_fused_inverse_stays_in_the_model_s_range_under_noise() -> None:
     assert (err < err_closed).all()
 
 
-@pytest.mark.parametrize(
-    ("lengths", "noise"),
-    [(FingerLengths(0.0, 0.026, 0.021, 0.36), None), (FingerLengths(0.045, np.nan, 0.021, 0.36), None)],
-    ids=["zero", "nan"],
-)
-def test_bad_lengths_are_refused_not_divided_by(lengths, noise) -> None:
+@pytest.mark.parametrize("lengths", [(0.0, 0.026, 0.021), (0.045, np.nan, 0.021), (0.045, 0.026, -0.02)],
+                         ids=["zero", "nan", "negative"])  # fmt: skip
+def test_bad_lengths_are_refused_before_anything_divides_by_them(lengths) -> None:
     with pytest.raises(InvalidInput, match="positive finite length"):
-        inverse(forward(np.zeros((1, 4)), F), lengths, noise)
+        FingerLengths(*lengths, kappa=0.36)
 
 
 def test_a_noise_model_needs_positive_sigmas() -> None:
