@@ -11,9 +11,10 @@ from app.config import MapperConfig, read_config, validate_config
 from app.errors import ConfigError
 from app.retarget.base import Mapper, MapperBase
 from app.retarget.five_to_three import FiveToThree
+from app.retarget.joint import JointMapper
 from app.retarget.vector import Retargeter
 
-MAPPERS: dict[str, type[MapperBase]] = {m.KIND: m for m in (Retargeter, FiveToThree)}
+MAPPERS: dict[str, type[MapperBase]] = {m.KIND: m for m in (Retargeter, FiveToThree, JointMapper)}
 
 
 def _kind(path, raw: dict) -> type[MapperBase]:

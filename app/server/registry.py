@@ -45,5 +45,8 @@ class RobotRegistry:
             return self._built[name]
 
     def warm_up(self, name: str) -> None:
-        """Build the robot and solve once, so the first request does not pay for loading the kernels."""
-        self.get(name).new_session().retarget(np.asarray(EXAMPLE_HAND), frame="wrist")
+        """Build the robot and solve once, so the first request does not pay for loading the kernels (a
+        mapper that needs more than keypoints is only built)."""
+        mapper = self.get(name)
+        if mapper.needs <= {"keypoints"}:
+            mapper.new_session().retarget(np.asarray(EXAMPLE_HAND), frame="wrist")

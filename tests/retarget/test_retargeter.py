@@ -372,7 +372,7 @@ def test_image_landmarks_equal_the_scaled_metric_hand(right_retargeter) -> None:
 
 # -- config errors -----------------------------------------------------------------------------------------
 def test_unknown_robot_lists_known_configs() -> None:
-    with pytest.raises(UnknownRobot, match=r"'nope'.*'allegro_left', 'allegro_right'") as info:
+    with pytest.raises(UnknownRobot, match=r"'nope'.*'allegro_left', 'allegro_left_joint', 'allegro_right'") as info:
         Retargeter.load("nope")
     assert isinstance(info.value, ConfigError) and isinstance(info.value, LookupError)
 

@@ -16,3 +16,22 @@ def test_a_request_without_the_part_a_mapper_needs_is_refused_naming_it(make_cli
         reply = ws.receive_json()
     assert reply["type"] == "error" and reply["seq"] == 4
     assert "needs fingertip_poses" in reply["error"]["message"]
+
+
+def test_the_joint_mapper_over_the_service(client, hand) -> None:
+    """Keypoints to a joint config: 422 naming joint angles; exoskeleton frames: its joints."""
+    import numpy as np
+
+    from app.human.exoskeleton.calibration import TRACKED
+    from app.human.exoskeleton.simulated import SimulatedOperator
+
+    r = client.post("/v1/retarget", json={"robot": "allegro_right_joint", "keypoints": hand.tolist(), "frame": "wrist"})
+    assert r.status_code == 422 and "needs joint_angles" in r.json()["error"]["message"]
+    op = SimulatedOperator(8)
+    arcs = {d: op.sweep(d, 90.0).tolist() for d in TRACKED}
+    cal = client.post("/v1/calibrations", json={"arcs": arcs}).json()["id"]
+    motion = op.motion(2)
+    poses = np.stack([op.tips(d, motion[d]) for d in TRACKED], 1)
+    out = client.post("/v1/exoskeleton", json={"calibration": cal, "poses": poses.tolist(),
+                                                "robot": "allegro_right_joint"}).json()  # fmt: skip
+    assert np.array(out["qpos"]).shape == (2, 16)

@@ -32,7 +32,9 @@ def test_health_and_openapi_docs(client):
 def test_robots_lists_configs_with_limits(client, robots):
     body = client.get("/v1/robots").json()
     assert body["default"] == "allegro_right"
-    assert [r["name"] for r in body["robots"]] == ["allegro_left", "allegro_right", "three_finger"]
+    assert [r["name"] for r in body["robots"]] == [
+        "allegro_left", "allegro_left_joint", "allegro_right", "allegro_right_joint", "three_finger"
+    ]
     right = next(r for r in body["robots"] if r["name"] == "allegro_right")
     r = robots.get("allegro_right")
     assert right["hand"] == "right" and right["joint_names"] == r.joint_names

@@ -1,0 +1,56 @@
+"""Per-frame streaming time of the joint-angle mappers from their inputs: p50 and p99 over a recording.
+
+    .venv/bin/python bench/mapper_rate.py [--frames 2000]
+
+Inputs: a glove stream (random raw counts → HandState) and an exoskeleton stream (a simulated operator's
+fingertip poses → reconstruction → HandState); the time covers the input's conversion and the mapper's step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from app.human.exoskeleton.calibration import TRACKED, calibrate
+from app.human.exoskeleton.reconstruct import Reconstructor
+from app.human.exoskeleton.simulated import SimulatedOperator
+from app.human.glove import Glove, GloveCalibration
+from app.retarget.mappers import load_mapper
+
+
+def timed(fn, items) -> dict:
+    fn(items[0])  # warm-up
+    t = []
+    for x in items:
+        start = time.perf_counter()
+        fn(x)
+        t.append(time.perf_counter() - start)
+    ms = np.array(t) * 1e3
+    return {"p50_ms": round(float(np.percentile(ms, 50)), 4), "p99_ms": round(float(np.percentile(ms, 99)), 4)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=2000)
+    args = parser.parse_args()
+    glove = Glove(GloveCalibration.load("cyberglove_18"))
+    raw = np.random.default_rng(0).uniform(30, 220, (args.frames, 18))
+    op = SimulatedOperator(0)
+    rec = Reconstructor(calibrate({d: op.sweep(d, 90.0, noise_m=0.0005) for d in TRACKED}))
+    motion = op.motion(args.frames)
+    poses = np.stack([op.measure(op.tips(d, motion[d]), 0.0005, 0.5) for d in TRACKED], 1)
+    out = {}
+    for config in ("allegro_right_joint",):
+        session = load_mapper(config).new_session()
+        out[config] = {
+            "glove": timed(lambda r, s=session: s.retarget(glove.state(r)), raw),
+            "exoskeleton": timed(lambda p, s=session: s.retarget(rec.state(p)), poses),
+        }
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
