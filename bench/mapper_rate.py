@@ -2,8 +2,10 @@
 
     .venv/bin/python bench/mapper_rate.py [--frames 2000]
 
-Inputs: a glove stream (random raw counts → HandState) and an exoskeleton stream (a simulated operator's
-fingertip poses → reconstruction → HandState); the time covers the input's conversion and the mapper's step.
+Inputs: a glove stream (random raw counts → HandState), an exoskeleton stream (a simulated operator's
+fingertip poses → reconstruction → HandState) and a keypoint stream (the parametric hand near rest, 1 mm of
+noise, world frame → the wrist frame and the fitted joint angles); the time covers the input's conversion
+and the mapper's step.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from app.human.exoskeleton.calibration import TRACKED, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator
 from app.human.glove import Glove, GloveCalibration
+from app.human.hand_model import HumanHandModel
 from app.retarget.mappers import load_mapper
 
 
@@ -42,12 +45,16 @@ def main() -> None:
     rec = Reconstructor(calibrate({d: op.sweep(d, 90.0, noise_m=0.0005) for d in TRACKED}))
     motion = op.motion(args.frames)
     poses = np.stack([op.measure(op.tips(d, motion[d]), 0.0005, 0.5) for d in TRACKED], 1)
+    model = HumanHandModel()
+    q = model.clip(model.rest_pose() + np.random.default_rng(1).normal(0.0, 0.2, (args.frames, 20)))
+    keypoints = model.keypoints(q) + np.random.default_rng(2).normal(0.0, 0.001, (args.frames, 21, 3))
     out = {}
     for config in ("allegro_right_joint",):
         session = load_mapper(config).new_session()
         out[config] = {
             "glove": timed(lambda r, s=session: s.retarget(glove.state(r)), raw),
             "exoskeleton": timed(lambda p, s=session: s.retarget(rec.state(p)), poses),
+            "keypoints": timed(lambda k, s=session: s.retarget(k, frame="world"), keypoints),
         }
     print(json.dumps(out))
 

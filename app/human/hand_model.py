@@ -167,6 +167,12 @@ class HumanHandModel:
         for a in (self.segment_lengths, self.p_wrist_bases, self.lower, self.upper):
             a.flags.writeable = False
 
+    @property
+    def R_wrist_base(self) -> np.ndarray:
+        """(5, 3, 3) each digit's base frame in the wrist frame, right hand: columns flexion direction, y,
+        bone direction at q = 0 (abduction turns about −x of it)."""
+        return self._R_wrist_base
+
     # -- input boundary ------------------------------------------------------------------------------------
     def _check_q(self, q, name: str = "q") -> np.ndarray:
         """Validate once so the core can assume a finite (..., 20) float64 array."""

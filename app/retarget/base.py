@@ -19,6 +19,7 @@ from pydantic import BaseModel
 
 from app.config import load_config
 from app.errors import InvalidInput
+from app.human.fit_hand import complete
 from app.human.state import HandState, Part
 from app.human.wrist_frame import read_hand_state
 from app.retarget.filters import JointFilter
@@ -160,13 +161,15 @@ class MapperBase(ABC):
 
     def read(self, hand, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None) -> HandState:
         """Validate an input: a HandState as it is, or keypoints (21, 3) / (T, 21, 3) (world or wrist frame,
-        world or image landmarks) read into one; refused if it lacks a part this mapper needs."""
+        world or image landmarks) read into one; completed where a needed part can be derived
+        (``app.human.fit_hand.complete``), refused if one is still missing."""
         if isinstance(hand, HandState):
             if hand.side != self.config.hand:
                 raise InvalidInput(f"hand: a {hand.side} hand; {self.config.name} follows a {self.config.hand} hand")
             state = hand
         else:
             state = read_hand_state(hand, self.config.hand, frame=frame, landmarks=landmarks, image_size=image_size)
+        state = complete(state, self.needs)  # e.g. joint angles fitted to keypoints
         state.require(self.needs, f"the {self.KIND} mapper ({self.config.name})")
         return state
 

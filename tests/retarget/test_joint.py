@@ -13,7 +13,7 @@ from app.human.exoskeleton.calibration import TRACKED, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator
 from app.human.glove import Glove, GloveCalibration
-from app.human.hand_model import JOINT_NAMES, HumanHandModel
+from app.human.hand_model import JOINT_NAMES, HandShape, HumanHandModel
 from app.human.state import HandState
 from app.retarget.mappers import load_mapper
 
@@ -91,9 +91,20 @@ def test_the_left_config_turns_toward_its_own_thumb() -> None:
     assert q_left[8] < 0 and q_left[9] > 0 and q_left[0] == 0  # the left index on chain 8–11, turned the other way
 
 
-def test_keypoints_alone_are_refused_naming_what_is_missing() -> None:
-    with pytest.raises(MissingInput, match="needs joint_angles; this input carries only keypoints"):
-        load_mapper("allegro_right_joint").retarget(np.zeros((21, 3)), frame="wrist")
+def test_keypoints_drive_it_through_the_fitted_hand() -> None:
+    """A camera's keypoints carry no joint angles: they are fitted (app.human.fit_hand) — on the parametric
+    hand's own keypoints, any size, exactly its angles."""
+    m = load_mapper("allegro_right_joint")
+    model = HumanHandModel(HandShape(hand_length=0.17))
+    q = model.lower + np.random.default_rng(1).random((20, 20)) * (model.upper - model.lower)
+    np.testing.assert_allclose(m.retarget_batch(model.keypoints(q), frame="wrist").qpos, m.map(q), atol=1e-9)
+    world = model.keypoints(q[0]) @ np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]]).T + 0.3  # any frame
+    np.testing.assert_allclose(m.retarget(world).qpos, m.map(q[:1])[0], atol=1e-9)
+
+
+def test_an_input_without_a_derivable_part_is_refused(tip_mapper) -> None:
+    with pytest.raises(MissingInput, match="needs fingertip_poses; this input carries only keypoints"):
+        tip_mapper.retarget(np.zeros((21, 3)), frame="wrist")
 
 
 @pytest.mark.parametrize(

@@ -19,14 +19,14 @@ def test_a_request_without_the_part_a_mapper_needs_is_refused_naming_it(make_cli
 
 
 def test_the_joint_mapper_over_the_service(client, hand) -> None:
-    """Keypoints to a joint config: 422 naming joint angles; exoskeleton frames: its joints."""
+    """Keypoints to a joint config: its joints through the fitted hand; exoskeleton frames: the same."""
     import numpy as np
 
     from app.human.exoskeleton.calibration import TRACKED
     from app.human.exoskeleton.simulated import SimulatedOperator
 
     r = client.post("/v1/retarget", json={"robot": "allegro_right_joint", "keypoints": hand.tolist(), "frame": "wrist"})
-    assert r.status_code == 422 and "needs joint_angles" in r.json()["error"]["message"]
+    assert r.status_code == 200 and len(r.json()["qpos"]) == 16
     op = SimulatedOperator(8)
     arcs = {d: op.sweep(d, 90.0).tolist() for d in TRACKED}
     cal = client.post("/v1/calibrations", json={"arcs": arcs}).json()["id"]

@@ -1,0 +1,54 @@
+"""Keypoints → the parametric hand's 20 joint angles, for mappers that need joint angles from a keypoint
+input (a camera): each digit's angles from the directions of its three bones, in closed form.
+
+In a digit's base frame (``HumanHandModel.R_wrist_base``) the model's bones are Rx(−a)·(sin θ_k, 0, cos θ_k),
+a the abduction and θ_k the summed flexions up to bone k. So the abduction is the turn about x that brings the
+bones into the x–z plane — for measured bones that are not quite coplanar, the one that minimises their
+squared y-components (weighted by nothing: directions only, so the operator's size and bone lengths do not
+matter) — and each θ_k is the bone's angle in that plane. On the model's own keypoints it is exact.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from app.human.hand_model import HumanHandModel
+from app.human.state import HandState, Part
+
+_MIRROR = np.array([1.0, -1.0, 1.0])
+_CHAINS = np.array([[1, 2, 3, 4], [5, 6, 7, 8], [9, 10, 11, 12], [13, 14, 15, 16], [17, 18, 19, 20]])
+_MODEL = HumanHandModel()
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def fit_joint_angles(p_wrist_keypoints: np.ndarray, side: str = "right") -> np.ndarray:
+    """(T, 21, 3) keypoints in the human wrist frame of ``side`` → (T, 20) rad, JOINT_NAMES order."""
+    p = p_wrist_keypoints * _MIRROR if side == "left" else p_wrist_keypoints  # the model's left is the mirror
+    joints = p[:, _CHAINS]  # (T, 5, 4, 3)
+    bones = np.diff(joints, axis=2)  # (T, 5, 3, 3)
+    u = bones / np.maximum(np.linalg.norm(bones, axis=-1, keepdims=True), 1e-12)
+    v = np.einsum("fji,tfkj->tfki", _MODEL.R_wrist_base, u)  # R_baseᵀ·u, (T, 5, 3, 3)
+    y, z = v[..., 1], v[..., 2]
+    syy, szz, syz = (y * y).sum(-1), (z * z).sum(-1), (y * z).sum(-1)
+    a = 0.5 * np.arctan2(2.0 * syz, szz - syy)  # minimises Σ (cos a·y − sin a·z)² over a (mod π)
+    lean = np.cos(a) * z[..., 0] + np.sin(a) * y[..., 0]  # the proximal bone's z after the turn
+    a = np.where(lean < 0, _wrap(a + np.pi), a)  # of the two turns π apart, the one that keeps it forward
+    c, s = np.cos(a)[..., None], np.sin(a)[..., None]
+    x_in, z_in = v[..., 0], s * y + c * z  # each bone in the finger's plane
+    theta = np.arctan2(x_in, z_in)  # (T, 5, 3): summed flexion up to each bone
+    flex = np.concatenate([theta[..., :1], _wrap(np.diff(theta, axis=-1))], -1)
+    return np.concatenate([a[..., None], flex], -1).reshape(len(p), 20)
+
+
+def complete(state: HandState, needs: Iterable[Part]) -> HandState:
+    """The state with the parts ``needs`` asks for that can be derived from what it has: joint angles fitted
+    to keypoints. Parts it cannot derive stay missing (``HandState.require`` names them)."""
+    if "joint_angles" in needs and state.joint_angles is None and state.p_wrist_keypoints is not None:
+        q = fit_joint_angles(state.p_wrist_keypoints, state.side)
+        return HandState(state.side, state.p_wrist_keypoints, q, state.T_device_tips, state.single)
+    return state

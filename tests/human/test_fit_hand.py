@@ -1,0 +1,38 @@
+"""Keypoints → the parametric hand's joint angles: exact on the model's own keypoints, steady under noise, and
+the state completion mappers rely on."""
+
+import numpy as np
+import pytest
+
+from app.human.fit_hand import complete, fit_joint_angles
+from app.human.hand_model import HandShape, HumanHandModel
+from app.human.state import HandState
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+@pytest.mark.parametrize("hand_length", [0.16, 0.2])
+def test_the_model_s_own_keypoints_give_back_its_angles(side: str, hand_length: float) -> None:
+    model = HumanHandModel(HandShape(hand_length=hand_length, side=side))
+    q = model.lower + np.random.default_rng(2).random((300, 20)) * (model.upper - model.lower)
+    np.testing.assert_allclose(fit_joint_angles(model.keypoints(q), side), q, atol=1e-9)
+
+
+def test_noise_moves_the_angles_by_degrees_not_more() -> None:
+    model = HumanHandModel()
+    q = model.clip(model.rest_pose() + np.random.default_rng(3).normal(0.0, 0.2, (200, 20)))
+    noisy = model.keypoints(q) + np.random.default_rng(4).normal(0.0, 0.001, (200, 21, 3))
+    err = np.degrees(np.sqrt(((fit_joint_angles(noisy) - q) ** 2).mean(0)))
+    print(f"1 mm keypoint noise: joint RMS error {err.min():.1f}–{err.max():.1f}°")
+    assert err.max() < 15.0 and np.median(err) < 6.0
+
+
+def test_complete_fits_only_what_is_asked_and_missing() -> None:
+    model = HumanHandModel()
+    kp = model.keypoints(model.rest_pose())[None]
+    keypoints_only = HandState("right", kp, single=True)
+    assert complete(keypoints_only, {"keypoints"}) is keypoints_only
+    filled = complete(keypoints_only, {"joint_angles"})
+    np.testing.assert_allclose(filled.joint_angles[0], model.rest_pose(), atol=1e-9)
+    assert filled.single and filled.p_wrist_keypoints is kp
+    given = HandState("right", kp, joint_angles=np.zeros((1, 20)))
+    assert complete(given, {"joint_angles"}) is given  # measured angles are never replaced by fitted ones
