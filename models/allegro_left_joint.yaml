@@ -20,7 +20,7 @@ joints:
   - {robot: joint_1.0, human: ring_mcp, robot_range: [0.0, 1.61]}
   - {robot: joint_2.0, human: ring_pip, robot_range: [0.0, 1.709]}
   - {robot: joint_3.0, human: ring_dip, robot_range: [0.0, 1.618]}
-  - {robot: joint_12.0, human: thumb_cmc_abd}
-  - {robot: joint_13.0, human: thumb_cmc_flex}
+  - {robot: joint_12.0, human: thumb_cmc_flex}
+  - {robot: joint_13.0, human: thumb_cmc_abd}
   - {robot: joint_14.0, human: thumb_mcp}
   - {robot: joint_15.0, human: thumb_ip}

@@ -1,10 +1,9 @@
 # Allegro Hand (right) driven joint by joint from the operator's joint angles (glove, exoskeleton): each human
 # joint's range mapped linearly onto its robot joint's (app/retarget/joint.py; fields: docs/configs.md).
-# Index, middle, ring ← the same human fingers (abduction, MCP, PIP, DIP): the Allegro's fingers have the
-# human finger's four joints in the same order, with their first joint turning the finger toward the thumb.
-# Thumb ← the human thumb (CMC abduction, CMC flexion, MCP, IP), base to tip. The finger flexion joints map
-# onto [0, upper]: their URDF lower limits are hyperextension, and a straight human finger should give a
-# straight robot finger.
+# Index, middle, ring ← the same human fingers (abduction, MCP, PIP, DIP), in the same order. Thumb: joint 12
+# (about the palm normal, across the palm) ← CMC flexion, joint 13 (out of the palm) ← CMC abduction, then MCP,
+# IP (why: docs/configs.md). The finger flexion joints map onto [0, upper]: their URDF lower limits are
+# hyperextension, and a straight human finger should give a straight robot finger.
 name: allegro_right_joint
 mapper: joint
 urdf: ../urdf/allegro_hand_right.urdf
@@ -23,7 +22,7 @@ joints:
   - {robot: joint_9.0, human: ring_mcp, robot_range: [0.0, 1.61]}
   - {robot: joint_10.0, human: ring_pip, robot_range: [0.0, 1.709]}
   - {robot: joint_11.0, human: ring_dip, robot_range: [0.0, 1.618]}
-  - {robot: joint_12.0, human: thumb_cmc_abd}
-  - {robot: joint_13.0, human: thumb_cmc_flex}
+  - {robot: joint_12.0, human: thumb_cmc_flex}
+  - {robot: joint_13.0, human: thumb_cmc_abd}
   - {robot: joint_14.0, human: thumb_mcp}
   - {robot: joint_15.0, human: thumb_ip}

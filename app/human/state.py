@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from app.errors import MissingInput
+from app.errors import InvalidInput, MissingInput
 
 Part = Literal["keypoints", "joint_angles", "fingertip_poses"]
 PARTS: tuple[Part, ...] = ("keypoints", "joint_angles", "fingertip_poses")
@@ -33,6 +33,30 @@ class HandState:
     def __post_init__(self) -> None:
         if self.p_wrist_keypoints is None and self.joint_angles is None and self.T_device_tips is None:
             raise MissingInput("hand: the input carries none of " + ", ".join(PARTS))
+        if self.side not in ("right", "left"):
+            raise InvalidInput(f"hand: side {self.side!r} is not one of ['right', 'left']")
+        frames = set()
+        for name, trailing in (("p_wrist_keypoints", (21, 3)), ("joint_angles", (20,)), ("T_device_tips", (4, 4))):
+            x = getattr(self, name)
+            if x is None:
+                continue
+            if not isinstance(x, np.ndarray) or x.dtype != np.float64:
+                try:
+                    x = np.asarray(x, dtype=np.float64)
+                except (TypeError, ValueError) as exc:
+                    raise InvalidInput(f"hand: {name} is not numeric ({exc})") from None
+                object.__setattr__(self, name, x)
+            rank = 4 if name == "T_device_tips" else 1 + len(trailing)  # tips: (T, F, 4, 4)
+            if x.ndim != rank or x.shape[-len(trailing) :] != trailing or len(x) == 0:
+                raise InvalidInput(f"hand: {name} has shape {x.shape}; expected (T, {'F, ' * (rank == 4)}"
+                                   f"{', '.join(map(str, trailing))})")  # fmt: skip
+            if not np.isfinite(x).all():
+                raise InvalidInput(f"hand: {name} holds NaN or inf")
+            frames.add(len(x))
+        if len(frames) > 1:
+            raise InvalidInput(f"hand: its parts hold different numbers of frames {sorted(frames)}")
+        if self.single and frames != {1}:
+            raise InvalidInput("hand: single, but more than one frame")
 
     def __len__(self) -> int:
         return next(len(x) for x in (self.p_wrist_keypoints, self.joint_angles, self.T_device_tips) if x is not None)

@@ -2,8 +2,9 @@
 
 q_r = lo_r + (θ − lo_h)·(hi_r − lo_r)/(hi_h − lo_h), clipped to the robot's limits; ``sign: -1`` runs the robot
 range the other way (θ = lo_h gives hi_r). The human side is the parametric hand's 20 joint angles
-(``app.human.hand_model.JOINT_NAMES``), which the glove and the exoskeleton give; a keypoint-only input is
-refused, naming what is missing. Closed form, one frame at a time or a whole batch: no solver options.
+(``app.human.hand_model.JOINT_NAMES``), which the glove and the exoskeleton give, and which a keypoint input
+gets by fitting the parametric hand (``app.human.fit_hand``). Closed form, one frame at a time or a whole
+batch: no solver options.
 """
 
 from __future__ import annotations

@@ -36,3 +36,32 @@ def test_complete_fits_only_what_is_asked_and_missing() -> None:
     assert filled.single and filled.p_wrist_keypoints is kp
     given = HandState("right", kp, joint_angles=np.zeros((1, 20)))
     assert complete(given, {"joint_angles"}) is given  # measured angles are never replaced by fitted ones
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_flexion_past_90_degrees_keeps_its_branch(side: str) -> None:
+    """Beyond 90° at the MCP the proximal bone points backward; the same keypoints also fit the abduction
+    turned by 180° with every flexion mirrored, which must never be chosen."""
+    model = HumanHandModel(HandShape(side=side))
+    q = np.tile(model.rest_pose(), (5, 1))
+    for k, mcp in enumerate((85.0, 95.0, 110.0, 130.0, 150.0)):
+        q[k, 4:8] = np.radians([10.0, mcp, 60.0, 40.0])  # the index: abd, MCP, PIP, DIP
+        q[k, 1] = np.radians(min(mcp, 130.0) - 60.0)  # thumb CMC flexion, 25…70°
+    np.testing.assert_allclose(fit_joint_angles(model.keypoints(q), side), q, atol=1e-9)
+
+
+def test_a_noisy_fist_does_not_flip() -> None:
+    model = HumanHandModel()
+    fist = model.clip(model.rest_pose() + np.radians([0, 0, 30, 20] + [0, 75, 80, 50] * 4))
+    noisy = model.keypoints(np.tile(fist, (300, 1))) + np.random.default_rng(5).normal(0.0, 0.002, (300, 21, 3))
+    q = fit_joint_angles(noisy)
+    assert np.abs(np.diff(q, axis=0)).max() < np.radians(60.0)  # no frame-to-frame jump of a half turn
+    assert (q[:, [6, 10, 14, 18]] > np.radians(40.0)).all()  # PIPs stay flexed
+
+
+def test_bones_along_the_flexion_direction_give_zero_abduction() -> None:
+    model = HumanHandModel()
+    q = np.zeros(20)
+    q[4:8] = [0.3, np.pi / 2, 0.0, 0.0]  # the index straight out along the palm normal
+    fitted = fit_joint_angles(model.keypoints(q)[None])[0]
+    assert fitted[4] == 0.0 and fitted[5] == pytest.approx(np.pi / 2)
