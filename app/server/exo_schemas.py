@@ -104,6 +104,9 @@ class ExoJoints(BaseModel):
     joint_names: list[str] = Field(description="The human hand's 20 joints (app/human/hand_model.py).")
     joint_angles: list[float] | list[list[float]] = Field(description="rad")
     reachable: list[bool] | list[list[bool]] = Field(description="thumb, index, middle: the IK reached the pose")
+    consistent: list[bool] | list[list[bool]] = Field(
+        description="thumb, index, middle: the fused IK's two PIP estimates agreed (false: a DIP off κ·PIP)"
+    )
     robot: str | None = None
     robot_joint_names: list[str] | None = None
     qpos: list[float] | list[list[float]] | None = Field(None, description="The robot's joints, when asked.")

@@ -160,6 +160,7 @@ class HumanJointsMessage(Message):
     joint_names: list[str] | None = None
     joint_angles: list[float] | None = None
     reachable: list[bool] | None = None  # thumb, index, middle
+    consistent: list[bool] | None = None  # thumb, index, middle: the fused IK's two PIP estimates agreed
     robot: str | None = None
     qpos: list[float] | None = None
     server_ms: float | None = None

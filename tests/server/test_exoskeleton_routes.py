@@ -65,7 +65,8 @@ def test_reconstruct_one_frame_many_frames_and_onto_a_robot(exo_client, arcs, op
     np.testing.assert_allclose(one.json()["joint_angles"], expected[0], atol=1e-12)
     many = exo_client.post("/v1/exoskeleton", json={"calibration": cal_id, "poses": poses.tolist()}).json()
     np.testing.assert_allclose(many["joint_angles"], expected, atol=1e-12)
-    assert np.array(many["reachable"]).shape == (5, 3)
+    assert np.array(many["reachable"]).shape == (5, 3) and np.array(many["consistent"]).shape == (5, 3)
+    assert all(map(all, many["consistent"]))  # exact poses from a coupling the IK expects within its spread
     robot = exo_client.post(
         "/v1/exoskeleton", json={"calibration": cal_id, "poses": poses.tolist(), "robot": "allegro_right"}
     ).json()

@@ -101,7 +101,8 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         robot = None if session is None else session.retarget(hand, timestamp=message.t)
         return HumanJointsMessage(
             calibration=state["id"], joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
-            reachable=out.reachable[0].tolist(), robot=None if robot is None else q.robot,
+            reachable=out.reachable[0].tolist(), consistent=out.consistent[0].tolist(),
+            robot=None if robot is None else q.robot,
             qpos=None if robot is None else robot.qpos.tolist(),
         )  # fmt: skip
 

@@ -28,6 +28,7 @@ def reconstruct(body: ExoFrames, store: CalibrationsDep, robots: RobotsDep) -> E
         "joint_names": list(JOINT_NAMES),
         "joint_angles": (out.joint_angles[0] if one else out.joint_angles).tolist(),
         "reachable": (out.reachable[0] if one else out.reachable).tolist(),
+        "consistent": (out.consistent[0] if one else out.consistent).tolist(),
         "seq": body.seq,
     }
     if mapper is not None:
