@@ -27,7 +27,7 @@ def main() -> None:
     op = SimulatedOperator(0)
     rec = Reconstructor(calibrate({d: op.sweep(d, 90.0, noise_m=0.0005) for d in TRACKED}))
     motion = op.motion(args.frames)
-    poses = np.stack([op.measure(op.tips(d, motion[d]), 0.0005, 0.5) for d in TRACKED], 1)
+    poses = op.frames(motion, 0.0005, 0.5)
     rec.joint_angles(poses[:1])  # warm-up
     single, batch = [], []
     for _ in range(args.rounds):

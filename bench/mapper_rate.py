@@ -44,7 +44,7 @@ def main() -> None:
     op = SimulatedOperator(0)
     rec = Reconstructor(calibrate({d: op.sweep(d, 90.0, noise_m=0.0005) for d in TRACKED}))
     motion = op.motion(args.frames)
-    poses = np.stack([op.measure(op.tips(d, motion[d]), 0.0005, 0.5) for d in TRACKED], 1)
+    poses = op.frames(motion, 0.0005, 0.5)
     model = HumanHandModel()
     q = model.clip(model.rest_pose() + np.random.default_rng(1).normal(0.0, 0.2, (args.frames, 20)))
     keypoints = model.keypoints(q) + np.random.default_rng(2).normal(0.0, 0.001, (args.frames, 21, 3))

@@ -37,7 +37,7 @@ def trial_errors(seed: int, c: Condition) -> dict[str, np.ndarray]:
     op = SimulatedOperator(seed)
     arcs = {d: op.sweep(d, c.span_deg, noise_m=c.noise_mm / 1e3) for d in TRACKED}
     motion = op.motion(c.frames)
-    poses = np.stack([op.measure(op.tips(d, motion[d]), c.noise_mm / 1e3, c.noise_deg) for d in TRACKED], 1)
+    poses = op.frames(motion, c.noise_mm / 1e3, c.noise_deg)
     truth = np.concatenate([motion[d] for d in TRACKED], 1)
     columns = [FINGERS.index(d) * 4 + j for d in TRACKED for j in range(4)]
     arc = calibrate(arcs)

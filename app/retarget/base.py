@@ -143,11 +143,20 @@ class MapperBase(ABC):
     def solve_batch(self, state: HandState, **options) -> BatchResult:
         """T independent frames; ``options`` are the mapper's own (it refuses ones it does not know)."""
 
+    def refuse_solver_options(self, options: dict) -> None:
+        """For mappers in closed form: InvalidInput if any solver option (``trajectory``, ``n_starts``,
+        ``runs``) is given, or an unknown one; None and False count as not given."""
+        given = sorted(k for k, v in options.items() if v not in (None, False))
+        if given or set(options) - {"trajectory", "n_starts", "runs"}:
+            raise InvalidInput(
+                f"{', '.join(given or sorted(options))}: the {self.KIND} mapper solves in closed form; "
+                "no optimiser options"
+            )
+
     def solve_sequence(self, state: HandState, **options) -> BatchResult:
         """T frames of a recording in time order, each warm-started from the one before, as a streaming
         session does (no output filter). Mappers with a faster way override this."""
-        if options:
-            raise InvalidInput(f"{', '.join(options)}: not an option of the {self.KIND} mapper's sequences")
+        self.refuse_solver_options(options)
         previous, steps = None, []
         for t in range(len(state)):
             step, previous = self.step(state.frame(t), previous)

@@ -25,7 +25,6 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from app.config import MapperConfig
-from app.errors import InvalidInput
 from app.human.hand_model import JOINT_NAMES as HUMAN_JOINT_NAMES
 from app.human.hand_model import HumanHandModel
 from app.human.state import HandState
@@ -137,7 +136,7 @@ class FiveToThree(MapperBase):
         return Step(theta[0].reshape(-1), cost, 0, bool(inner.reachable[0].all())), theta[0]
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
-        self._refuse(options)
+        self.refuse_solver_options(options)
         theta, inner = self.solve(self._right(state))
         return BatchResult(
             qpos=theta.reshape(theta.shape[0], -1),
@@ -145,20 +144,6 @@ class FiveToThree(MapperBase):
             iterations=np.zeros(theta.shape[0], dtype=np.int64),
             converged=inner.reachable.all(-1),
         )
-
-    def solve_sequence(self, state: HandState, **options) -> BatchResult:
-        """Each frame's IK branch nearest the previous answer, as a stream does."""
-        self._refuse(options)
-        return super().solve_sequence(state)
-
-    @staticmethod
-    def _refuse(options: dict) -> None:
-        given = sorted(k for k, v in options.items() if v not in (None, False))
-        if given or set(options) - {"trajectory", "n_starts", "runs"}:
-            raise InvalidInput(
-                f"{', '.join(given or sorted(options))}: the five_to_three mapper solves in closed form; "
-                "no optimiser options"
-            )
 
     def targets(self, p_wrist: np.ndarray) -> np.ndarray:
         """p_wrist (T, 21, 3) → p_base_targets (T, 3, 3): each robot finger's fingertip target, its base frame."""

@@ -15,7 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from app.config import MapperConfig
-from app.errors import ConfigError, InvalidInput
+from app.errors import ConfigError
 from app.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
 from app.human.hand_model import HumanHandModel
 from app.human.state import HandState
@@ -104,9 +104,7 @@ class JointMapper(MapperBase):
         return Step(self.map(state.joint_angles)[0], 0.0, 0, True), None
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
-        given = sorted(k for k, v in options.items() if v not in (None, False))
-        if given or set(options) - {"trajectory", "n_starts", "runs"}:
-            raise InvalidInput(f"{', '.join(given or sorted(options))}: the joint mapper has no solver options")
+        self.refuse_solver_options(options)
         q = self.map(state.joint_angles)
         T = len(q)
         return BatchResult(q, np.zeros(T), np.zeros(T, dtype=np.int64), np.ones(T, dtype=bool))

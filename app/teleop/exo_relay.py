@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from app.errors import InvalidInput
-from app.human.exoskeleton.calibration import TRACKED
+from app.human.exoskeleton.calibration import TRACKED, arcs_of
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.udp_input import ExoFrame, decode_frame
 from app.human.hand_model import JOINT_NAMES
@@ -95,9 +95,8 @@ class SweepRecorder(FrameListener):
     order they arrived, as ``calibrate`` takes them."""
 
     def __init__(self, listen: tuple[str, int]):
-        self.frames: list[np.ndarray] = []
-        super().__init__(listen, lambda frame: self.frames.append(frame.T_W_EE[:, :3, 3]))
+        self.frames: list[np.ndarray] = []  # (3, 4, 4) each
+        super().__init__(listen, lambda frame: self.frames.append(frame.T_W_EE))
 
     def arcs(self) -> dict[str, np.ndarray]:
-        p = np.array(self.frames).reshape(-1, len(TRACKED), 3)
-        return {d: p[:, k] for k, d in enumerate(TRACKED)}
+        return arcs_of(np.array(self.frames).reshape(-1, len(TRACKED), 4, 4))

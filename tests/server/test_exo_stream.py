@@ -24,7 +24,7 @@ def arcs(operator) -> dict:
 
 def poses(operator, n: int) -> np.ndarray:
     motion = operator.motion(n)
-    return np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)
+    return operator.frames(motion)
 
 
 def test_frames_in_joint_angles_and_robot_joints_out(make_client, arcs, operator, robots) -> None:

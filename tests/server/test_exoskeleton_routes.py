@@ -28,7 +28,7 @@ def exo_client(make_client, tmp_path: Path):
 
 def frames(operator, n: int) -> np.ndarray:
     motion = operator.motion(n)
-    return np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)  # (n, 3, 4, 4)
+    return operator.frames(motion)  # (n, 3, 4, 4)
 
 
 def test_calibrate_store_list_get_delete(exo_client, arcs) -> None:

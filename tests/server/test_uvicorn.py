@@ -86,7 +86,6 @@ def test_websocket_over_a_real_server(live, hand, hand_jpeg):
 
 def test_exoskeleton_over_a_real_server(live):
     """Calibrate over HTTP, then stream exoskeleton frames over the WebSocket, on a real uvicorn."""
-    import numpy as np
 
     from app.human.exoskeleton.calibration import TRACKED
     from app.human.exoskeleton.simulated import SimulatedOperator
@@ -99,7 +98,7 @@ def test_exoskeleton_over_a_real_server(live):
                       headers={"authorization": f"Bearer {token}"})  # fmt: skip
     assert r.status_code == 201, r.text
     motion = operator.motion(3)
-    frames = np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)
+    frames = operator.frames(motion)
     with connect(f"ws://{address}/v1/exoskeleton?calibration={r.json()['id']}&token={token}") as ws:
         for i, frame in enumerate(frames):
             ws.send(json.dumps({"type": "exo", "poses": frame.tolist(), "seq": i}))

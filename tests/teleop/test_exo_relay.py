@@ -42,7 +42,7 @@ def calibration(operator):
 @pytest.fixture(scope="module")
 def frame(operator) -> np.ndarray:
     motion = operator.motion(1)
-    return np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)[0]  # (3, 4, 4)
+    return operator.frames(motion)[0]  # (3, 4, 4)
 
 
 @pytest.mark.parametrize("fmt", ["json", "binary"])

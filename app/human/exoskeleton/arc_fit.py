@@ -104,7 +104,11 @@ def fit_sphere_on_plane(p: np.ndarray, plane: Plane) -> tuple[np.ndarray, float,
 
 def fit_arc(points, name: str = "arc") -> ArcFit:
     """Fingertip positions of one sweep, in time order → the base, the length and the fit's quality."""
-    p = check_points(points, name)
+    return fit_points(check_points(points, name))
+
+
+def fit_points(p: np.ndarray) -> ArcFit:
+    """``fit_arc`` on points ``check_points`` has already read, (N, 3)."""
     plane = fit_plane(p)
     centre, radius, kkt = fit_sphere_on_plane(p, plane)
     centre, radius = _refine(p, plane, centre, radius)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidInput
-from app.human.exoskeleton.arc_fit import ArcFit, Plane, fit_arc
+from app.human.exoskeleton.arc_fit import ArcFit, Plane, check_points, fit_points
 from app.human.exoskeleton.finger import COUPLING, FingerLengths
 from app.human.hand_model import FINGERS, SEGMENT_RATIOS
 
@@ -101,9 +101,8 @@ def calibrate_finger(digit: str, points) -> FingerCalibration:
     """One sweep (N, 3) positions or (N, 4, 4) poses in {W}, time order → the finger's calibration."""
     if digit not in FINGERS:
         raise InvalidInput(f"digit: {digit!r} is not one of {list(FINGERS)}")
-    fit = fit_arc(points, digit)
-    p = np.asarray(points, dtype=np.float64)
-    p = p[:, :3, 3] if p.ndim == 3 else p
+    p = check_points(points, digit)
+    fit = fit_points(p)
     warnings = []
     if fit.span_deg < MIN_SPAN_DEG:
         warnings.append(f"{digit}: the arc spans {fit.span_deg:.0f}°, under {MIN_SPAN_DEG:.0f}°: sweep further")
@@ -183,6 +182,12 @@ def _finger_from_json(digit: str, f: dict) -> FingerCalibration:
     if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0 or np.abs(T[3] - [0, 0, 0, 1]).max() > 0:
         raise ValueError(f"{digit}: T_W_B must be a rigid transform (orthonormal rotation, bottom row 0 0 0 1)")
     return FingerCalibration(digit, T, FingerLengths(d1, d2, d3, kappa), fit, tuple(f.get("warnings", ())))
+
+
+def arcs_of(T_W_EE: np.ndarray) -> dict[str, np.ndarray]:
+    """Recorded exoskeleton frames (N, 3, 4, 4), in time order → each tracked finger's tip positions (N, 3), as
+    ``calibrate`` takes them: a calibration motion recorded through a stream."""
+    return {d: T_W_EE[:, k, :3, 3] for k, d in enumerate(TRACKED)}
 
 
 def calibrate(arcs: dict, operator: str = "") -> Calibration:

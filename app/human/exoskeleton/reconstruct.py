@@ -121,7 +121,9 @@ class Reconstructor:
 
     def joint_angles(self, poses) -> Reconstruction:
         """^W T_EE of thumb, index, middle (see ``read_poses``) → the 20 joint angles per frame."""
-        T_W_EE, _ = read_poses(poses)
+        return self._solve(read_poses(poses)[0])
+
+    def _solve(self, T_W_EE: np.ndarray) -> Reconstruction:
         T = len(T_W_EE)
         lengths = self._one_frame if T == 1 else self._ik_lengths(T)
         ik = inverse((self._T_B_W @ T_W_EE).reshape(-1, 4, 4), lengths, self.noise)
@@ -131,11 +133,15 @@ class Reconstructor:
             q, ik.reachable.reshape(T, -1), ik.error_m.reshape(T, -1), ik.consistent.reshape(T, -1)
         )
 
-    def state(self, poses) -> HandState:
-        """Exoskeleton frames → the HandState of an exoskeleton input: the fingertip poses, the joint angles,
-        and the keypoints the parametric hand makes of them (a nominal hand: the keypoints carry the posture,
-        not the operator's size)."""
+    def reconstruct(self, poses) -> tuple[Reconstruction, HandState]:
+        """Exoskeleton frames → the reconstruction and the HandState of an exoskeleton input: the fingertip
+        poses, the joint angles, and the keypoints the parametric hand makes of them (a nominal hand: the
+        keypoints carry the posture, not the operator's size)."""
         T_W_EE, single = read_poses(poses)
-        q = self.joint_angles(T_W_EE).joint_angles
-        keypoints = self._model.keypoints(self._model.clip(q))
-        return HandState(self.side, keypoints, joint_angles=q, T_device_tips=T_W_EE, single=single)
+        out = self._solve(T_W_EE)
+        keypoints = self._model.keypoints(self._model.clip(out.joint_angles))
+        return out, HandState(self.side, keypoints, out.joint_angles, T_W_EE, single)
+
+    def state(self, poses) -> HandState:
+        """Exoskeleton frames → their HandState (see ``reconstruct``)."""
+        return self.reconstruct(poses)[1]

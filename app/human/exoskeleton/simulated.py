@@ -91,6 +91,14 @@ class SimulatedOperator:
         """θ (T, 4) of one finger → its exact fingertip poses ^W T_EE (T, 4, 4)."""
         return self.T_W_B[digit] @ forward(theta, self.lengths[digit])
 
+    def frames(self, motion: dict[str, np.ndarray], noise_m: float = 0.0, noise_deg: float = 0.0) -> np.ndarray:
+        """A motion {digit: θ (T, 4)} → the exoskeleton's frames (T, 3, 4, 4), thumb, index, middle; measured
+        with noise when it is asked for, exact otherwise."""
+        tips = [self.tips(d, motion[d]) for d in TRACKED]
+        if noise_m or noise_deg:
+            tips = [self.measure(t, noise_m, noise_deg) for t in tips]
+        return np.stack(tips, 1)
+
     def measure(self, T_W_EE: np.ndarray, noise_m: float, noise_deg: float) -> np.ndarray:
         """Exact poses (..., 4, 4) → as the exoskeleton reads them."""
         out = T_W_EE.copy()

@@ -19,7 +19,7 @@ from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
 from app.errors import InvalidInput, RetargetError
-from app.human.exoskeleton.calibration import TRACKED, calibrate
+from app.human.exoskeleton.calibration import arcs_of, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor, read_poses
 from app.human.hand_model import JOINT_NAMES
 from app.server.deps import CalibrationsDep, RobotsDep, SettingsDep, check_token
@@ -45,7 +45,7 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
     try:
         check_token(settings, websocket, allow_query=True)
         q = parse_query(ExoQuery, websocket.query_params)
-        mapper = None if q.robot is None else await run_in_threadpool(robots.get, robots.check(q.robot))
+        mapper = None if q.robot is None else await run_in_threadpool(robots.get, q.robot)
         calibration = None if q.calibration is None else await run_in_threadpool(store.get, q.calibration)
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body
         await websocket.send_denial_response(error_response(exc))
@@ -66,7 +66,7 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         if len(recorded) < 5:
             raise InvalidInput(f"exo_calibrate: {len(recorded)} frames recorded; send the sweep's exo frames first")
         frames = np.stack(recorded)  # (N, 3, 4, 4)
-        cal = calibrate({d: frames[:, k, :3, 3] for k, d in enumerate(TRACKED)}, operator=message.operator)
+        cal = calibrate(arcs_of(frames), operator=message.operator)
         calibration_id = store.save(cal)
         recorded.clear()
         state["id"], state["reconstructor"] = calibration_id, Reconstructor(cal, follow=follow, side=side)
@@ -93,8 +93,7 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         if payload is not None:
             return RecordedMessage(frames=payload)
         rec = state["reconstructor"]
-        hand = rec.state(message.poses)
-        out = rec.joint_angles(hand.T_device_tips)
+        out, hand = rec.reconstruct(message.poses)
         angles = out.joint_angles[0]
         if udp is not None:
             udp.update(message.seq or 0, 0.0 if message.t is None else message.t, angles)

@@ -17,11 +17,10 @@ router = APIRouter(prefix="/v1", tags=["exoskeleton"])
 @router.post("/exoskeleton", response_model=ExoJoints, responses=error_responses(401, 404, 422))
 def reconstruct(body: ExoFrames, store: CalibrationsDep, robots: RobotsDep) -> ExoJoints:
     """Stateless: every frame on its own (a robot's joints from a cold batch solve)."""
-    mapper = None if body.robot is None else robots.get(robots.check(body.robot))
+    mapper = None if body.robot is None else robots.get(body.robot)
     side = "right" if mapper is None else mapper.config.hand
     rec = Reconstructor(store.get(body.calibration), follow=body.follow.model_dump(), side=side)
-    state = rec.state(body.poses)
-    out = rec.joint_angles(state.T_device_tips)
+    out, state = rec.reconstruct(body.poses)
     one = state.single
     answer = {
         "calibration": body.calibration,

@@ -57,7 +57,7 @@ def test_reconstruction_through_an_exact_calibration_is_exact_but_for_the_coupli
     # the truth's lengths split the finger unlike the nominal proportions; give the calibration the true ones
     cal = Calibration({d: type(f)(d, f.T_W_B, operator.lengths[d], f.fit) for d, f in cal.fingers.items()})
     motion = operator.motion(100)
-    poses = np.stack([operator.tips(d, motion[d]) for d in TRACKED], 1)
+    poses = operator.frames(motion)
     out = Reconstructor(cal).joint_angles(poses)
     assert out.reachable.all()
     for d in TRACKED:
