@@ -9,6 +9,9 @@ config's ``mapper:``.
 inherited, ``hand`` flips side (a base without one counts as right), ``swap_links: [[a, b], ...]`` swaps
 those link names wherever the base config names a link (also as ``a@x,y,z``), and every field the derived
 file gives replaces the base's.
+
+``extends: NAME`` or ``[NAME, ...]`` takes every field of those configs (in order, later ones winning) except
+their ``name``; the file's own fields win over all: a hybrid config is a Cartesian one and a joint one.
 """
 
 from __future__ import annotations
@@ -92,11 +95,32 @@ def _mirror(path: Path, raw: dict, seen: tuple[Path, ...]) -> dict:
     return base | raw
 
 
+def _extend(path: Path, raw: dict, seen: tuple[Path, ...]) -> dict:
+    """Resolve ``extends`` of the config at ``path`` (see the module docstring)."""
+    names = raw.pop("extends")
+    names = [names] if isinstance(names, str) else names
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise ConfigError(f"{path}: extends: expected a config name or a list of them, got {names!r}")
+    merged: dict = {}
+    for name in names:
+        base_path = _config_path(name, path.parent)
+        if base_path.resolve() in seen:
+            raise ConfigError(f"{path}: extends: {name!r} leads back to itself")
+        _, base = _read(base_path, (*seen, base_path.resolve()))
+        base.pop("name", None)
+        merged |= base
+    return merged | raw
+
+
 def _read(path: Path, seen: tuple[Path, ...]) -> tuple[Path, dict]:
     raw = read_mapping(path)
     if "urdf" in raw:
         urdf = Path(str(raw["urdf"]))
         raw["urdf"] = urdf if urdf.is_absolute() else (path.parent / urdf).resolve()
+    if "extends" in raw:
+        if "mirror_of" in raw:
+            raise ConfigError(f"{path}: extends and mirror_of: one or the other")
+        raw = _extend(path, raw, seen)
     if "mirror_of" in raw:
         raw = _mirror(path, raw, seen)
     elif "swap_links" in raw:

@@ -1,11 +1,12 @@
-"""Per-frame streaming time of the joint-angle mappers from their inputs: p50 and p99 over a recording.
+"""Per-frame streaming time of the joint, Cartesian and hybrid mappers from their inputs: p50 and p99.
 
     .venv/bin/python bench/mapper_rate.py [--frames 2000]
 
 Inputs: a glove stream (random raw counts → HandState), an exoskeleton stream (a simulated operator's
 fingertip poses → reconstruction → HandState) and a keypoint stream (the parametric hand near rest, 1 mm of
 noise, world frame → the wrist frame and the fitted joint angles); the time covers the input's conversion
-and the mapper's step.
+and the mapper's step (for the Cartesian and hybrid ones, deriving the fingertip poses in {B3} and the IK).
+The glove counts are random frame to frame, so the IK's warm starts are the worst a stream gives.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def main() -> None:
     q = model.clip(model.rest_pose() + np.random.default_rng(1).normal(0.0, 0.2, (args.frames, 20)))
     keypoints = model.keypoints(q) + np.random.default_rng(2).normal(0.0, 0.001, (args.frames, 21, 3))
     out = {}
-    for config in ("allegro_right_joint",):
+    for config in ("allegro_right_joint", "allegro_right_cartesian", "allegro_right_hybrid"):
         session = load_mapper(config).new_session()
         out[config] = {
             "glove": timed(lambda r, s=session: s.retarget(glove.state(r)), raw),

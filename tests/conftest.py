@@ -112,7 +112,7 @@ class TipHeight(MapperBase):
         super().__init__(config, np.zeros(N_TIPS), np.full(N_TIPS, 0.1))
 
     def _q(self, state: HandState) -> np.ndarray:
-        return np.clip(state.T_device_tips[:, :, 2, 3], self.lower, self.upper)
+        return np.clip(state.T_aux_tips[:, :N_TIPS, 2, 3], self.lower, self.upper)
 
     def step(self, state, previous):
         seen = 1 if previous is None else previous + 1
@@ -124,10 +124,10 @@ class TipHeight(MapperBase):
 
 
 def tip_poses(heights) -> np.ndarray:
-    """(T, 3) heights → (T, 3, 4, 4) fingertip poses."""
+    """(T, 3) heights of the first three tips → (T, 5, 4, 4) fingertip poses (the others at height 0)."""
     heights = np.atleast_2d(heights)
-    T = np.tile(np.eye(4), (*heights.shape, 1, 1))
-    T[..., 2, 3] = heights
+    T = np.tile(np.eye(4), (len(heights), 5, 1, 1))
+    T[:, :N_TIPS, 2, 3] = heights
     return T
 
 
@@ -143,7 +143,7 @@ def tip_mapper() -> TipHeight:
 
 @pytest.fixture(scope="session")
 def tips():
-    """(T, 3) heights → (T, 3, 4, 4) fingertip poses, for ``tip_mapper``."""
+    """(T, 3) heights → (T, 5, 4, 4) fingertip poses, for ``tip_mapper``."""
     return tip_poses
 
 

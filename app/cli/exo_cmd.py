@@ -38,6 +38,8 @@ def add_parser(sub) -> None:
     p.add_argument("--udp", type=_address, default=("127.0.0.1", 9870), help="HOST:PORT (default 127.0.0.1:9870)")
     p.add_argument("--rate", type=float, default=200.0, help="send rate, Hz (default 200)")
     p.add_argument("--format", choices=("json", "binary"), default="json", help="output layout (default json)")
+    p.add_argument("--config", help="send this robot config's joint commands instead of the operator's joint angles "
+                   "(e.g. allegro_right_hybrid; any mapper)")
     p.add_argument("--seconds", type=float, help="stop after this long (default: run until interrupted)")
     p.set_defaults(run=run)
 
@@ -55,6 +57,7 @@ def _wait(seconds: float | None) -> None:
 def run(args: argparse.Namespace) -> int:
     from app.human.exoskeleton.calibration import Calibration
     from app.human.exoskeleton.reconstruct import Reconstructor
+    from app.retarget.mappers import load_mapper
     from app.teleop.exo_relay import SweepRecorder, UdpRelay
 
     if (args.calibration is None) == (args.record is None):
@@ -73,8 +76,10 @@ def run(args: argparse.Namespace) -> int:
         data = json.loads(Path(args.calibration).read_text())
     except (OSError, ValueError) as exc:
         raise InvalidInput(f"{args.calibration}: not a readable calibration ({exc})") from None
-    reconstructor = Reconstructor(Calibration.from_json(data))
-    with UdpRelay(reconstructor, args.listen, args.udp, args.rate, args.format) as relay:
+    mapper = None if args.config is None else load_mapper(args.config)
+    side = "right" if mapper is None else mapper.config.hand
+    reconstructor = Reconstructor(Calibration.from_json(data), side=side)
+    with UdpRelay(reconstructor, args.listen, args.udp, args.rate, args.format, mapper) as relay:
         host, port = relay.address
         print(f"handretarget exo: listening on {host}:{port}, sending to {args.udp[0]}:{args.udp[1]}",
               file=sys.stderr, flush=True)  # fmt: skip

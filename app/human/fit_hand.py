@@ -12,13 +12,10 @@ abduction within ±90° and any flexion; where a digit's bones all lie along its
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 import numpy as np
 
 from app.errors import InvalidInput
 from app.human.hand_model import HumanHandModel
-from app.human.state import HandState, Part
 
 _MIRROR = np.array([1.0, -1.0, 1.0])
 _CHAINS = np.array([[1, 2, 3, 4], [5, 6, 7, 8], [9, 10, 11, 12], [13, 14, 15, 16], [17, 18, 19, 20]])
@@ -54,12 +51,3 @@ def fit_joint_angles(p_wrist_keypoints: np.ndarray, side: str = "right") -> np.n
     theta = np.arctan2(x_in, z_in)  # (T, 5, 3): summed flexion up to each bone
     flex = np.concatenate([theta[..., :1], _wrap(np.diff(theta, axis=-1))], -1)
     return np.concatenate([a[..., None], flex], -1).reshape(len(p), 20)
-
-
-def complete(state: HandState, needs: Iterable[Part]) -> HandState:
-    """The state with the parts ``needs`` asks for that can be derived from what it has: joint angles fitted
-    to keypoints. Parts it cannot derive stay missing (``HandState.require`` names them)."""
-    if "joint_angles" in needs and state.joint_angles is None and state.p_wrist_keypoints is not None:
-        q = fit_joint_angles(state.p_wrist_keypoints, state.side)
-        return HandState(state.side, state.p_wrist_keypoints, q, state.T_device_tips, state.single)
-    return state

@@ -217,6 +217,7 @@ class HumanHandModel:
         q = q.reshape(*q.shape[:-1], 5, 4)
         R_wrist_abd = self._R_wrist_base @ _rot_x(-q[..., 0])  # (..., 5, 3, 3)
         theta = np.cumsum(q[..., 1:], axis=-1)  # (..., 5, 3): parallel axes, so flexion angles add
+        R_wrist_tip = R_wrist_abd @ _rot_y(theta[..., -1])
         d_abd_seg = np.stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)], axis=-1)  # (..., 5, 3, 3)
         d_wrist_seg = np.einsum("...fij,...fkj->...fki", R_wrist_abd, d_abd_seg)
         p_wrist_joints = self.p_wrist_bases[:, None, :] + np.cumsum(
@@ -226,8 +227,14 @@ class HumanHandModel:
         p_wrist_digit = np.concatenate([p_wrist_base, p_wrist_joints], axis=-2)  # (..., 5, 4, 3)
         batch = q.shape[:-2]
         p_wrist_kp = np.concatenate([np.zeros((*batch, 1, 3)), p_wrist_digit.reshape(*batch, 20, 3)], axis=-2)
-        R_wrist_tip = R_wrist_abd @ _rot_y(theta[..., -1])
         return p_wrist_kp, R_wrist_tip
+
+    def tip_rotations(self, q) -> np.ndarray:
+        """q: (..., 20) rad → R_wrist_tip (..., 5, 3, 3), thumb..little: the rotation of ``fingertip_poses``
+        without the keypoints (what a keypoint input's fingertip orientations need)."""
+        q = self._check_q(q).reshape(*np.shape(q)[:-1], 5, 4)
+        R = self._R_wrist_base @ _rot_x(-q[..., 0]) @ _rot_y(q[..., 1:].sum(-1))
+        return _MIRROR[:, None] * R * _MIRROR if self.shape.side == "left" else R
 
     def keypoints(self, q) -> np.ndarray:
         """q: (..., 20) rad → p_wrist_kp (..., 21, 3) metres, MediaPipe order, wrist frame of this side."""

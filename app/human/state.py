@@ -1,8 +1,12 @@
 """The one human-hand state every input produces and every mapper consumes.
 
 Inputs fill what they measure: a camera or keypoint stream the 21 keypoints; a glove the parametric hand's
-joint angles and the keypoints they imply; an exoskeleton its fingertip poses. A mapper names the parts it
-needs (``Mapper.needs``), and ``require`` refuses a state that lacks one, naming it.
+joint angles and the keypoints they imply; an exoskeleton its fingertip poses (and the joint angles its
+calibration reconstructs). A mapper names the parts it needs (``Mapper.needs``); ``app.human.derive`` fills
+a needed part that can be worked out from the others, and ``require`` refuses a state still lacking one.
+
+Fingertip poses live in the auxiliary frame {B3}, the middle finger's base frame (``app.human.tip_poses``):
+fixed to the palm, so a mapper of fingertip positions does not depend on where the device or the wrist is.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from app.errors import InvalidInput, MissingInput
 
 Part = Literal["keypoints", "joint_angles", "fingertip_poses"]
 PARTS: tuple[Part, ...] = ("keypoints", "joint_angles", "fingertip_poses")
-_FIELD = {"keypoints": "p_wrist_keypoints", "joint_angles": "joint_angles", "fingertip_poses": "T_device_tips"}
+_FIELD = {"keypoints": "p_wrist_keypoints", "joint_angles": "joint_angles", "fingertip_poses": "T_aux_tips"}
 
 
 @dataclass(frozen=True)
@@ -27,16 +31,16 @@ class HandState:
     side: Literal["right", "left"]
     p_wrist_keypoints: np.ndarray | None = None  # (T, 21, 3) m, MediaPipe order, the human wrist frame
     joint_angles: np.ndarray | None = None  # (T, 20) rad, app.human.hand_model.JOINT_NAMES order
-    T_device_tips: np.ndarray | None = None  # (T, F, 4, 4) fingertip poses in the input device's frame {W}
+    T_aux_tips: np.ndarray | None = None  # (T, 5, 4, 4) thumb..little fingertip poses in {B3} (app.human.tip_poses)
     single: bool = False  # the input was one hand, not a sequence: answers drop the frame axis
 
     def __post_init__(self) -> None:
-        if self.p_wrist_keypoints is None and self.joint_angles is None and self.T_device_tips is None:
+        if self.p_wrist_keypoints is None and self.joint_angles is None and self.T_aux_tips is None:
             raise MissingInput("hand: the input carries none of " + ", ".join(PARTS))
         if self.side not in ("right", "left"):
             raise InvalidInput(f"hand: side {self.side!r} is not one of ['right', 'left']")
         frames = set()
-        for name, trailing in (("p_wrist_keypoints", (21, 3)), ("joint_angles", (20,)), ("T_device_tips", (4, 4))):
+        for name, trailing in (("p_wrist_keypoints", (21, 3)), ("joint_angles", (20,)), ("T_aux_tips", (5, 4, 4))):
             x = getattr(self, name)
             if x is None:
                 continue
@@ -46,10 +50,8 @@ class HandState:
                 except (TypeError, ValueError) as exc:
                     raise InvalidInput(f"hand: {name} is not numeric ({exc})") from None
                 object.__setattr__(self, name, x)
-            rank = 4 if name == "T_device_tips" else 1 + len(trailing)  # tips: (T, F, 4, 4)
-            if x.ndim != rank or x.shape[-len(trailing) :] != trailing or len(x) == 0:
-                raise InvalidInput(f"hand: {name} has shape {x.shape}; expected (T, {'F, ' * (rank == 4)}"
-                                   f"{', '.join(map(str, trailing))})")  # fmt: skip
+            if x.ndim != 1 + len(trailing) or x.shape[1:] != trailing or len(x) == 0:
+                raise InvalidInput(f"hand: {name} has shape {x.shape}; expected (T, {', '.join(map(str, trailing))})")
             if not np.isfinite(x).all():
                 raise InvalidInput(f"hand: {name} holds NaN or inf")
             frames.add(len(x))
@@ -59,7 +61,7 @@ class HandState:
             raise InvalidInput("hand: single, but more than one frame")
 
     def __len__(self) -> int:
-        return next(len(x) for x in (self.p_wrist_keypoints, self.joint_angles, self.T_device_tips) if x is not None)
+        return next(len(x) for x in (self.p_wrist_keypoints, self.joint_angles, self.T_aux_tips) if x is not None)
 
     def parts(self) -> tuple[Part, ...]:
         return tuple(p for p in PARTS if getattr(self, _FIELD[p]) is not None)
@@ -78,4 +80,4 @@ class HandState:
         def pick(x):
             return None if x is None else x[t : t + 1]
 
-        return HandState(self.side, pick(self.p_wrist_keypoints), pick(self.joint_angles), pick(self.T_device_tips))
+        return HandState(self.side, pick(self.p_wrist_keypoints), pick(self.joint_angles), pick(self.T_aux_tips))

@@ -19,7 +19,7 @@ from pydantic import BaseModel
 
 from app.config import load_config
 from app.errors import InvalidInput
-from app.human.fit_hand import complete
+from app.human.derive import complete
 from app.human.state import HandState, Part
 from app.human.wrist_frame import read_hand_state
 from app.retarget.filters import JointFilter
@@ -144,13 +144,12 @@ class MapperBase(ABC):
         """T independent frames; ``options`` are the mapper's own (it refuses ones it does not know)."""
 
     def refuse_solver_options(self, options: dict) -> None:
-        """For mappers in closed form: InvalidInput if any solver option (``trajectory``, ``n_starts``,
-        ``runs``) is given, or an unknown one; None and False count as not given."""
+        """For mappers without the vector optimiser's options: InvalidInput if any solver option
+        (``trajectory``, ``n_starts``, ``runs``) is given, or an unknown one; None and False count as not given."""
         given = sorted(k for k, v in options.items() if v not in (None, False))
         if given or set(options) - {"trajectory", "n_starts", "runs"}:
             raise InvalidInput(
-                f"{', '.join(given or sorted(options))}: the {self.KIND} mapper solves in closed form; "
-                "no optimiser options"
+                f"{', '.join(given or sorted(options))}: the {self.KIND} mapper takes no optimiser options"
             )
 
     def solve_sequence(self, state: HandState, **options) -> BatchResult:

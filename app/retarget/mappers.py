@@ -10,11 +10,15 @@ import os
 from app.config import MapperConfig, read_config, validate_config
 from app.errors import ConfigError
 from app.retarget.base import Mapper, MapperBase
+from app.retarget.cartesian import CartesianMapper
 from app.retarget.five_to_three import FiveToThree
+from app.retarget.hybrid import HybridMapper
 from app.retarget.joint import JointMapper
 from app.retarget.vector import Retargeter
 
-MAPPERS: dict[str, type[MapperBase]] = {m.KIND: m for m in (Retargeter, FiveToThree, JointMapper)}
+MAPPERS: dict[str, type[MapperBase]] = {
+    m.KIND: m for m in (Retargeter, FiveToThree, JointMapper, CartesianMapper, HybridMapper)
+}
 
 
 def _kind(path, raw: dict) -> type[MapperBase]:

@@ -1,9 +1,10 @@
 """The solver behind the vector mapper, behind one small object: the torch reference or the compiled kernels.
 
 A backend holds the robot model and vector set where its solver wants them (tensors on a device, or flat
-numpy records), builds each frame's targets, solves, and answers in numpy. The mapper above it asks for
-three things only: a batch of frames (``solve``), one streamed frame pulled toward the previous answer
-(``follow``), and warm-started runs of a recording (``solve_runs``).
+numpy records), builds each frame's targets, solves, and answers in numpy. The vector mapper above it asks
+for three things only: a batch of frames (``solve``), one streamed frame pulled toward the previous answer
+(``follow``), and warm-started runs of a recording (``solve_runs``). A mapper that builds its rows' targets
+itself (the Cartesian mappers: exact fingertip positions and directions) hands them to ``solve_targets``.
 """
 
 from __future__ import annotations
@@ -70,18 +71,22 @@ class Backend(ABC):
         """Targets for p_wrist (B, 21, 3) and q_ref (B, N) in the form this backend solves with."""
 
     @abstractmethod
-    def _solve(self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int, gamma: float | None):
-        """(B, 21, 3), (B, N), (B, N) → Solution; ``gamma`` replaces the objective's."""
+    def _solve_targets(self, targets: Targets, q0: np.ndarray, max_iters: int, gamma: float | None) -> Solution:
+        """Targets of B frames (this backend's form, or numpy), q0 (B, N) → Solution; ``gamma`` replaces the
+        objective's."""
+
+    def solve_targets(self, targets: Targets, q0: np.ndarray, max_iters: int, gamma: float | None = None):
+        """Prebuilt targets of B frames (numpy arrays, ``q_ref`` among them) and q0 (B or 1, N) → the solution."""
+        q0 = np.broadcast_to(q0, (targets.weight.shape[0], q0.shape[-1]))
+        return keep_finite(self._solve_targets(targets, q0, max_iters, gamma), q0)
 
     def solve(
         self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int, gamma: float | None = None
     ) -> Solution:
         """p_wrist (B, 21, 3), q0 and q_ref (B or 1, N) → the solution, numpy; ``gamma`` replaces the
         regularisation weight (how the smoothness terms ride on γ‖q − q_ref‖²)."""
-        B = p_wrist.shape[0]
-        q0 = np.broadcast_to(q0, (B, q0.shape[-1]))
-        q_ref = np.broadcast_to(q_ref, (B, q0.shape[-1]))
-        return keep_finite(self._solve(p_wrist, q0, q_ref, max_iters, gamma), q0)
+        q_ref = np.broadcast_to(q_ref, (p_wrist.shape[0], q0.shape[-1]))
+        return self.solve_targets(self.targets(p_wrist, q_ref), q0, max_iters, gamma)
 
     def follow(self, p_wrist: np.ndarray, q_prev: np.ndarray | None, q_rest: np.ndarray) -> Solution:
         """One streamed frame (1, 21, 3), warm-started from the previous answer ``q_prev`` (1, N), or from
@@ -119,7 +124,15 @@ class TorchBackend(Backend):
         self.dtype, self.device = objective.model.lower.dtype, objective.model.lower.device
         self._objectives: dict[float, VectorObjective] = {}  # the same objective with another γ
 
+    def _tensor(self, x):
+        """numpy or a tensor → on the model's device; floating values in its dtype (masks stay bool)."""
+        t = torch.tensor(x, device=self.device) if isinstance(x, np.ndarray) else x.to(self.device)
+        return t.to(self.dtype) if t.is_floating_point() else t
+
     def targets(self, p_wrist, q_ref) -> Targets:
+        """Tensor targets (numpy input is moved onto the model's dtype and device)."""
+        if isinstance(p_wrist, np.ndarray):
+            p_wrist, q_ref = self._tensor(p_wrist), self._tensor(q_ref)
         return build_targets(p_wrist, self.objective.vectors, self.objective_params, q_ref)
 
     def _objective_with(self, gamma: float | None) -> VectorObjective:
@@ -130,15 +143,12 @@ class TorchBackend(Backend):
             self._objectives[gamma] = VectorObjective(self.objective.model, self.objective.vectors, params)
         return self._objectives[gamma]
 
-    def _solve(self, p_wrist, q0, q_ref, max_iters, gamma):
-        def tensor(x):
-            return torch.tensor(x, dtype=self.dtype, device=self.device)
-
+    def _solve_targets(self, targets, q0, max_iters, gamma):
         objective = self._objective_with(gamma)
-        targets = self.targets(tensor(p_wrist), tensor(q_ref))
+        targets = Targets(**{k: self._tensor(v) for k, v in vars(targets).items()})
         res = solve(
             lambda q: objective.derivatives(q, targets),
-            tensor(q0),
+            self._tensor(q0),
             self.objective.model.lower,
             self.objective.model.upper,
             self.solver_params,
@@ -164,8 +174,7 @@ class CompiledBackend(Backend):
     def targets(self, p_wrist, q_ref) -> Targets:
         return build_targets(p_wrist, self._vectors, self.objective_params, q_ref)
 
-    def _solve(self, p_wrist, q0, q_ref, max_iters, gamma):
-        targets = self.targets(p_wrist, q_ref)
+    def _solve_targets(self, targets, q0, max_iters, gamma):
         return Solution(
             *solve_compiled(
                 self.kernel_model, targets, q0, self.objective_params, self.solver_params, max_iters, gamma=gamma

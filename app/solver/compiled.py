@@ -119,17 +119,13 @@ def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
 
 
 @nb.njit(cache=True, nogil=True)
-def _evaluate(q, m, f, gamma, delta, want_derivatives, grad, H, G):
-    """Cost at q (N,) of the robot ``m`` (KernelModel) on one frame's targets ``f`` (FrameTargets); with
-    ``want_derivatives`` also fills grad (N,), H (N, N) and G (N, N) in place."""
+def _forward(q, m):
+    """Forward kinematics of the robot ``m`` at q (N,): each joint's world axis ω (N, 3) and origin (N, 3),
+    qpos order, and the points (P, 3), all in the wrist frame."""
     slot_q, parent, T_wrist_root, T_parent_joint = m.slot_q, m.parent, m.T_wrist_root, m.T_parent_joint
     K, K2, axis, prismatic, point_frame, p_frame_point = m.K, m.K2, m.axis, m.prismatic, m.point_frame, m.p_frame_point
-    ancestor, upstream, head, tail = m.ancestor, m.upstream, m.head, m.tail
-    cols, ncols, floor = m.cols, m.ncols, m.floor
-    target, weight, direction, q_ref, lam = f
     N = q.shape[0]
     P = point_frame.shape[0]
-    V = head.shape[0]
     frames = np.empty((N + 1, 4, 4))
     frames[0] = T_wrist_root
     omega = np.zeros((N, 3))
@@ -176,6 +172,26 @@ def _evaluate(q, m, f, gamma, delta, want_derivatives, grad, H, G):
         for i in range(3):
             pt = p_frame_point[a]
             p[a, i] = F[i, 0] * pt[0] + F[i, 1] * pt[1] + F[i, 2] * pt[2] + F[i, 3]
+    return omega, origin, p
+
+
+@nb.njit(cache=True, nogil=True)
+def forward_points(m: KernelModel, q: np.ndarray) -> np.ndarray:
+    """The robot's points (P, 3) at q (N,), wrist frame: what a mapper needs of the kinematics outside a solve."""
+    return _forward(q, m)[2]
+
+
+@nb.njit(cache=True, nogil=True)
+def _evaluate(q, m, f, gamma, delta, want_derivatives, grad, H, G):
+    """Cost at q (N,) of the robot ``m`` (KernelModel) on one frame's targets ``f`` (FrameTargets); with
+    ``want_derivatives`` also fills grad (N,), H (N, N) and G (N, N) in place."""
+    slot_q, prismatic, ancestor, upstream, head, tail = m.slot_q, m.prismatic, m.ancestor, m.upstream, m.head, m.tail
+    cols, ncols, floor = m.cols, m.ncols, m.floor
+    target, weight, direction, q_ref, lam = f
+    N = q.shape[0]
+    P = m.point_frame.shape[0]
+    V = head.shape[0]
+    omega, origin, p = _forward(q, m)
 
     cost = 0.0
     e = np.empty((V, 3))

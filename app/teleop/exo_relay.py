@@ -1,6 +1,7 @@
 """The exoskeleton over UDP: the relay — frames in on one port (``app.human.exoskeleton.udp_input``'s layouts), the
 operator's joint angles out to another address at a steady rate (``app.teleop.udp``'s layouts, the human
-hand's 20 joint names), what drives a virtual hand at 200 Hz — and the recorder of a calibration motion.
+hand's 20 joint names), what drives a virtual hand at 200 Hz, or with a mapper the robot's joint commands
+(its config's joint names) — and the recorder of a calibration motion.
 
 A datagram that is not a frame, or a frame the reconstruction refuses, is counted in ``dropped`` and logged at
 debug level: UDP has no one to answer.
@@ -20,6 +21,7 @@ from app.human.exoskeleton.calibration import TRACKED, arcs_of
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.udp_input import ExoFrame, decode_frame
 from app.human.hand_model import JOINT_NAMES
+from app.retarget.base import Mapper
 from app.teleop.udp import Format, UdpSender
 
 log = logging.getLogger(__name__)
@@ -73,16 +75,22 @@ class FrameListener:
 
 
 class UdpRelay(FrameListener):
-    """Listens on ``listen`` for exoskeleton frames and sends the joint angles to ``out`` at ``rate_hz``."""
+    """Listens on ``listen`` for exoskeleton frames and sends to ``out`` at ``rate_hz`` the operator's joint
+    angles, or with ``mapper`` its streamed robot commands (one session for the stream)."""
 
     def __init__(self, reconstructor: Reconstructor, listen: tuple[str, int], out: tuple[str, int],
-                 rate_hz: float = 200.0, fmt: Format = "json"):  # fmt: skip
+                 rate_hz: float = 200.0, fmt: Format = "json", mapper: Mapper | None = None):  # fmt: skip
         self.reconstructor = reconstructor
-        self._sender = UdpSender(list(JOINT_NAMES), out[0], out[1], rate_hz, fmt)
+        self._session = None if mapper is None else mapper.new_session()
+        names = list(JOINT_NAMES) if mapper is None else mapper.joint_names
+        self._sender = UdpSender(names, out[0], out[1], rate_hz, fmt)
         super().__init__(listen, self._relay)
 
     def _relay(self, frame: ExoFrame) -> None:
-        q = self.reconstructor.joint_angles(frame.T_W_EE).joint_angles[0]
+        if self._session is None:
+            q = self.reconstructor.joint_angles(frame.T_W_EE).joint_angles[0]
+        else:
+            q = self._session.retarget(self.reconstructor.state(frame.T_W_EE)).qpos
         self._sender.update(frame.seq, frame.t, q)
 
     def close(self) -> None:

@@ -4,7 +4,8 @@ the state completion mappers rely on."""
 import numpy as np
 import pytest
 
-from app.human.fit_hand import complete, fit_joint_angles
+from app.human.derive import complete
+from app.human.fit_hand import fit_joint_angles
 from app.human.hand_model import HandShape, HumanHandModel
 from app.human.state import HandState
 

@@ -102,9 +102,10 @@ def test_keypoints_drive_it_through_the_fitted_hand() -> None:
     np.testing.assert_allclose(m.retarget(world).qpos, m.map(q[:1])[0], atol=1e-9)
 
 
-def test_an_input_without_a_derivable_part_is_refused(tip_mapper) -> None:
-    with pytest.raises(MissingInput, match="needs fingertip_poses; this input carries only keypoints"):
-        tip_mapper.retarget(np.zeros((21, 3)), frame="wrist")
+def test_an_input_without_a_derivable_part_is_refused() -> None:
+    tips_only = HandState("right", T_aux_tips=np.tile(np.eye(4), (1, 5, 1, 1)), single=True)
+    with pytest.raises(MissingInput, match="needs joint_angles; this input carries only fingertip_poses"):
+        load_mapper("allegro_right_joint").retarget(tips_only)
 
 
 @pytest.mark.parametrize(

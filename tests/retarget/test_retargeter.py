@@ -372,7 +372,8 @@ def test_image_landmarks_equal_the_scaled_metric_hand(right_retargeter) -> None:
 
 # -- config errors -----------------------------------------------------------------------------------------
 def test_unknown_robot_lists_known_configs() -> None:
-    with pytest.raises(UnknownRobot, match=r"'nope'.*'allegro_left', 'allegro_left_joint', 'allegro_right'") as info:
+    known = r"'allegro_left', 'allegro_left_cartesian', 'allegro_left_hybrid'"
+    with pytest.raises(UnknownRobot, match=rf"'nope'.*{known}") as info:
         Retargeter.load("nope")
     assert isinstance(info.value, ConfigError) and isinstance(info.value, LookupError)
 

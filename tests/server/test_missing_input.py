@@ -1,27 +1,27 @@
-"""A robot whose mapper needs a part of the hand the request does not carry: 422 naming what is missing, over
-HTTP and over the WebSocket."""
+"""Every request carries, or lets the service derive, every part a mapper needs: keypoints give joint angles
+and fingertip poses (app.human.derive). What cannot be derived is refused in the Python API
+(tests/retarget/test_base.py)."""
+
+import numpy as np
 
 from app.server.registry import RobotRegistry
 
 
-def test_a_request_without_the_part_a_mapper_needs_is_refused_naming_it(make_client, tip_mapper, hand) -> None:
+def test_keypoints_reach_a_mapper_of_fingertip_poses(make_client, tip_mapper, hand) -> None:
+    expected = tip_mapper.new_session().retarget(hand, frame="wrist").qpos
     client = make_client(robots=RobotRegistry(names=["tips"], loader=lambda name: tip_mapper))
     r = client.post("/v1/retarget", json={"robot": "tips", "keypoints": hand.tolist(), "frame": "wrist"})
-    assert r.status_code == 422, r.text
-    error = r.json()["error"]
-    assert error["code"] == "invalid_input"
-    assert "needs fingertip_poses; this input carries only keypoints" in error["message"]
+    assert r.status_code == 200, r.text
+    np.testing.assert_allclose(r.json()["qpos"], expected, atol=1e-9)
     with client.websocket_connect("/v1/stream?robot=tips") as ws:
         ws.send_json({"type": "keypoints", "keypoints": hand.tolist(), "frame": "wrist", "seq": 4})
         reply = ws.receive_json()
-    assert reply["type"] == "error" and reply["seq"] == 4
-    assert "needs fingertip_poses" in reply["error"]["message"]
+    assert reply["type"] != "error" and reply["seq"] == 4, reply
+    np.testing.assert_allclose(reply["qpos"], expected, atol=1e-9)
 
 
 def test_the_joint_mapper_over_the_service(client, hand) -> None:
     """Keypoints to a joint config: its joints through the fitted hand; exoskeleton frames: the same."""
-    import numpy as np
-
     from app.human.exoskeleton.calibration import TRACKED
     from app.human.exoskeleton.simulated import SimulatedOperator
 

@@ -15,6 +15,7 @@ from app.human.exoskeleton.calibration import TRACKED, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator
 from app.human.exoskeleton.udp_input import PACKET, decode_frame, encode_frame
+from app.retarget.mappers import load_mapper
 from app.teleop.exo_relay import FrameListener, SweepRecorder, UdpRelay
 from app.teleop.udp import decode_binary
 
@@ -96,6 +97,19 @@ def test_the_relay_sends_the_reconstructed_angles(calibration, frame, listener) 
         tx.close()
     assert (seq, t) == (3, 1.0) and relay.received == 1 and relay.dropped == 1
     np.testing.assert_allclose(q, expected, atol=1e-9)
+
+
+def test_with_a_mapper_the_relay_sends_robot_commands(calibration, frame, listener) -> None:
+    mapper = load_mapper("allegro_right_hybrid")
+    expected = mapper.new_session().retarget(Reconstructor(calibration).state(frame)).qpos
+    with UdpRelay(Reconstructor(calibration), ("127.0.0.1", 0), listener.getsockname(), fmt="json",
+                  mapper=mapper) as relay:  # fmt: skip
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        tx.sendto(encode_frame(7, 2.0, as_quaternions(frame), "json"), relay.address)
+        packet = json.loads(listener.recv(65536))
+        tx.close()
+    assert packet["seq"] == 7 and packet["joint_names"] == mapper.joint_names
+    np.testing.assert_allclose(packet["qpos"], expected, atol=1e-9)
 
 
 def test_the_exo_command_relays_until_its_time_is_up(calibration, frame, listener, tmp_path) -> None:

@@ -1,5 +1,8 @@
 """Exoskeleton frames → the operator's joint angles: the fingertip poses in the device frame {W}, through each
 finger's calibrated base frame, into the finger IK; ring and little (not tracked) follow another finger.
+The fingertip poses go on in the auxiliary frame {B3}, the calibrated middle finger's base
+(``app.human.tip_poses``); ring and little there are the parametric hand's, at the angles they follow, sized
+by the calibrated middle finger.
 
 A frame is three fingertip poses ^W T_EE (thumb, index, middle), as 4×4 matrices or as position + quaternion
 (x, y, z, qw, qx, qy, qz; metres, scalar first). Rotations must be orthonormal within ``ROTATION_TOL``.
@@ -16,6 +19,7 @@ from app.human.exoskeleton.calibration import TRACKED, Calibration
 from app.human.exoskeleton.finger import FingerLengths, NoiseModel, inverse
 from app.human.hand_model import FINGERS, HandShape, HumanHandModel
 from app.human.state import HandState
+from app.human.tip_poses import tip_poses
 
 ROTATION_TOL = 1e-3  # max |RᵀR − I| of a measured rotation: a pose off by more is not a rotation
 MAX_COORDINATE_M = 10.0
@@ -105,8 +109,11 @@ class Reconstructor:
                 raise InvalidInput(f"follow.{digit}: {leader!r} is not one of {[*TRACKED, 'rest']}")
         fingers = [calibration.fingers[d] for d in TRACKED]
         self._T_B_W = np.stack([np.linalg.inv(f.T_W_B) for f in fingers])  # (3, 4, 4)
+        self._T_aux_W = self._T_B_W[TRACKED.index("middle")]
         self._lengths = [f.lengths for f in fingers]
         self._model = HumanHandModel(HandShape(side=side))
+        # the operator's size, for the untracked tips in {B3}: the calibrated middle finger over the model's
+        self._size = calibration.fingers["middle"].lengths.total / self._model.segment_lengths[2].sum()
         # each of the 20 joint columns: which tracked finger's θ it takes (−1: zero)
         source = [d if d in TRACKED else self.follow.get(d, "rest") for d in FINGERS]
         self._columns = np.array([TRACKED.index(s) if s in TRACKED else -1 for s in source])
@@ -135,12 +142,15 @@ class Reconstructor:
 
     def reconstruct(self, poses) -> tuple[Reconstruction, HandState]:
         """Exoskeleton frames → the reconstruction and the HandState of an exoskeleton input: the fingertip
-        poses, the joint angles, and the keypoints the parametric hand makes of them (a nominal hand: the
-        keypoints carry the posture, not the operator's size)."""
+        poses in {B3}, the joint angles, and the keypoints the parametric hand makes of them (a nominal hand:
+        the keypoints carry the posture, not the operator's size)."""
         T_W_EE, single = read_poses(poses)
         out = self._solve(T_W_EE)
         keypoints = self._model.keypoints(self._model.clip(out.joint_angles))
-        return out, HandState(self.side, keypoints, out.joint_angles, T_W_EE, single)
+        T_aux_tips = tip_poses(keypoints, out.joint_angles, self.side)
+        T_aux_tips[..., :3, 3] *= self._size
+        T_aux_tips[:, [FINGERS.index(d) for d in TRACKED]] = self._T_aux_W @ T_W_EE  # measured, where tracked
+        return out, HandState(self.side, keypoints, out.joint_angles, T_aux_tips, single)
 
     def state(self, poses) -> HandState:
         """Exoskeleton frames → their HandState (see ``reconstruct``)."""

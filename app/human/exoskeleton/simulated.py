@@ -14,7 +14,8 @@ import numpy as np
 
 from app.human.exoskeleton.calibration import TRACKED, Calibration, FingerCalibration
 from app.human.exoskeleton.finger import COUPLING, FingerLengths, forward
-from app.human.hand_model import FINGERS, SEGMENT_RATIOS
+from app.human.hand_model import FINGERS, SEGMENT_RATIOS, HumanHandModel
+from app.human.tip_poses import MODEL_TO_FINGER, R_wrist_aux
 
 NOMINAL_HAND_LENGTH_M = 0.18
 
@@ -25,13 +26,15 @@ def _pose(R: np.ndarray, p_mm) -> np.ndarray:
     return T
 
 
-# The manually measured mounting of the seed's exoskeleton (mm). Its printed thumb rotation has equal first
-# and third rows ([0.5, 0.5, 0.707] twice), which no rotation has; read here as the rotation whose first two
-# rows are as printed and whose third is their cross product, [−0.5, −0.5, 0.707] (the printed one with
-# the signs of its first two entries lost), orthonormalised (0.707 stands for 1/√2).
-_r1, _r2 = np.array([0.5, 0.5, np.sqrt(0.5)]), np.array([-np.sqrt(0.5), np.sqrt(0.5), 0.0])
+# The manually measured mounting of the seed's exoskeleton (mm): index and middle as printed. The printed thumb
+# rotation is not one (its first and third rows are equal, [0.5, 0.5, 0.707]), and its nearest reading points
+# the straight thumb across the palm (x_B = (0.5, −0.71, −0.5)), its tip 15 cm from a hand's flat thumb tip,
+# which a Cartesian mapping then carries into the robot's palm. So the thumb takes the parametric hand's CMC
+# frame relative to its middle MCP (the middle's mounting has {W}'s axes): straight, it points forward and
+# toward the index side at 45° in the palm plane; at the printed place, which is the model's within 9 mm.
+_R_THUMB = R_wrist_aux("right").T @ HumanHandModel().R_wrist_base[0] @ MODEL_TO_FINGER
 NOMINAL_T_W_B = {
-    "thumb": _pose(np.stack([_r1, _r2, np.cross(_r1, _r2)]), (0.0, 20.0, -31.0)),
+    "thumb": _pose(_R_THUMB, (0.0, 20.0, -31.0)),
     "index": _pose(np.eye(3), (70.0, 12.0, -17.0)),
     "middle": _pose(np.eye(3), (70.0, -17.0, -17.0)),
 }
