@@ -21,10 +21,11 @@ def complete(state: HandState, needs: Iterable[Part]) -> HandState:
     keypoints, angles = state.p_wrist_keypoints, state.joint_angles
     if keypoints is None:
         return state
-    if angles is None and needs & {"joint_angles", "fingertip_poses"}:
-        angles = fit_joint_angles(keypoints, state.side)
     tips = state.T_aux_tips
-    if tips is None and "fingertip_poses" in needs:
+    want_tips = tips is None and "fingertip_poses" in needs
+    if angles is None and ("joint_angles" in needs or want_tips):
+        angles = fit_joint_angles(keypoints, state.side)
+    if want_tips:
         tips = tip_poses(keypoints, angles, state.side)
     if angles is state.joint_angles and tips is state.T_aux_tips:
         return state

@@ -120,22 +120,33 @@ class HandShape:
             raise InvalidInput(f"dip_coupling: must be a finite number >= 0, got {self.dip_coupling!r}")
 
 
+def _rotation(a, i: int, j: int, sign: float) -> np.ndarray:
+    """a: (...) rad → (..., 3, 3), a rotation in the (i, j) plane: R[i, i] = R[j, j] = cos a, R[i, j] = sign·sin a.
+    Filled in place: the streaming path builds a few of these per frame, and stacking nine arrays costs more
+    than the arithmetic."""
+    a = np.asarray(a, dtype=np.float64)
+    c, s = np.cos(a), np.sin(a)
+    R = np.zeros((*a.shape, 3, 3))
+    k = 3 - i - j
+    R[..., k, k] = 1.0
+    R[..., i, i], R[..., j, j] = c, c
+    R[..., i, j], R[..., j, i] = sign * s, -sign * s
+    return R
+
+
 def _rot_x(a: np.ndarray) -> np.ndarray:
     """a: (...) rad → (..., 3, 3)."""
-    c, s, o, i = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
-    return np.stack([i, o, o, o, c, -s, o, s, c], axis=-1).reshape(*np.shape(a), 3, 3)
+    return _rotation(a, 1, 2, -1.0)
 
 
 def _rot_y(a: np.ndarray) -> np.ndarray:
     """a: (...) rad → (..., 3, 3); rotates +z toward +x, the flexion sense of every joint here."""
-    c, s, o, i = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
-    return np.stack([c, o, s, o, i, o, -s, o, c], axis=-1).reshape(*np.shape(a), 3, 3)
+    return _rotation(a, 0, 2, 1.0)
 
 
 def _rot_z(a: np.ndarray) -> np.ndarray:
     """a: (...) rad → (..., 3, 3)."""
-    c, s, o, i = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
-    return np.stack([c, -s, o, s, c, o, o, o, i], axis=-1).reshape(*np.shape(a), 3, 3)
+    return _rotation(a, 0, 1, -1.0)
 
 
 def _base_rotations() -> np.ndarray:

@@ -44,6 +44,26 @@ class VectorSet:
 
         return VectorSet(**{k: cv(v) for k, v in vars(self).items()})
 
+    @classmethod
+    def plain_rows(cls, D_robot: torch.Tensor) -> VectorSet:
+        """Rows between robot points only (D_robot (V, P)): no human side, no pinch groups, no keep-apart; for
+        mappers that build each row's targets themselves (``Backend.solve_targets``)."""
+        V = D_robot.shape[0]
+        zeros = torch.zeros(V, dtype=D_robot.dtype)
+        return cls(
+            names=tuple(f"row{v}" for v in range(V)),
+            D_robot=D_robot,
+            D_human=torch.zeros(V, 21, dtype=D_robot.dtype),
+            R_robot_human=torch.eye(3, dtype=D_robot.dtype),
+            is_s1=torch.zeros(V, dtype=torch.bool),
+            is_s2=torch.zeros(V, dtype=torch.bool),
+            s2_fingers=torch.zeros(V, 2, dtype=torch.long),
+            factor=torch.ones(V, dtype=D_robot.dtype),
+            floor=zeros,
+            floor_weight=zeros.clone(),
+            apart_by=torch.full((V,), -1, dtype=torch.long),
+        )
+
     def numpy(self) -> VectorSet:
         """The same constants as numpy arrays (float64), for ``build_targets`` on numpy input."""
         return VectorSet(

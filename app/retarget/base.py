@@ -167,18 +167,21 @@ class MapperBase(ABC):
             converged=np.array([s.converged for s in steps], dtype=bool),
         )
 
-    def read(self, hand, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None) -> HandState:
+    def read(
+        self, hand, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None, needs=None
+    ) -> HandState:
         """Validate an input: a HandState as it is, or keypoints (21, 3) / (T, 21, 3) (world or wrist frame,
-        world or image landmarks) read into one; completed where a needed part can be derived
-        (``app.human.fit_hand.complete``), refused if one is still missing."""
+        world or image landmarks) read into one; completed where a part of ``needs`` (default the mapper's)
+        can be derived (``app.human.derive.complete``), refused if one is still missing."""
         if isinstance(hand, HandState):
             if hand.side != self.config.hand:
                 raise InvalidInput(f"hand: a {hand.side} hand; {self.config.name} follows a {self.config.hand} hand")
             state = hand
         else:
             state = read_hand_state(hand, self.config.hand, frame=frame, landmarks=landmarks, image_size=image_size)
-        state = complete(state, self.needs)  # e.g. joint angles fitted to keypoints
-        state.require(self.needs, f"the {self.KIND} mapper ({self.config.name})")
+        needs = self.needs if needs is None else needs
+        state = complete(state, needs)  # e.g. joint angles fitted to keypoints
+        state.require(needs, f"the {self.KIND} mapper ({self.config.name})")
         return state
 
     def to_wrist_keypoints(self, keypoints, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None):

@@ -31,7 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.config import MapperConfig
 from app.errors import ConfigError, InvalidInput
-from app.human.hand_model import FINGERS, N_JOINTS, HumanHandModel
+from app.human.hand_model import FINGERS, N_JOINTS, HandShape, HumanHandModel
 from app.human.state import HandState
 from app.human.tip_poses import R_wrist_aux, pose, tip_poses
 from app.objective.cost import VectorObjective
@@ -44,6 +44,7 @@ from app.solver.compiled import forward_points, pack
 from app.solver.params import SolverParams
 
 AXIS_M = 0.02  # length of the robot rows that carry a fingertip axis (any length gives the same direction)
+MIN_MIDDLE_M, MAX_MIDDLE_M = 0.03, 0.2  # a calibration pose's middle fingertip from its base: any adult hand
 
 
 class CartesianFinger(BaseModel):
@@ -64,14 +65,14 @@ class CartesianObjective(BaseModel):
 
     position_weight: float = Field(1.0, gt=0, description="Weight of each fingertip's squared position error (m²).")
     orientation_weight: float = Field(
-        1e-4, ge=0, description="λ (m²/rad) on each of a fingertip's two axis angles: 1e-4 trades 0.1 rad of "
-        "orientation for 1 mm of position. 0: positions only.",
+        1e-4, ge=0, description="λ (m²/rad) on each of a fingertip's two axis angles: at 1e-4, 0.1 rad of one axis "
+        "costs as much as 3 mm of position. 0: positions only.",
     )
     gamma: float = Field(1e-6, ge=0, description="Pull (m²/rad²) toward q_rest (hybrid: the joint-mapped q).")
     smoothness: float = Field(
         1e-3, ge=0, description="Streaming pull (m²/rad²) toward the previous answer: 0.1 rad between frames costs "
-        "as much as 3 mm of fingertip error. Less lets a straight finger whose target lies within its reach flip "
-        "between bending ways (a slow pinch: 0.31 rad steps at 1e-4, 0.08 at 1e-3; docs/configs.md).",
+        "as much as 3 mm of fingertip error. Less lets a finger whose target lies inside its reach flip between "
+        "ways of bending (docs/configs.md).",
     )
     angle_smoothing: float = Field(0.01, ge=0, description="δ (rad) of the smoothed angle, as in the vector objective.")
 
@@ -120,7 +121,7 @@ class CartesianConfig(MapperConfig):
             raise ValueError(f"fingers: each human finger at most once, the middle among them; got {humans}")
         for joint, (lo, hi) in self.limits.items():
             if joint not in self.joint_names or not (np.isfinite([lo, hi]).all() and lo < hi):
-                raise ValueError(f"limits.{joint}: a joint of joint_names, [low, high] with low < high")
+                raise ValueError(f"limits.{joint}: [low, high] with low < high, for one of {list(self.joint_names)}")
         for name, q, n in (("q_rest", self.q_rest, len(self.joint_names)),
                            ("calibration.robot", self.calibration.robot, len(self.joint_names)),
                            ("calibration.human", self.calibration.human, N_JOINTS)):  # fmt: skip
@@ -165,7 +166,7 @@ class CartesianMapper(MapperBase):
             gamma=config.objective.gamma, smoothness=config.objective.smoothness,
             angle_smoothing=config.objective.angle_smoothing,
         )  # fmt: skip
-        objective = VectorObjective(model, _rows_only(D), self.objective_params)
+        objective = VectorObjective(model, VectorSet.plain_rows(D), self.objective_params)
         self.backend = make_backend(backend, objective, config.solver)
         self._kernel = pack(model, objective.vectors)  # for forward kinematics outside a solve
         rest = np.zeros(len(lower)) if config.q_rest is None else np.asarray(config.q_rest, dtype=np.float64)
@@ -174,24 +175,31 @@ class CartesianMapper(MapperBase):
             rpy_xyz_matrix(config.R_robot_human_rpy, (0.0, 0.0, 0.0))[:3, :3].numpy() @ R_wrist_aux(config.hand)
         )
         super().__init__(config, lower, upper)
+        self._backend_name = backend
         if T_aux_tips_cal is None:
-            model_hand = HumanHandModel()
+            model_hand = HumanHandModel(HandShape(side=config.hand))
             q_h = np.zeros(N_JOINTS) if config.calibration.human is None else np.asarray(config.calibration.human)
             T_aux_tips_cal = tip_poses(model_hand.keypoints(q_h)[None], q_h[None], config.hand)[0]
-        self.scale, self.t = self._compensation(np.asarray(T_aux_tips_cal, dtype=np.float64))
+        T_aux_tips_cal = np.asarray(T_aux_tips_cal, dtype=np.float64)
+        if T_aux_tips_cal.shape != (5, 4, 4) or not np.isfinite(T_aux_tips_cal).all():
+            raise InvalidInput(f"calibration: five finite fingertip poses (5, 4, 4), got {T_aux_tips_cal.shape}")
+        self.scale, self.t = self._compensation(T_aux_tips_cal)
 
     # -- the auxiliary-frame chain ------------------------------------------------------------------------
     def _compensation(self, T_aux_tips_cal: np.ndarray) -> tuple[float, np.ndarray]:
         """(s, t (F, 3)) of T'_i from the calibration pose's human fingertips (5, 4, 4) in {B3}."""
         c = self.config.calibration
         q_cal = np.clip(np.zeros(len(self.lower)) if c.robot is None else np.asarray(c.robot), self.lower, self.upper)
-        p = forward_points(self._kernel, q_cal)
+        p = forward_points(q_cal[None], self._kernel)[0]
         p_robot_tips = p[2::3][: len(self.fingers)]  # (F, 3) in {RW}
         p_human_tips = T_aux_tips_cal[self._digits, :3, 3]  # (F, 3) in {B3}
         middle = [f.human for f in self.fingers].index("middle")
         human_length = float(np.linalg.norm(p_human_tips[middle]))
-        if human_length < 1e-3:
-            raise InvalidInput("calibration: the middle fingertip lies on its own base; not a calibration pose")
+        if not MIN_MIDDLE_M <= human_length <= MAX_MIDDLE_M:
+            raise InvalidInput(
+                f"calibration: the middle fingertip lies {human_length * 1e3:.1f} mm from its base; a hand's is "
+                f"{MIN_MIDDLE_M * 1e3:.0f}–{MAX_MIDDLE_M * 1e3:.0f} mm (not a calibration pose, or not metres)"
+            )
         s = c.scale or float(np.linalg.norm(p_robot_tips[middle] - p[1])) / human_length
         t = p_robot_tips - s * p_human_tips @ self.R_robot_aux.T
         if c.compensation == "hand":
@@ -213,10 +221,10 @@ class CartesianMapper(MapperBase):
     def calibrated(self, state: HandState) -> CartesianMapper:
         """This mapper with T'_i from ``state``: one frame of the operator holding the calibration pose
         (``calibration.human``, default the flat hand), so the scale and offsets fit this operator's hand."""
-        state = self.read(state)
+        state = self.read(state, needs={"fingertip_poses"})
         if len(state) != 1:
             raise InvalidInput(f"calibration: one frame of the calibration pose, got {len(state)}")
-        return type(self)(self.config, T_aux_tips_cal=state.T_aux_tips[0])
+        return type(self)(self.config, self._backend_name, T_aux_tips_cal=state.T_aux_tips[0])
 
     # -- solving ------------------------------------------------------------------------------------------
     def _targets(self, R_des: np.ndarray, P_des: np.ndarray, q_ref: np.ndarray) -> Targets:
@@ -268,31 +276,10 @@ class CartesianMapper(MapperBase):
     def robot_fingertips(self, q: np.ndarray) -> np.ndarray:
         """q (T, N) → the robot fingertip poses (T, F, 4, 4) in {RW}, axes as the human fingertip frame's
         (``tip_rpy`` applied): what the mapping makes of a posture."""
-        out = np.empty((len(q), len(self.fingers), 4, 4))
-        for t, qt in enumerate(np.asarray(q, dtype=np.float64)):
-            p = forward_points(self._kernel, np.ascontiguousarray(qt))
-            tips = p[2::3][: len(self.fingers)]
-            x = (p[3::3][: len(self.fingers)] - tips) / AXIS_M
-            z = (p[4::3][: len(self.fingers)] - tips) / AXIS_M
-            out[t] = pose(np.stack([x, np.cross(z, x), z], -1), tips)
-        return out
-
-
-def _rows_only(D_robot: torch.Tensor) -> VectorSet:
-    """A vector set of plain rows between robot points (no human side, no pinch groups, no keep-apart)."""
-    V = D_robot.shape[0]
-    zeros = torch.zeros(V, dtype=torch.float64)
-    return VectorSet(
-        names=tuple(f"row{v}" for v in range(V)),
-        D_robot=D_robot,
-        D_human=torch.zeros(V, 21, dtype=torch.float64),
-        R_robot_human=torch.eye(3, dtype=torch.float64),
-        is_s1=torch.zeros(V, dtype=torch.bool),
-        is_s2=torch.zeros(V, dtype=torch.bool),
-        s2_fingers=torch.zeros(V, 2, dtype=torch.long),
-        factor=torch.ones(V, dtype=torch.float64),
-        floor=zeros,
-        floor_weight=zeros.clone(),
-        apart_by=torch.full((V,), -1, dtype=torch.long),
-    )
-
+        F = len(self.fingers)
+        p = forward_points(np.ascontiguousarray(q, dtype=np.float64), self._kernel)
+        tips = p[:, 2::3][:, :F]
+        x, z = (p[:, 3::3][:, :F] - tips) / AXIS_M, (p[:, 4::3][:, :F] - tips) / AXIS_M
+        y = np.stack([z[..., 1] * x[..., 2] - z[..., 2] * x[..., 1], z[..., 2] * x[..., 0] - z[..., 0] * x[..., 2],
+                      z[..., 0] * x[..., 1] - z[..., 1] * x[..., 0]], -1)  # z × x, without np.cross's overhead
+        return pose(np.stack([x, y, z], -1), tips)

@@ -26,7 +26,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.config import MapperConfig
+from app.errors import ConfigError
 from app.human.hand_model import FINGERS
+from app.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
 from app.human.state import HandState
 from app.retarget.cartesian import CartesianConfig, CartesianMapper
 from app.retarget.joint import JointConfig, JointMap, JointMapper
@@ -75,6 +77,20 @@ class HybridMapper(CartesianMapper):
     def __init__(self, config: HybridConfig, backend="compiled", T_aux_tips_cal=None):
         self.joint = JointMapper(config.joint_config())
         super().__init__(config, backend, T_aux_tips_cal)
+        self._check_fingers()
+
+    def _check_fingers(self) -> None:
+        """ConfigError unless the joints that move each Cartesian fingertip are mapped from that same human
+        finger: otherwise P_Q and P_C would blend two different fingers (a joint map and a Cartesian map of
+        different hands or chains, e.g. through ``extends``)."""
+        for k, finger in enumerate(self.fingers):
+            moving = np.flatnonzero(self._kernel.ancestor[2 + 3 * k])  # qpos columns moving its tip
+            humans = sorted({HUMAN_JOINTS[self.joint._human[j]] for j in moving})
+            if not all(h.startswith(f"{finger.human}_") for h in humans):
+                raise ConfigError(
+                    f"{self.config.name}: the joints moving {finger.tip} ({finger.human}) are mapped from {humans}: "
+                    "the joint map and the Cartesian fingers must follow the same human fingers"
+                )
 
     def blend(self, state: HandState) -> np.ndarray:
         """k (T,) for the frames of ``state``: 1 follows the joint mapping, 0 the Cartesian one."""

@@ -119,7 +119,7 @@ def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
 
 
 @nb.njit(cache=True, nogil=True)
-def _forward(q, m):
+def _forward(q, m):  # q first, as every kernel here
     """Forward kinematics of the robot ``m`` at q (N,): each joint's world axis ω (N, 3) and origin (N, 3),
     qpos order, and the points (P, 3), all in the wrist frame."""
     slot_q, parent, T_wrist_root, T_parent_joint = m.slot_q, m.parent, m.T_wrist_root, m.T_parent_joint
@@ -176,9 +176,13 @@ def _forward(q, m):
 
 
 @nb.njit(cache=True, nogil=True)
-def forward_points(m: KernelModel, q: np.ndarray) -> np.ndarray:
-    """The robot's points (P, 3) at q (N,), wrist frame: what a mapper needs of the kinematics outside a solve."""
-    return _forward(q, m)[2]
+def forward_points(q: np.ndarray, m: KernelModel) -> np.ndarray:
+    """The robot's points (T, P, 3) at q (T, N), wrist frame: what a mapper needs of the kinematics outside a
+    solve."""
+    out = np.empty((q.shape[0], m.point_frame.shape[0], 3))
+    for t in range(q.shape[0]):
+        out[t] = _forward(q[t], m)[2]
+    return out
 
 
 @nb.njit(cache=True, nogil=True)

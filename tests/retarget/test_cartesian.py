@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from app.config import MODELS_DIR
-from app.errors import ConfigError, MissingInput
+from app.errors import ConfigError, InvalidInput, MissingInput
 from app.human.exoskeleton.calibration import TRACKED, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor
 from app.human.exoskeleton.simulated import SimulatedOperator
@@ -123,9 +123,12 @@ def test_every_input_reaches_both_mappers(cartesian, hybrid) -> None:
     exo = rec.state(op.frames(motion))
     for m in (cartesian, hybrid):
         for hand, kwargs in ((keypoints, {"frame": "wrist"}), (glove, {}), (exo, {})):
-            q = m.retarget_batch(hand, **kwargs).qpos
-            assert q.shape[1] == 16 and np.isfinite(q).all()
-            assert (q >= m.lower).all() and (q <= m.upper).all()
+            state = m.read(hand, **kwargs)
+            result = m.retarget_batch(state)
+            assert result.qpos.shape == (len(state), 16) and result.converged.all()
+            _, P, _ = m.goal(state)
+            error = np.linalg.norm(m.robot_fingertips(result.qpos)[..., :3, 3] - P, axis=-1)
+            assert error[:, 1:].max() < 0.02, (m.config.name, error)  # index, middle, ring within 2 cm
     with pytest.raises(MissingInput, match="needs fingertip_poses; this input carries only joint_angles"):
         cartesian.retarget(HandState("right", joint_angles=np.zeros((1, 20)), single=True))
     with pytest.raises(MissingInput, match="needs joint_angles, fingertip_poses|needs joint_angles"):
@@ -133,16 +136,23 @@ def test_every_input_reaches_both_mappers(cartesian, hybrid) -> None:
 
 
 def test_exoskeleton_tips_in_b3_are_the_measured_ones(cartesian) -> None:
-    """Thumb, index, middle: the measured poses in the calibrated middle base; the middle straight lies along
-    x_B3 at the finger's length."""
+    """Thumb, index, middle: the measured poses in the calibrated middle base, within the calibration's error
+    of the true ones in the true base; ring and little: the parametric hand's, sized by the middle finger."""
     op = SimulatedOperator(5)
-    cal = calibrate({d: op.sweep(d, 90.0) for d in TRACKED})
-    rec = Reconstructor(cal)
-    theta = {d: np.zeros((1, 4)) for d in TRACKED}
-    state = rec.state(op.frames(theta))
-    middle = state.T_aux_tips[0, 2]
-    np.testing.assert_allclose(middle[:3, 3], [op.lengths["middle"].total, 0.0, 0.0], atol=2e-3)
-    np.testing.assert_allclose(middle[:3, :3], np.eye(3), atol=0.05)
+    rec = Reconstructor(calibrate({d: op.sweep(d, 90.0) for d in TRACKED}))
+    motion = op.motion(20)
+    state = rec.state(op.frames(motion))
+    T_B3_W = np.linalg.inv(op.T_W_B["middle"])
+    for k, digit in enumerate(TRACKED):
+        truth = T_B3_W @ op.tips(digit, motion[digit])
+        np.testing.assert_allclose(state.T_aux_tips[:, k, :3, 3], truth[:, :3, 3], atol=4e-3)
+        np.testing.assert_allclose(state.T_aux_tips[:, k, :3, :3], truth[:, :3, :3], atol=0.08)
+    straight = rec.state(op.frames({d: np.zeros((1, 4)) for d in TRACKED})).T_aux_tips[0]
+    np.testing.assert_allclose(straight[2, :3, 3], [op.lengths["middle"].total, 0.0, 0.0], atol=2e-3)
+    model = HumanHandModel()
+    size = rec.calibration.fingers["middle"].lengths.total / model.segment_lengths[2].sum()
+    flat = tip_poses(model.keypoints(np.zeros(20))[None], np.zeros((1, 20)), "right")[0]
+    np.testing.assert_allclose(straight[3:, :3, 3], size * flat[3:, :3, 3], atol=1e-9)  # ring, little
 
 
 def test_a_calibrated_mapper_lands_this_operators_calibration_pose(cartesian) -> None:
@@ -150,9 +160,17 @@ def test_a_calibrated_mapper_lands_this_operators_calibration_pose(cartesian) ->
     rec = Reconstructor(calibrate({d: op.sweep(d, 90.0) for d in TRACKED}))
     flat = rec.state(op.frames({d: np.zeros((1, 4)) for d in TRACKED}))
     mine = cartesian.calibrated(flat)
-    assert mine.scale != cartesian.scale
+    robot_middle = 0.1475  # base → tip of the Allegro middle finger at q = 0
+    assert mine.scale == pytest.approx(robot_middle / np.linalg.norm(flat.T_aux_tips[0, 2, :3, 3]), rel=1e-3)
+    assert mine.scale == pytest.approx(robot_middle / op.lengths["middle"].total, rel=0.03)  # the operator's size
     middle = mine.fingertip_targets(flat.T_aux_tips)[0, 2, :3, 3]
     np.testing.assert_allclose(middle, cartesian.robot_fingertips(np.zeros((1, 16)))[0, 2, :3, 3], atol=1e-9)
+    torch_mapper = MAPPERS["cartesian"](cartesian.config, backend="torch")
+    assert torch_mapper.calibrated(flat).backend.name == "torch"
+    with pytest.raises(InvalidInput, match="middle fingertip lies 1.0 mm from its base"):
+        tips = flat.T_aux_tips.copy()
+        tips[0, 2, :3, 3] = [0.001, 0.0, 0.0]
+        cartesian.calibrated(HandState("right", T_aux_tips=tips, single=True))
 
 
 @pytest.mark.parametrize("joint_when", ["apart", "close"])
@@ -201,6 +219,17 @@ def test_streamed_frames_match_a_sequence(hybrid) -> None:
     np.testing.assert_allclose(hybrid.retarget_batch(keypoints, frame="wrist", sequence=True).qpos, streamed)
 
 
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_per_finger_compensation_lands_each_side_on_its_robot(side) -> None:
+    config = load_mapper_config(f"allegro_{side}_cartesian")
+    m = MAPPERS["cartesian"](config.model_copy(update={
+        "calibration": config.calibration.model_copy(update={"compensation": "finger"})}))  # fmt: skip
+    model = HumanHandModel(HandShape(side=side))
+    flat = tip_poses(model.keypoints(np.zeros(20))[None], np.zeros((1, 20)), side)
+    robot = m.robot_fingertips(np.clip(np.zeros((1, 16)), m.lower, m.upper))[0, :, :3, 3]
+    np.testing.assert_allclose(m.fingertip_targets(flat)[0, :, :3, 3], robot, atol=1e-12)
+
+
 def test_left_configs_follow_a_left_hand_as_the_right_ones_a_right() -> None:
     for kind in ("cartesian", "hybrid"):
         right, left = load_mapper(f"allegro_right_{kind}"), load_mapper(f"allegro_left_{kind}")
@@ -223,6 +252,8 @@ def test_left_configs_follow_a_left_hand_as_the_right_ones_a_right() -> None:
         ({"fingers": [{"human": "index", "tip": "link_3.0_tip"}]}, "the middle among them"),
         ({"calibration": {"robot": [0.0] * 3}}, "calibration.robot: 16"),
         ({"fingers": [{"human": "middle", "tip": "no_such_link"}]}, "no_such_link"),
+        ({"extends": [str(MODELS_DIR / "allegro_right_cartesian.yaml"), str(MODELS_DIR / "allegro_left_joint.yaml")],
+          "mapper": "hybrid"}, "must follow the same human fingers"),
     ],
 )
 def test_bad_configs_are_refused_naming_the_field(tmp_path, edit, match) -> None:

@@ -146,8 +146,9 @@ class Reconstructor:
         the keypoints carry the posture, not the operator's size)."""
         T_W_EE, single = read_poses(poses)
         out = self._solve(T_W_EE)
-        keypoints = self._model.keypoints(self._model.clip(out.joint_angles))
-        T_aux_tips = tip_poses(keypoints, out.joint_angles, self.side)
+        clipped = self._model.clip(out.joint_angles)
+        keypoints = self._model.keypoints(clipped)
+        T_aux_tips = tip_poses(keypoints, clipped, self.side)
         T_aux_tips[..., :3, 3] *= self._size
         T_aux_tips[:, [FINGERS.index(d) for d in TRACKED]] = self._T_aux_W @ T_W_EE  # measured, where tracked
         return out, HandState(self.side, keypoints, out.joint_angles, T_aux_tips, single)

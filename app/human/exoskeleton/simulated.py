@@ -15,23 +15,21 @@ import numpy as np
 from app.human.exoskeleton.calibration import TRACKED, Calibration, FingerCalibration
 from app.human.exoskeleton.finger import COUPLING, FingerLengths, forward
 from app.human.hand_model import FINGERS, SEGMENT_RATIOS, HumanHandModel
-from app.human.tip_poses import MODEL_TO_FINGER, R_wrist_aux
+from app.human.tip_poses import MODEL_TO_FINGER, R_wrist_aux, pose
 
 NOMINAL_HAND_LENGTH_M = 0.18
 
 
 def _pose(R: np.ndarray, p_mm) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, np.asarray(p_mm, dtype=np.float64) / 1e3
-    return T
+    return pose(R, np.asarray(p_mm, dtype=np.float64) / 1e3)
 
 
 # The manually measured mounting of the seed's exoskeleton (mm): index and middle as printed. The printed thumb
 # rotation is not one (its first and third rows are equal, [0.5, 0.5, 0.707]), and its nearest reading points
-# the straight thumb across the palm (x_B = (0.5, −0.71, −0.5)), its tip 15 cm from a hand's flat thumb tip,
-# which a Cartesian mapping then carries into the robot's palm. So the thumb takes the parametric hand's CMC
-# frame relative to its middle MCP (the middle's mounting has {W}'s axes): straight, it points forward and
-# toward the index side at 45° in the palm plane; at the printed place, which is the model's within 9 mm.
+# the straight thumb across the palm (x_B = (0.5, −0.71, −0.5)), which a Cartesian mapping then carries into the
+# robot's palm. So the thumb takes the parametric hand's CMC frame relative to its middle MCP (the middle's
+# mounting has {W}'s axes): straight, it points forward and toward the index side at 45° in the palm plane; at
+# the printed place (docs/exoskeleton.md#the-manual-baseline).
 _R_THUMB = R_wrist_aux("right").T @ HumanHandModel().R_wrist_base[0] @ MODEL_TO_FINGER
 NOMINAL_T_W_B = {
     "thumb": _pose(_R_THUMB, (0.0, 20.0, -31.0)),
