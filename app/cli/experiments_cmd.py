@@ -1,7 +1,9 @@
 """``handretarget experiments grasp`` (the grasp suite on the simulated Allegro, as a table like Table 3),
 ``handretarget experiments delay`` (grasp and lift over a delayed link, direct against predictive display) and
 ``handretarget experiments reconstruction`` (exoskeleton joint reconstruction: arc fitting against the manual
-baseline)."""
+baseline), ``handretarget experiments tapping`` (thumb taps on a held panel) and ``handretarget experiments
+bottle_cap`` (unscrewing a cap), both through the joint, Cartesian and hybrid mappings from the exoskeleton
+(``app.experiments.mappings``)."""
 
 from __future__ import annotations
 
@@ -57,6 +59,34 @@ def add_parser(sub) -> None:
     r.add_argument("--noise-deg", type=float, default=0.5, help="rotation noise σ, degrees (default 0.5)")
     r.add_argument("--no-sweeps", action="store_true", help="only the main table, not the span and noise sweeps")
     r.set_defaults(run=run_reconstruction)
+    t = which.add_parser(
+        "tapping",
+        help="thumb taps on a held panel through the joint, Cartesian and hybrid mappings (exoskeleton)",
+        description="Each trial: a simulated operator wearing the exoskeleton (hand, misplaced bases, noise, "
+        "pace and misjudged directions, all seeded; calibrated by the arc fit) holds the index and middle in a "
+        "grasp and taps with the robot thumb three points on a line and one off it, servoing by eye to each until "
+        "the error they see is within 3 mm or 5 s pass. Kinematic: no physics. Prints, per mapping, the thumb "
+        "tip's mean error at the tap per target, the mean time per tap and the taps within 3 mm. Trials use "
+        "seeds SEED … SEED+N−1, the same operators for every mapping.",
+    )
+    t.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
+    t.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    t.add_argument("--json", action="store_true", help="print the rows as JSON instead")
+    t.add_argument("--plots", metavar="DIR", help="write the first trial's trajectories per mapping as PNGs here")
+    t.set_defaults(run=run_tapping)
+    b = which.add_parser(
+        "bottle_cap",
+        help="unscrew a bottle cap with thumb, index and middle through the joint, Cartesian and hybrid mappings",
+        description="Each trial: a simulated operator wearing the exoskeleton (seeded as for tapping) unscrews a "
+        "cap on a fixed bottle with the simulated Allegro on a moving base, by finger gaiting. Success: the cap "
+        "turned 360° within the time limit. Prints, per mapping, successes, the mean time of the successful "
+        "trials and the mean turn, beside the seed's figures (7 volunteers). Trials use seeds SEED … SEED+N−1.",
+    )
+    b.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
+    b.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    b.add_argument("--json", action="store_true", help="print the rows as JSON instead")
+    b.add_argument("--plots", metavar="DIR", help="write the first trial's trajectories per mapping as PNGs here")
+    b.set_defaults(run=run_bottle_cap)
 
 
 def _objects(text: str | None) -> list[str]:
@@ -167,3 +197,45 @@ def run_reconstruction(args: argparse.Namespace) -> int:
             lines.append(f"| {c.span_deg:g} | {c.noise_mm:g} | {arc:.2f} | {closed:.2f} | {manual:.2f} |")
     print("\n".join(lines))
     return 0
+
+
+def format_tapping_table(rows) -> str:
+    from app.experiments.tapping import TARGETS, TOLERANCE_M
+
+    targets = " | ".join(f"{t.replace('_', ' ')} (mm)" for t in TARGETS)
+    lines = [
+        f"| mapping | {targets} | mean time (s) | within {TOLERANCE_M * 1e3:g} mm |",
+        "|---|" + "---|" * (len(TARGETS) + 2),
+    ]
+    for r in rows:
+        errors = " | ".join(f"{e:.1f}" for e in r.error_mm)
+        lines.append(
+            f"| {r.mapping} | {errors} | {r.time_s:.2f} | {100 * r.within / r.taps:.0f} % ({r.within}/{r.taps}) |"
+        )
+    return "\n".join(lines)
+
+
+def _run_exo_experiment(args: argparse.Namespace, module, plot, table) -> int:
+    """The tapping and bottle-cap commands: ``module``'s rows (its ``run``), the first trial's plots per mapping
+    (its ``trajectory``, through ``plot``), then the table or JSON."""
+    rows = module.run(args.trials, args.seed)
+    if args.plots:
+        for mapping in module.MAPPINGS:
+            for path in plot(args.plots, module.trajectory(args.seed, mapping)):
+                print(f"wrote {path}", file=sys.stderr)
+    print(json.dumps({"rows": [vars(r) for r in rows]}) if args.json else table(rows))
+    return 0
+
+
+def run_tapping(args: argparse.Namespace) -> int:
+    from app.experiments import tapping
+    from app.experiments.tapping_plots import plot_tapping
+
+    return _run_exo_experiment(args, tapping, plot_tapping, format_tapping_table)
+
+
+def run_bottle_cap(args: argparse.Namespace) -> int:
+    from app.experiments import bottle_cap  # pybullet prints a banner on import
+    from app.experiments.bottle_cap_plots import plot_bottle_cap
+
+    return _run_exo_experiment(args, bottle_cap, plot_bottle_cap, bottle_cap.format_table)

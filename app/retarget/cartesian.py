@@ -71,8 +71,7 @@ class CartesianObjective(BaseModel):
     gamma: float = Field(1e-6, ge=0, description="Pull (m²/rad²) toward q_rest (hybrid: the joint-mapped q).")
     smoothness: float = Field(
         1e-3, ge=0, description="Streaming pull (m²/rad²) toward the previous answer: 0.1 rad between frames costs "
-        "as much as 3 mm of fingertip error. Less lets a finger whose target lies inside its reach flip between "
-        "ways of bending (docs/configs.md).",
+        "as much as 3 mm of fingertip error (docs/benchmarks.md#cartesian-and-hybrid-mappers).",
     )
     angle_smoothing: float = Field(0.01, ge=0, description="δ (rad) of the smoothed angle, as in the vector objective.")
 
@@ -136,6 +135,7 @@ class CartesianMapper(MapperBase):
     KIND: ClassVar[str] = "cartesian"
     Config: ClassVar[type] = CartesianConfig
     needs = frozenset({"fingertip_poses"})
+    START_AT_CENTRE: ClassVar[bool] = False  # a streamed frame starts at q_c instead of the previous answer
 
     def __init__(self, config: CartesianConfig, backend: BackendName = "compiled", T_aux_tips_cal=None):
         """``T_aux_tips_cal`` (5, 4, 4): the operator's fingertips in the calibration pose (see ``calibrated``);
@@ -252,15 +252,15 @@ class CartesianMapper(MapperBase):
         return T[..., :3, :3], T[..., :3, 3], np.broadcast_to(self.q_rest, (len(T), len(self.q_rest)))
 
     def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
-        """Warm-started from the previous answer and pulled toward it: γ‖q − q_c‖² + s‖q − q_prev‖² is carried
-        as γ'‖q − q_ref‖² with γ' = γ + s, q_ref = (γ·q_c + s·q_prev)/γ'."""
+        """Warm-started from the previous answer (or from q_c, ``START_AT_CENTRE``) and pulled toward it:
+        γ‖q − q_c‖² + s‖q − q_prev‖² is carried as γ'‖q − q_ref‖² with γ' = γ + s, q_ref = (γ·q_c + s·q_prev)/γ'."""
         R_des, P_des, q_c = self.goal(state)
         p = self.config.objective
         if previous is None:
             q0, q_ref, gamma = q_c, q_c, p.gamma
         else:
             gamma = p.gamma + p.smoothness
-            q0 = previous
+            q0 = q_c if self.START_AT_CENTRE else previous
             q_ref = (p.gamma * q_c + p.smoothness * previous) / gamma if gamma > 0 else q_c
         sol = self.backend.solve_targets(self._targets(R_des, P_des, q_ref), q0, self.config.solver.max_iters_stream,
                                          gamma=gamma)  # fmt: skip

@@ -41,3 +41,21 @@ def plot_trajectory(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_blend(ax, time_s: np.ndarray, k: np.ndarray) -> None:
+    """The hybrid mapper's blend k over time on ``ax`` (1 = joint mapping, 0 = Cartesian)."""
+    ax.plot(time_s, k, lw=1.2, color="C2")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("k (1 = joint)")
+
+
+def save_with_joints(fig, directory: Path, stem: str, trajectory, fps: float) -> list[Path]:
+    """Save ``fig`` as ``<stem>.png`` and the trajectory's joints (``qpos``, ``joint_names``, ``lower``,
+    ``upper``) as ``<stem>_q.png`` in ``directory``, as experiments' plots come in pairs."""
+    fig.tight_layout()
+    path = directory / f"{stem}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    tr = trajectory
+    return [path, plot_trajectory(directory / f"{stem}_q.png", tr.qpos, tr.joint_names, tr.lower, tr.upper, fps=fps)]
