@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from app.errors import InvalidInput
@@ -62,20 +63,54 @@ def read_poses(poses, name: str = "poses") -> tuple[np.ndarray, bool]:
             f"{name}: expected {len(TRACKED)} fingertip poses ({', '.join(TRACKED)}) per frame as 4×4 matrices or "
             f"(x, y, z, qw, qx, qy, qz), got shape {np.shape(poses)}"
         )
-    if not np.isfinite(p).all():
-        raise InvalidInput(f"{name}: frame {int(np.argmax(~np.isfinite(p).all((1, 2, 3))))} holds NaN or inf")
-    if np.abs(p[..., :3, 3]).max() > MAX_COORDINATE_M:
+    problem, t, k, off = _first_problem(np.ascontiguousarray(p), MAX_COORDINATE_M, ROTATION_TOL)
+    if problem == _NOT_FINITE:
+        raise InvalidInput(f"{name}: frame {t} holds NaN or inf")
+    if problem == _TOO_FAR:
         raise InvalidInput(f"{name}: positions must be metres within ±{MAX_COORDINATE_M:g}")
-    R = p[..., :3, :3]
-    off = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max((-1, -2))
-    bad_bottom = np.abs(p[..., 3, :] - [0.0, 0.0, 0.0, 1.0]).max(-1) > 1e-9
-    if (off > ROTATION_TOL).any() or (np.linalg.det(R) < 0).any() or bad_bottom.any():
-        t, k = np.argwhere((off > ROTATION_TOL) | (np.linalg.det(R) < 0) | bad_bottom)[0]
+    if problem == _NOT_RIGID:
         raise InvalidInput(
-            f"{name}: frame {t}, {TRACKED[k]}: not a rigid pose (rotation off orthonormal by {off[t, k]:.2e}, "
+            f"{name}: frame {t}, {TRACKED[k]}: not a rigid pose (rotation off orthonormal by {off:.2e}, "
             f"tolerance {ROTATION_TOL}; bottom row must be 0 0 0 1)"
         )
     return p, single
+
+
+_FINE, _NOT_FINITE, _TOO_FAR, _NOT_RIGID = 0, 1, 2, 3
+
+
+@nb.njit(cache=True, nogil=True)
+def _first_problem(p: np.ndarray, max_coordinate: float, tol: float) -> tuple[int, int, int, float]:
+    """The first problem of poses (T, F, 4, 4), in the order they are reported — any NaN or inf, then a
+    coordinate beyond ±max_coordinate, then a pose that is not rigid (|RᵀR − I| > tol, a reflection, or a
+    bottom row other than 0 0 0 1) — as (kind, frame, finger, how far off orthonormal). One pass: a stream
+    checks every frame, and a dozen NumPy calls cost more than the frame's IK."""
+    T, F = p.shape[0], p.shape[1]
+    for t in range(T):
+        for k in range(F):
+            for i in range(4):
+                for j in range(4):
+                    if not np.isfinite(p[t, k, i, j]):
+                        return _NOT_FINITE, t, k, 0.0
+    for t in range(T):
+        for k in range(F):
+            for i in range(3):
+                if abs(p[t, k, i, 3]) > max_coordinate:
+                    return _TOO_FAR, t, k, 0.0
+    for t in range(T):
+        for k in range(F):
+            R = p[t, k, :3, :3]
+            off = 0.0
+            for a in range(3):
+                for b in range(3):
+                    dot = R[0, a] * R[0, b] + R[1, a] * R[1, b] + R[2, a] * R[2, b]
+                    off = max(off, abs(dot - (1.0 if a == b else 0.0)))
+            det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1]) - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+                   + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))  # fmt: skip
+            bottom = max(abs(p[t, k, 3, 0]), abs(p[t, k, 3, 1]), abs(p[t, k, 3, 2]), abs(p[t, k, 3, 3] - 1.0))
+            if off > tol or det < 0.0 or bottom > 1e-9:
+                return _NOT_RIGID, t, k, off
+    return _FINE, 0, 0, 0.0
 
 
 @dataclass(frozen=True)
