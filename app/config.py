@@ -20,10 +20,11 @@ import os
 from pathlib import Path
 from typing import Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from app.errors import ConfigError, UnknownRobot
 from app.retarget.filters import FilterParams
+from app.robot.urdf import check_movable_joints
 from app.sim.params import SimParams
 from app.yaml_file import read_mapping
 
@@ -41,8 +42,20 @@ class MapperConfig(BaseModel):
     urdf: Path
     hand: Literal["right", "left"] = Field(description="The human hand it follows.")
     joint_names: tuple[str, ...] = Field(description="The order of qpos.")
+    held: tuple[str, ...] = Field(
+        (), description="Movable joints of the URDF kept at 0 on purpose; every other movable joint must be in "
+        "joint_names (checked when the config is loaded).",
+    )
     filter: FilterParams = FilterParams()
     sim: SimParams = SimParams()
+
+    @field_validator("joint_names", "held", mode="before")
+    @classmethod
+    def _names_as_text(cls, value):
+        """YAML reads unquoted joint names such as 0 … 15 as numbers; a name is its text."""
+        if isinstance(value, (list, tuple)):
+            return tuple(str(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v for v in value)
+        return value
 
 
 def available_configs() -> list[str]:
@@ -141,9 +154,12 @@ def read_config(name_or_path: str | os.PathLike, **overrides) -> tuple[Path, dic
 def validate_config(model: type[C], path: Path, raw: dict) -> C:
     """``model.model_validate(raw)``, a validation error turned into ConfigError naming the file."""
     try:
-        return model.model_validate(raw)
+        config = model.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(f"{path}: {exc}") from exc
+    if isinstance(config, MapperConfig) and config.urdf.suffix == ".urdf":
+        check_movable_joints(config.urdf, config.joint_names, config.held)
+    return config
 
 
 def load_config(model: type[C], name_or_path: str | os.PathLike, **overrides) -> C:

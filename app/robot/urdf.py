@@ -33,6 +33,11 @@ class UrdfJoint:
     axis: torch.Tensor  # (3,) float64
     lower: float
     upper: float
+    mimic: str | None = None  # the joint this one follows (<mimic joint=...>), if any
+
+    @property
+    def movable(self) -> bool:
+        return self.kind in ("revolute", "continuous", "prismatic")
 
 
 def _floats(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
@@ -87,6 +92,7 @@ def read_urdf(urdf: str | Path) -> tuple[str, list[str], list[UrdfJoint]]:
                     ),
                     lower=-math.pi if unbounded else float(limit.get("lower", 0.0)),
                     upper=math.pi if unbounded else float(limit.get("upper", 0.0)),
+                    mimic=e.find("mimic").attrib["joint"] if e.find("mimic") is not None else None,
                 )
             )
     except (ET.ParseError, KeyError, AttributeError, ValueError) as exc:
@@ -146,7 +152,7 @@ def load_kinematic_model(
                 walk(joint.child, joint.name, torch.eye(4, dtype=torch.float64))
             else:
                 if joint.kind != "fixed":
-                    log.info("joint %s is not in the config's joint_names: held at 0", joint.name)
+                    log.debug("joint %s is not in the config's joint_names: held at 0", joint.name)
                 walk(joint.child, anchor, T_anchor_joint)
 
     walk(root, None, torch.eye(4, dtype=torch.float64))
@@ -224,6 +230,60 @@ def load_kinematic_model(
         prismatic=prismatic,
         any_prismatic=bool(prismatic.any()),
     )
+
+
+def _mesh_candidates(urdf: Path, filename: str) -> list[Path]:
+    """Where a mesh reference may point: relative to the URDF; ``package://PKG/REST`` as REST beside the URDF or
+    under a PKG folder beside it or above it; ``file://`` and absolute paths as they are."""
+    if filename.startswith("file://"):
+        return [Path(filename[len("file://"):])]
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://"):].partition("/")
+        return [urdf.parent / rest, *(d / package / rest for d in (urdf.parent, *urdf.parent.parents))]
+    return [Path(filename) if Path(filename).is_absolute() else urdf.parent / filename]
+
+
+def missing_meshes(urdf: str | Path) -> list[str]:
+    """The mesh references of a URDF that resolve to no file (``_mesh_candidates``), in order, once each."""
+    path = Path(urdf)
+    names = dict.fromkeys(e.attrib.get("filename", "") for e in ET.parse(path).getroot().iter("mesh"))
+    return [n for n in names if not any(c.is_file() for c in _mesh_candidates(path, n))]
+
+
+def links_without_inertial(urdf: str | Path) -> list[str]:
+    """Links other than the root with no ``<inertial>``: PyBullet gives each 1 kg, which a fingertip frame of no
+    mass at all, hanging off a finger, cannot be."""
+    root, _, _ = read_urdf(urdf)
+    links = ET.parse(Path(urdf)).getroot().findall("link")
+    return [e.attrib["name"] for e in links if e.find("inertial") is None and e.attrib["name"] != root]
+
+
+def check_movable_joints(urdf: str | Path, joint_names: Sequence[str], held: Sequence[str] = ()) -> None:
+    """ConfigError unless every movable joint of the URDF is in ``joint_names`` or ``held`` (kept at 0, said so
+    on purpose), naming the ones that are not. A mimic joint must be held: the kinematics do not couple mimic
+    joints yet, and a coupled finger solved as if the joint stood still ends centimetres from where the solver
+    thinks it is."""
+    _, _, joints = read_urdf(urdf)
+    movable = {j.name: j for j in joints if j.movable}
+    listed = set(joint_names)
+    problems = []
+    mimics = [j for j in movable.values() if j.mimic is not None and j.name not in held]
+    if mimics:
+        problems.append(
+            "mimic joints " + ", ".join(f"{j.name} (follows {j.mimic})" for j in mimics) + ": handretarget does "
+            "not couple mimic joints yet; list them under held: to accept them standing at 0"
+        )
+    free = [n for n, j in movable.items() if n not in listed and n not in held and j.mimic is None]
+    if free:
+        problems.append(f"movable joints {free} are neither in joint_names nor held: (held joints stay at 0)")
+    not_movable = [n for n in held if n not in movable]
+    if not_movable:
+        problems.append(f"held: {not_movable} are not movable joints of the URDF")
+    both = [n for n in held if n in listed]
+    if both:
+        problems.append(f"held: {both} are also in joint_names")
+    if problems:
+        raise ConfigError(f"{urdf}: " + "; ".join(problems))
 
 
 def read_urdf_limits(urdf: str | Path, joint_names: Sequence[str]):

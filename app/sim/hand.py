@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import logging
+import os
+import sys
 from collections.abc import Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,7 +15,24 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError
+from app.robot.urdf import links_without_inertial, missing_meshes
 from app.sim.params import SimParams
+
+log = logging.getLogger(__name__)
+
+
+@contextmanager
+def _c_stdout_to_stderr():
+    """PyBullet's C code prints its URDF and mesh warnings to the process's stdout, where the CLI's JSON goes:
+    send file descriptor 1 to stderr while it loads."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _quaternion(R: np.ndarray) -> list[float]:
@@ -51,10 +72,18 @@ class SimHand:
             pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
             self._q_world_base = _quaternion(T_world_base[:3, :3])
             pose = {"basePosition": T_world_base[:3, 3].tolist(), "baseOrientation": self._q_world_base}
-        try:
-            self.body = pb.loadURDF(
-                str(urdf), useFixedBase=T_world_base is None, flags=flags, physicsClientId=self.client, **pose
+        missing = missing_meshes(urdf)
+        if missing:
+            self.close()
+            raise ConfigError(
+                f"urdf {str(urdf)!r}: {len(missing)} mesh file(s) not found, e.g. {missing[:3]} (resolved against "
+                f"{Path(urdf).parent}; package://PKG/… also under a PKG folder beside or above it)"
             )
+        try:
+            with _c_stdout_to_stderr():
+                self.body = pb.loadURDF(
+                    str(urdf), useFixedBase=T_world_base is None, flags=flags, physicsClientId=self.client, **pose
+                )
         except pb.error as exc:
             self.close()
             raise ConfigError(f"urdf {str(urdf)!r}: PyBullet could not load it ({exc})") from exc
@@ -79,6 +108,16 @@ class SimHand:
             for b in has_shape[i + 1 :]
             if parent.get(b) != a and parent.get(a) != b
         ]
+        light = links_without_inertial(urdf)
+        if light:
+            names = ", ".join(light[:4]) + (" …" if len(light) > 4 else "")
+            log.warning("%s: %d link(s) without <inertial> (%s): given %g kg each, not PyBullet's 1 kg", urdf,
+                        len(light), names, params.missing_link_mass)  # fmt: skip
+            inertia = 0.4 * params.missing_link_mass * 0.01**2
+            for name in light:
+                if name in self._link_index_of:
+                    pb.changeDynamics(self.body, self._link_index_of[name], mass=params.missing_link_mass,
+                                      localInertiaDiagonal=[inertia] * 3, physicsClientId=self.client)  # fmt: skip
         for j in self.joint_index:  # PyBullet's default velocity motors would fight position control
             pb.setJointMotorControl2(self.body, j, pb.VELOCITY_CONTROL, force=0.0, physicsClientId=self.client)
         if T_world_base is not None:

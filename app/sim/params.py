@@ -21,6 +21,10 @@ class SimParams(BaseModel):
     )
     base_max_force: float = Field(500.0, gt=0, description="Force (N) with which the moving base holds its pose.")
     collision_margin: float = Field(0.0, ge=0, description="Link pairs closer than this (m) count as colliding.")
+    missing_link_mass: float = Field(
+        0.03, gt=0, description="Mass (kg) given to a link the URDF gives no <inertial> (PyBullet would give it 1 "
+        "kg, which the joints' torque limit cannot hold up); its inertia that of a 2 cm solid sphere of it.",
+    )
 
 
 class GraspCheckParams(BaseModel):
