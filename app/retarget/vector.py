@@ -7,6 +7,7 @@ The problem is built once here (kinematic model, vector set, objective: ``model`
 
 from __future__ import annotations
 
+import logging
 from typing import ClassVar
 
 import numpy as np
@@ -21,6 +22,9 @@ from app.retarget.vector_config import VectorConfig
 from app.robot.kinematics import KinematicModel
 from app.robot.urdf import load_kinematic_model, rpy_xyz_matrix
 from app.solver.backend import BackendName, Solution, cpu_threads, make_backend
+
+log = logging.getLogger(__name__)
+FRAME_WARN_DEG = 45.0  # a robot's straight middle finger and the human's, in the robot wrist frame
 
 
 def _vector_set(config: VectorConfig, link_names: list[str], model: KinematicModel) -> VectorSet:
@@ -98,6 +102,25 @@ class Retargeter(MapperBase):
         rest = np.zeros(model.n_joints) if config.q_rest is None else np.asarray(config.q_rest, dtype=np.float64)
         self.q_rest = np.clip(rest, lower, upper)[None]  # (1, N)
         super().__init__(config, lower, upper)
+        self._warn_if_frames_disagree()
+
+    def _warn_if_frames_disagree(self) -> None:
+        """A warning when the robot's wrist→middle-tip vector at q_rest points more than ``FRAME_WARN_DEG`` away
+        from where ``R_robot_human_rpy`` puts the human's (+z, along the middle finger): a wrong palm
+        orientation still "converges", with a cost many times a right one's."""
+        rows = [i for i, v in enumerate(self.config.vectors) if v.human == (0, 12)]
+        if not rows:
+            return
+        q = torch.as_tensor(self.q_rest, dtype=self.dtype, device=self.device)
+        r = self.objective.robot_vectors(q)[0, rows[0]].cpu().numpy()
+        z = self._vectors_np.R_robot_human[:, 2]
+        angle = float(np.degrees(np.arccos(np.clip(r @ z / max(np.linalg.norm(r), 1e-12), -1.0, 1.0))))
+        if angle > FRAME_WARN_DEG:
+            log.warning(
+                "%s: at q_rest the robot's wrist→middle-tip vector is %.0f° from the human wrist frame's middle "
+                "finger direction as R_robot_human_rpy maps it: check wrist_link and R_robot_human_rpy "
+                "(docs/configs.md)", self.config.name, angle,
+            )  # fmt: skip
 
     def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
         """Warm-started from the previous answer (1, N) and pulled toward it (``Backend.follow``)."""
