@@ -17,6 +17,7 @@ from app.cli import (
     demo_cmd,
     exo_cmd,
     experiments_cmd,
+    init_config_cmd,
     render_cmd,
     retarget_cmd,
     serve_cmd,
@@ -32,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
-        experiments_cmd,
+        experiments_cmd, init_config_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)

@@ -105,19 +105,19 @@ class Retargeter(MapperBase):
         self._warn_if_frames_disagree()
 
     def _warn_if_frames_disagree(self) -> None:
-        """A warning when the robot's wrist→middle-tip vector at q_rest points more than ``FRAME_WARN_DEG`` away
-        from where ``R_robot_human_rpy`` puts the human's (+z, along the middle finger): a wrong palm
-        orientation still "converges", with a cost many times a right one's."""
+        """A warning when the robot's wrist→middle-tip vector at its zero pose (clipped into the limits) points
+        more than ``FRAME_WARN_DEG`` away from where ``R_robot_human_rpy`` puts the straight human one (+z): a
+        wrong palm orientation still "converges", with a cost many times a right one's."""
         rows = [i for i, v in enumerate(self.config.vectors) if v.human == (0, 12)]
         if not rows:
             return
-        q = torch.as_tensor(self.q_rest, dtype=self.dtype, device=self.device)
+        q = torch.as_tensor(np.clip(0.0, self.lower, self.upper)[None], dtype=self.dtype, device=self.device)
         r = self.objective.robot_vectors(q)[0, rows[0]].cpu().numpy()
         z = self._vectors_np.R_robot_human[:, 2]
         angle = float(np.degrees(np.arccos(np.clip(r @ z / max(np.linalg.norm(r), 1e-12), -1.0, 1.0))))
         if angle > FRAME_WARN_DEG:
             log.warning(
-                "%s: at q_rest the robot's wrist→middle-tip vector is %.0f° from the human wrist frame's middle "
+                "%s: at its zero pose the robot's wrist→middle-tip vector is %.0f° from the human wrist frame's middle "
                 "finger direction as R_robot_human_rpy maps it: check wrist_link and R_robot_human_rpy "
                 "(docs/configs.md)", self.config.name, angle,
             )  # fmt: skip
