@@ -80,7 +80,8 @@ def add_parser(sub) -> None:
         description="Each trial: a simulated operator wearing the exoskeleton (seeded as for tapping) unscrews a "
         "cap on a fixed bottle with the simulated Allegro on a moving base, by finger gaiting. Success: the cap "
         "turned 360° within the time limit. Prints, per mapping, successes, the mean time of the successful "
-        "trials and the mean turn, beside the seed's figures (7 volunteers). Trials use seeds SEED … SEED+N−1.",
+        "trials and the mean turn, beside the exoskeleton paper's figures (7 volunteers). Trials use seeds "
+        "SEED … SEED+N−1.",
     )
     b.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
     b.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")

@@ -42,8 +42,9 @@ from app.sim.hand import SimHand
 
 TARGET_DEG = 360.0
 TIME_LIMIT_S = 180.0
-# the seed's Table I (its hybrid: joint mapping while the fingers are apart, as ours): successes, of, mean s
-SEED_TABLE = {"joint": (2, 7, 125.4), "cartesian": (6, 7, 118.0), "hybrid": (6, 7, 106.0)}
+# the exoskeleton paper's Table I (its hybrid: joint mapping while the fingers are apart, as ours): successes,
+# of, mean s
+PAPER_TABLE = {"joint": (2, 7, 125.4), "cartesian": (6, 7, 118.0), "hybrid": (6, 7, 106.0)}
 # The grasp in the base frame (whose axes are the robot wrist frame's): the cap's centre, where the three
 # pads reach it with their joints away from their limits (thumb joint 12 the nearest), and the pads' angles
 # about the cap's axis from base z (along the fingers) toward base y (toward the index): index and middle on
@@ -319,9 +320,9 @@ class Row:
     twist_pct: float  # % of the final turn gained during the twists (``Trajectory.twist_share``), mean of trials
 
     @property
-    def seed(self) -> tuple[int, int, float] | None:
-        """The seed's Table I: successes, volunteers, mean time (s); None for a mapping it did not run."""
-        return SEED_TABLE.get(self.mapping)
+    def paper(self) -> tuple[int, int, float] | None:
+        """The paper's Table I: successes, volunteers, mean time (s); None for a mapping it did not run."""
+        return PAPER_TABLE.get(self.mapping)
 
 
 def summarise(mapping: str, runs: list[Trajectory]) -> Row:
@@ -339,15 +340,15 @@ def run(trials: int, seed: int = 0, mappings: tuple[str, ...] = tuple(MAPPINGS),
 
 def format_table(rows: list[Row]) -> str:
     lines = [
-        "| mapping | success | mean time (s) | mean cap turn (°) | turned by twists | seed: success "
-        "| seed: mean time (s) |",
+        "| mapping | success | mean time (s) | mean cap turn (°) | turned by twists | paper: success "
+        "| paper: mean time (s) |",
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         time = "—" if r.mean_time_s is None else f"{r.mean_time_s:.1f}"
-        wins, of, seed_time = r.seed or ("—", "—", "—")
+        wins, of, paper_time = r.paper or ("—", "—", "—")
         lines.append(
             f"| {r.mapping} | {r.successes}/{r.trials} | {time} | {r.mean_cap_deg:.0f} | {r.twist_pct:.0f} % "
-            f"| {wins}/{of} | {seed_time} |"
+            f"| {wins}/{of} | {paper_time} |"
         )
     return "\n".join(lines)
