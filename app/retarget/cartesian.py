@@ -158,9 +158,9 @@ class CartesianMapper(MapperBase):
                                   f"[{lower[i]:.4g}, {upper[i]:.4g}]")  # fmt: skip
             lower[i], upper[i] = lo, hi
         model = replace(model, lower=torch.tensor(lower), upper=torch.tensor(upper))
-        self._rows = [(0, 2 + 3 * k) for k in range(F)] + [(2 + 3 * k, 3 + 3 * k + j) for j in (0, 1) for k in range(F)]
-        D = torch.zeros(len(self._rows), len(points), dtype=torch.float64)
-        for v, (tail, head) in enumerate(self._rows):
+        rows = [(0, 2 + 3 * k) for k in range(F)] + [(2 + 3 * k, 3 + 3 * k + j) for j in (0, 1) for k in range(F)]
+        D = torch.zeros(len(rows), len(points), dtype=torch.float64)
+        for v, (tail, head) in enumerate(rows):
             D[v, head], D[v, tail] = 1.0, -1.0
         self.objective_params = ObjectiveParams(
             gamma=config.objective.gamma, smoothness=config.objective.smoothness,
@@ -227,19 +227,18 @@ class CartesianMapper(MapperBase):
         return type(self)(self.config, self._backend_name, T_aux_tips_cal=state.T_aux_tips[0])
 
     # -- solving ------------------------------------------------------------------------------------------
-    def _targets(self, R_des: np.ndarray, P_des: np.ndarray, q_ref: np.ndarray) -> Targets:
-        """Fingertip rotations (T, F, 3, 3) and positions (T, F, 3), q_ref (T, N) → the rows' targets: the
-        positions exactly (wrist→tip rows), the tips' x and z axes as directions (angle-only rows)."""
+    def _targets(self, R_ee: np.ndarray, P_des: np.ndarray, q_ref: np.ndarray) -> Targets:
+        """The human fingertip frame's axes as the robot tips should hold them (T, F, 3, 3), the tip positions
+        (T, F, 3), q_ref (T, N) → the rows' targets: the positions exactly (wrist→tip rows), the x (distal) and
+        z (nail) axes as directions (angle-only rows, whose robot points lie along those axes)."""
         T, F = P_des.shape[:2]
-        ee_axes = self._R_ee_ree.transpose(0, 2, 1)  # (F, 3, 3): the EE axes in REE, as columns
-        d = np.einsum("tfij,fjk->tfik", R_des, ee_axes)  # (T, F, 3, 3): R_des · (^REE R_EE) columns
         zeros = np.zeros((T, F, 3))
         p = self.config.objective
         return Targets(
             target=np.concatenate([P_des, zeros, zeros], 1),
             weight=np.concatenate([np.full((T, F), p.position_weight), np.zeros((T, 2 * F))], 1),
             angle_weight=np.concatenate([np.zeros((T, F)), np.full((T, 2 * F), p.orientation_weight)], 1),
-            direction=np.concatenate([zeros, d[..., 0], d[..., 2]], 1),
+            direction=np.concatenate([zeros, R_ee[..., 0], R_ee[..., 2]], 1),
             q_ref=q_ref,
             human_distance=np.zeros((T, 3 * F)),
             s1_active=np.zeros((T, 3 * F), dtype=bool),
@@ -247,14 +246,16 @@ class CartesianMapper(MapperBase):
         )
 
     def goal(self, state: HandState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """What the IK aims for on T frames: (R_des (T, F, 3, 3), P_des (T, F, 3), q_centre (T, N))."""
+        """What the IK aims for on T frames: (R_ee (T, F, 3, 3): the human fingertip frame's axes in {RW} as the
+        robot tips should hold them, i.e. R_des·^REE R_EE; P_des (T, F, 3); q_centre (T, N))."""
         T = self.fingertip_targets(state.T_aux_tips)
-        return T[..., :3, :3], T[..., :3, 3], np.broadcast_to(self.q_rest, (len(T), len(self.q_rest)))
+        R_ee = T[..., :3, :3] @ self._R_ee_ree.transpose(0, 2, 1)
+        return R_ee, T[..., :3, 3], np.broadcast_to(self.q_rest, (len(T), len(self.q_rest)))
 
     def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
         """Warm-started from the previous answer (or from q_c, ``START_AT_CENTRE``) and pulled toward it:
         γ‖q − q_c‖² + s‖q − q_prev‖² is carried as γ'‖q − q_ref‖² with γ' = γ + s, q_ref = (γ·q_c + s·q_prev)/γ'."""
-        R_des, P_des, q_c = self.goal(state)
+        R_ee, P_des, q_c = self.goal(state)
         p = self.config.objective
         if previous is None:
             q0, q_ref, gamma = q_c, q_c, p.gamma
@@ -262,15 +263,15 @@ class CartesianMapper(MapperBase):
             gamma = p.gamma + p.smoothness
             q0 = q_c if self.START_AT_CENTRE else previous
             q_ref = (p.gamma * q_c + p.smoothness * previous) / gamma if gamma > 0 else q_c
-        sol = self.backend.solve_targets(self._targets(R_des, P_des, q_ref), q0, self.config.solver.max_iters_stream,
+        sol = self.backend.solve_targets(self._targets(R_ee, P_des, q_ref), q0, self.config.solver.max_iters_stream,
                                          gamma=gamma)  # fmt: skip
         return Step(sol.q[0], float(sol.cost[0]), int(sol.iterations[0]), bool(sol.converged[0])), sol.q
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
         """Independent frames, each started at its centre (q_rest; the hybrid's joint-mapped q)."""
         self.refuse_solver_options(options)
-        R_des, P_des, q_c = self.goal(state)
-        sol = self.backend.solve_targets(self._targets(R_des, P_des, q_c), q_c, self.config.solver.max_iters)
+        R_ee, P_des, q_c = self.goal(state)
+        sol = self.backend.solve_targets(self._targets(R_ee, P_des, q_c), q_c, self.config.solver.max_iters)
         return BatchResult(sol.q, sol.cost, sol.iterations, sol.converged)
 
     def robot_fingertips(self, q: np.ndarray) -> np.ndarray:

@@ -113,8 +113,7 @@ class HybridMapper(CartesianMapper):
 
     def goal(self, state: HandState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q_joint = self.joint.map(state.joint_angles)
-        T_q = self.robot_fingertips(q_joint)  # (T, F, 4, 4), the human fingertip frame's axes
-        R_q = T_q[..., :3, :3] @ self._R_ee_ree  # the tip links' own rotation, as the chain gives R_des
+        T_q = self.robot_fingertips(q_joint)  # (T, F, 4, 4), axes of the human fingertip frame: R_des = R_Q
         P_c = self.fingertip_targets(state.T_aux_tips)[..., :3, 3]
         k = self._k(state.T_aux_tips)[:, None, None]
-        return R_q, k * T_q[..., :3, 3] + (1.0 - k) * P_c, q_joint
+        return T_q[..., :3, :3], k * T_q[..., :3, 3] + (1.0 - k) * P_c, q_joint

@@ -31,9 +31,8 @@ FINGER_NAMES = ("index", "middle", "ring", "little")
 KEEP_APART_M = 0.036  # the Allegro configs' distance; a hand with thinner fingers wants less
 
 
-def _chains(urdf: Path) -> tuple[str, dict[str, list]]:
+def _chains(urdf: Path, root: str, links: list[str], joints: list) -> tuple[str, dict[str, list]]:
     """(palm link, {leaf link: its movable joints root → leaf}) for chains of two or more movable joints."""
-    root, links, joints = read_urdf(urdf)
     parent_joint = {j.child: j for j in joints}
     children = {j.parent for j in joints}
     chains = {}
@@ -56,9 +55,8 @@ def _chains(urdf: Path) -> tuple[str, dict[str, list]]:
     return palm, {leaf: movable for leaf, (_, movable) in chains.items()}
 
 
-def _wrist_link(urdf: Path, palm: str) -> str:
+def _wrist_link(joints: list, palm: str) -> str:
     """A link fixed to the palm and named like a wrist, if the URDF has one; else the palm."""
-    _, _, joints = read_urdf(urdf)
     fixed_to_palm, frontier = [], [palm]
     while frontier:
         link = frontier.pop()
@@ -80,9 +78,9 @@ def init_config(urdf: str | Path, hand: str = "right", name: str | None = None) 
     urdf = Path(urdf).resolve()
     if hand not in ("right", "left"):
         raise ConfigError(f"hand: {hand!r} is not one of ['right', 'left']")
-    palm, chains = _chains(urdf)
-    wrist = _wrist_link(urdf, palm)
-    _, _, joints = read_urdf(urdf)
+    root, links, joints = read_urdf(urdf)
+    palm, chains = _chains(urdf, root, links, joints)
+    wrist = _wrist_link(joints, palm)
     joint_names = [j.name for j in joints if j.movable and j.mimic is None]
     held = [j.name for j in joints if j.movable and j.mimic is not None]
     leaves = list(chains)

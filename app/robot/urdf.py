@@ -251,11 +251,12 @@ def missing_meshes(urdf: str | Path) -> list[str]:
 
 
 def links_without_inertial(urdf: str | Path) -> list[str]:
-    """Links other than the root with no ``<inertial>``: PyBullet gives each 1 kg, which a fingertip frame of no
-    mass at all, hanging off a finger, cannot be."""
-    root, _, _ = read_urdf(urdf)
-    links = ET.parse(Path(urdf)).getroot().findall("link")
-    return [e.attrib["name"] for e in links if e.find("inertial") is None and e.attrib["name"] != root]
+    """Links other than the root (every joint's child) with no ``<inertial>``: PyBullet gives each 1 kg, which a
+    fingertip frame of no mass at all, hanging off a finger, cannot be."""
+    robot = ET.parse(Path(urdf)).getroot()
+    children = {e.find("child").attrib["link"] for e in robot.findall("joint")}
+    links = robot.findall("link")
+    return [e.attrib["name"] for e in links if e.find("inertial") is None and e.attrib["name"] in children]
 
 
 def check_movable_joints(urdf: str | Path, joint_names: Sequence[str], held: Sequence[str] = ()) -> None:

@@ -105,7 +105,7 @@ def test_the_orientation_term_trades_position_for_orientation() -> None:
         state = m.read(kp, frame="wrist")
         R, P, _ = m.goal(state)
         T = m.robot_fingertips(m.retarget_batch(state).qpos)[0]
-        distal = np.einsum("fi,fi->f", T[:, :3, 0], np.einsum("fij,fj->fi", R[0], m._R_ee_ree[:, 0]))
+        distal = np.einsum("fi,fi->f", T[:, :3, 0], R[0, :, :, 0])  # the robot's distal axis · its target
         position_error = np.linalg.norm(T[:, :3, 3] - P[0], axis=-1).sum()
         rows.append((position_error, np.degrees(np.arccos(distal.clip(-1, 1))).sum()))
     position, angle = np.array(rows).T
