@@ -7,6 +7,9 @@ numbers (joint origins, axes, limits, collision boxes, inertials) are those of t
 description (allegro_hand_right.urdf / allegro_hand_left.urdf); the left hand is derived from the right in
 `left_hand_joints` / `left_hand_base_boxes`, so every left/right difference is visible in code.
 
+It also writes allegro_hand_right_coupled.urdf, the right hand with each finger's DIP following its PIP
+(`<mimic>`, `COUPLED_DIP`): the project's test hand for mimic joints, as on under-actuated hands.
+
 Usage: python urdf/make_allegro.py [--out-dir DIR]   (default DIR: the folder holding this script)
 Stdlib only, so it runs before the project's virtualenv exists.
 """
@@ -38,6 +41,9 @@ TIP_SPHERE_XYZ_TIP = (0.0, 0.0, -0.012)  # sphere centre in the tip frame: the t
 
 RGBA_LINK = (0.2, 0.2, 0.2, 1.0)  # dark grey
 RGBA_TIP = (0.95, 0.95, 0.95, 1.0)  # white
+# The coupled variant: DIP joint index → (PIP joint index it follows, multiplier, offset rad); the human DIP
+# flexes about 2/3 of the PIP, and the small offset exercises the offset term
+COUPLED_DIP = {3: (2, 0.8, 0.05), 7: (6, 0.8, 0.05), 11: (10, 0.8, 0.05)}
 
 
 @dataclass(frozen=True)
@@ -244,7 +250,11 @@ def _fixed_joint_lines(name: str, parent: str, child: str, xyz_parent: Vec3) -> 
     ]
 
 
-def _revolute_joint_lines(index: int, parent: str, joint: RevoluteJoint) -> list[str]:
+def _revolute_joint_lines(index: int, parent: str, joint: RevoluteJoint, coupled: bool = False) -> list[str]:
+    mimic = []
+    if coupled and index in COUPLED_DIP:
+        follows, multiplier, offset = COUPLED_DIP[index]
+        mimic = [f'  <mimic joint="joint_{follows}.0" multiplier="{_num(multiplier)}" offset="{_num(offset)}"/>']
     return [
         f'<joint name="joint_{index}.0" type="revolute">',
         f'  <parent link="{parent}"/>',
@@ -253,11 +263,14 @@ def _revolute_joint_lines(index: int, parent: str, joint: RevoluteJoint) -> list
         f'  <axis xyz="{_vec(joint.axis_joint)}"/>',
         f'  <limit effort="{_num(EFFORT)}" lower="{_num(joint.lower)}" upper="{_num(joint.upper)}"'
         f' velocity="{_num(VELOCITY)}"/>',
+        *mimic,
         "</joint>",
     ]
 
 
-def urdf_text(robot_name: str, joints: tuple[RevoluteJoint, ...], base_boxes: tuple[Box, ...]) -> str:
+def urdf_text(
+    robot_name: str, joints: tuple[RevoluteJoint, ...], base_boxes: tuple[Box, ...], coupled: bool = False
+) -> str:
     """The whole URDF document for one hand, deterministic so the committed file can be checked."""
     body: list[str] = [
         f'<material name="dark_grey"><color rgba="{_vec(RGBA_LINK)}"/></material>',
@@ -279,7 +292,7 @@ def urdf_text(robot_name: str, joints: tuple[RevoluteJoint, ...], base_boxes: tu
             parent = "base_link" if index % 4 == 0 else f"link_{index - 1}.0"
             link_body = _inertial_lines(LINK_INERTIALS[index]) + _box_lines(LINK_BOXES[index])
             body += _link_lines(f"link_{index}.0", link_body)
-            body += _revolute_joint_lines(index, parent, joints[index])
+            body += _revolute_joint_lines(index, parent, joints[index], coupled)
         distal = f"link_{4 * finger + 3}.0"
         tip = f"{distal}_tip"
         tip_body = (
@@ -301,10 +314,12 @@ def urdf_text(robot_name: str, joints: tuple[RevoluteJoint, ...], base_boxes: tu
 
 
 def write_hands(out_dir: Path) -> list[Path]:
-    """Write allegro_hand_right.urdf and allegro_hand_left.urdf into out_dir; return their paths."""
+    """Write allegro_hand_right.urdf, allegro_hand_left.urdf and allegro_hand_right_coupled.urdf into out_dir;
+    return their paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
     documents = {
         "allegro_hand_right.urdf": urdf_text("allegro_right", RIGHT_JOINTS, RIGHT_BASE_BOXES),
+        "allegro_hand_right_coupled.urdf": urdf_text("allegro_right_coupled", RIGHT_JOINTS, RIGHT_BASE_BOXES, True),
         "allegro_hand_left.urdf": urdf_text("allegro_left", left_hand_joints(), left_hand_base_boxes()),
     }
     paths = []
@@ -321,7 +336,7 @@ def main(argv: list[str] | None = None) -> int:
         "--out-dir",
         type=Path,
         default=Path(__file__).resolve().parent,
-        help="folder to write the two URDFs into (default: this script's folder)",
+        help="folder to write the URDFs into (default: this script's folder)",
     )
     args = parser.parse_args(argv)
     write_hands(args.out_dir)

@@ -119,7 +119,8 @@ class Pads:
 def pads() -> Pads:
     config = load("joint").config  # every mapping drives the same URDF
     points = [f"{PADS[d]}@{','.join(map(str, P_TIP_PAD))}" for d in TRACKED]
-    return Pads(load_kinematic_model(config.urdf, config.joint_names, "base_link", points), str(config.urdf))
+    model = load_kinematic_model(config.urdf, config.joint_names, "base_link", points, config.held)
+    return Pads(model, str(config.urdf))
 
 
 @dataclass(frozen=True)

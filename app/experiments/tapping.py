@@ -70,7 +70,7 @@ def _points(model: KinematicModel, q: np.ndarray) -> np.ndarray:
 def robot() -> Robot:
     config = load("joint").config  # every mapping drives the same URDF
     links = (THUMB_TIP, "link_4.0", "link_7.0_tip", "link_0.0", "link_8.0")  # tip; middle base, tip; index, ring
-    model = load_kinematic_model(config.urdf, config.joint_names, WRIST, links)
+    model = load_kinematic_model(config.urdf, config.joint_names, WRIST, links, config.held)
     lo, hi = model.lower[THUMB].numpy(), model.upper[THUMB].numpy()
 
     def thumb(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

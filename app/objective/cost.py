@@ -18,7 +18,7 @@ import torch
 
 from app.objective.params import ObjectiveParams
 from app.objective.targets import Targets, VectorSet
-from app.robot.kinematics import KinematicModel, forward_points
+from app.robot.kinematics import KinematicModel, forward_points, slot_kinematics
 
 _TINY = 1e-12
 
@@ -41,7 +41,8 @@ class VectorObjective:
         """(cost (B,), gradient (B, N), Newton matrix H (B, N, N), Gauss–Newton matrix G (B, N, N) ⪰ 0)."""
         p = self.params
         D = self.vectors.D_robot
-        points, J, axes = forward_points(self.model, q)
+        points, J_s, axes = slot_kinematics(self.model, q)  # per slot: mimic joints have their own
+        J = self.model.to_columns(J_s)
         B, P, _, N = J.shape
         r = D @ points
         J_r = (D @ J.reshape(B, P, 3 * N)).reshape(B, -1, 3, N)  # (B, V, 3, N)
@@ -83,17 +84,19 @@ class VectorObjective:
         curv_t = lam * p.angle_smoothing**2 / root**3
         H_theta = X + X.transpose(1, 2) + J_b.transpose(1, 2) @ (J_b * curv_b.unsqueeze(-1))
         H_theta = H_theta + g_theta_q.transpose(1, 2) @ (g_theta_q * curv_t.unsqueeze(-1))
-        # second-order kinematics: Σ_P S_P·∂²p_P/∂q_a∂q_b = Σ_P S_P·(ω_a × J_P[:, b]) for a upstream of b,
-        # S_P = Σ_v D[v, P]·∂C/∂r_v
+        # second-order kinematics: Σ_P S_P·∂²p_P/∂θ_a∂θ_b = Σ_P S_P·(ω_a × J_P[:, b]) for slot a upstream of b,
+        # S_P = Σ_v D[v, P]·∂C/∂r_v; then into qpos columns as (∂θ/∂q)ᵀ·K·(∂θ/∂q), θ linear in q
         S = D.T @ (2.0 * we + lam.unsqueeze(-1) * g_theta_r - w_gap.unsqueeze(-1) * u)  # (B, P, 3)
-        J_t = J.transpose(2, 3)  # (B, P, N, 3)
-        C = torch.linalg.cross(J_t, S.unsqueeze(2).expand_as(J_t), dim=-1).sum(1)  # (B, N, 3)
+        J_t = J_s.transpose(2, 3)  # (B, P, S, 3)
+        C = torch.linalg.cross(J_t, S.unsqueeze(2).expand_as(J_t), dim=-1).sum(1)  # (B, S, 3)
         upper = (axes @ C.transpose(1, 2)) * self.model.upstream
+        kin = upper + upper.transpose(1, 2) - torch.diag_embed(upper.diagonal(dim1=1, dim2=2))
+        kin = self.model.to_columns(self.model.to_columns(kin).transpose(1, 2))  # symmetric: Mᵀ·K·M
         ratio = gap / n_r
         H_f = rows_f.transpose(1, 2) @ (rows_f * (1.0 + ratio).unsqueeze(-1))
         rows_r = (torch.sqrt(w_gap / n_r)[..., None, None] * J_r).reshape(B, 3 * V, N)
         H_f = H_f - rows_r.transpose(1, 2) @ rows_r
-        H = H_d + H_theta + H_f + upper + upper.transpose(1, 2) - torch.diag_embed(upper.diagonal(dim1=1, dim2=2))
+        H = H_d + H_theta + H_f + kin
         H.diagonal(dim1=1, dim2=2).add_(2.0 * p.gamma)
         return cost, grad, H, G
 

@@ -149,7 +149,7 @@ class CartesianMapper(MapperBase):
         axes = [(f.tip, *(f"{f.tip}@{','.join(f'{AXIS_M * c:.9g}' for c in R[:, k])}" for k in (0, 2)))
                 for f, R in zip(self.fingers, R_tip, strict=True)]  # fmt: skip
         points = [config.wrist_link, config.aux_link, *(p for a in axes for p in a)]
-        model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, points)
+        model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, points, config.held)
         lower, upper = model.lower.numpy().copy(), model.upper.numpy().copy()
         for joint, (lo, hi) in config.limits.items():
             i = config.joint_names.index(joint)

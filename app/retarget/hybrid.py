@@ -88,7 +88,7 @@ class HybridMapper(CartesianMapper):
         finger: otherwise P_Q and P_C would blend two different fingers (a joint map and a Cartesian map of
         different hands or chains, e.g. through ``extends``)."""
         for k, finger in enumerate(self.fingers):
-            moving = np.flatnonzero(self._kernel.ancestor[2 + 3 * k])  # qpos columns moving its tip
+            moving = np.unique(self._kernel.slot_q[self._kernel.ancestor[2 + 3 * k] > 0])  # qpos columns moving its tip
             humans = sorted({HUMAN_JOINTS[self.joint._human[j]] for j in moving})
             if not all(h.startswith(f"{finger.human}_") for h in humans):
                 raise ConfigError(

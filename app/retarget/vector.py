@@ -92,7 +92,7 @@ class Retargeter(MapperBase):
         the CPU and torch elsewhere."""
         self.dtype, self.device = dtype, torch.device(device)
         link_names = list(dict.fromkeys(link for v in (*config.vectors, *config.keep_apart) for link in v.links))
-        model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, link_names)
+        model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, link_names, config.held)
         self.model = model.to(dtype=dtype, device=self.device)
         self.vectors = _vector_set(config, link_names, model).to(dtype=dtype, device=self.device)
         self.objective = VectorObjective(self.model, self.vectors, config.objective)

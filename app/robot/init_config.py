@@ -81,8 +81,7 @@ def init_config(urdf: str | Path, hand: str = "right", name: str | None = None) 
     root, links, joints = read_urdf(urdf)
     palm, chains = _chains(urdf, root, links, joints)
     wrist = _wrist_link(joints, palm)
-    joint_names = [j.name for j in joints if j.movable and j.mimic is None]
-    held = [j.name for j in joints if j.movable and j.mimic is not None]
+    joint_names = [j.name for j in joints if j.movable and j.mimic is None]  # mimic joints follow theirs
     leaves = list(chains)
     bases = [chains[leaf][0].child for leaf in leaves]
     model = load_kinematic_model(urdf, joint_names, wrist, [*leaves, *bases])
@@ -155,6 +154,4 @@ def init_config(urdf: str | Path, hand: str = "right", name: str | None = None) 
             "pairs": pairs,
         },
     }
-    if held:
-        config["held"] = held
     return config

@@ -34,6 +34,8 @@ class UrdfJoint:
     lower: float
     upper: float
     mimic: str | None = None  # the joint this one follows (<mimic joint=...>), if any
+    multiplier: float = 1.0  # a mimic joint's value: multiplier·(the followed joint) + offset
+    offset: float = 0.0
 
     @property
     def movable(self) -> bool:
@@ -77,6 +79,8 @@ def read_urdf(urdf: str | Path) -> tuple[str, list[str], list[UrdfJoint]]:
             limit = limit_e.attrib if limit_e is not None else {}
             kind = e.attrib["type"]
             unbounded = kind == "continuous"
+            mimic = e.find("mimic")
+            mimic_attrs = mimic.attrib if mimic is not None else {}
             joints.append(
                 UrdfJoint(
                     name=e.attrib["name"],
@@ -92,16 +96,66 @@ def read_urdf(urdf: str | Path) -> tuple[str, list[str], list[UrdfJoint]]:
                     ),
                     lower=-math.pi if unbounded else float(limit.get("lower", 0.0)),
                     upper=math.pi if unbounded else float(limit.get("upper", 0.0)),
-                    mimic=e.find("mimic").attrib["joint"] if e.find("mimic") is not None else None,
+                    mimic=mimic_attrs["joint"] if mimic is not None else None,
+                    multiplier=float(mimic_attrs.get("multiplier", 1.0)),
+                    offset=float(mimic_attrs.get("offset", 0.0)),
                 )
             )
     except (ET.ParseError, KeyError, AttributeError, ValueError) as exc:
         raise ConfigError(f"urdf {str(path)!r} could not be read: {exc!r}") from exc
+    by_name = {j.name: j for j in joints}
+    for j in joints:
+        if j.mimic is not None and (j.mimic not in by_name or not by_name[j.mimic].movable):
+            raise ConfigError(f"urdf {str(path)!r}: joint {j.name!r} mimics {j.mimic!r}, which is not a movable joint")
+        if j.mimic is not None and not (math.isfinite(j.multiplier) and math.isfinite(j.offset)):
+            raise ConfigError(f"urdf {str(path)!r}: joint {j.name!r}: mimic multiplier and offset must be finite")
     children = {j.child for j in joints}
     roots = [link for link in links if link not in children]
     if len(roots) != 1:
         raise ConfigError(f"urdf {str(path)!r}: expected one root link, found {roots}")
     return roots[0], links, joints
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """A mimic joint resolved to the actuated joint at the end of its chain of mimics: value = mult·q + offset."""
+
+    joint: str
+    driver: str
+    mult: float
+    offset: float
+
+
+def mimic_couplings(
+    joints: Sequence[UrdfJoint], joint_names: Sequence[str], held: Sequence[str] = ()
+) -> list[Coupling]:
+    """The mimic joints (not held) that follow, directly or through other mimics, a joint of ``joint_names``,
+    in URDF order. ConfigError on a cycle of mimics."""
+    by_name = {j.name: j for j in joints}
+    out = []
+    for j in joints:
+        if j.mimic is None or not j.movable or j.name in held or j.name in joint_names:
+            continue
+        mult, offset, seen, at = 1.0, 0.0, {j.name}, j
+        while at.mimic is not None and at.name not in joint_names:
+            mult, offset = mult * at.multiplier, mult * at.offset + offset
+            at = by_name[at.mimic]
+            if at.name in seen:
+                raise ConfigError(f"mimic joints {sorted(seen)} follow each other in a cycle")
+            seen.add(at.name)
+        if at.name in joint_names:
+            out.append(Coupling(j.name, at.name, mult, offset))
+    return out
+
+
+def full_joint_values(couplings: Sequence[Coupling], joint_names: Sequence[str], q: np.ndarray):
+    """(names, values (..., N + M)): the actuated joints then every coupled mimic joint, for what sets the whole
+    hand (the PyBullet check, renders, viewers)."""
+    q = np.asarray(q, dtype=np.float64)
+    col = {n: i for i, n in enumerate(joint_names)}
+    extra = [c.mult * q[..., col[c.driver]] + c.offset for c in couplings]
+    values = np.concatenate([q, np.stack(extra, -1)], -1) if extra else q
+    return [*joint_names, *(c.joint for c in couplings)], values
 
 
 def _skew(a: torch.Tensor) -> torch.Tensor:
@@ -126,14 +180,21 @@ def _point(name: str) -> tuple[str, torch.Tensor]:
 
 
 def load_kinematic_model(
-    urdf: str | Path, joint_names: Sequence[str], wrist_link: str, link_names: Sequence[str]
+    urdf: str | Path,
+    joint_names: Sequence[str],
+    wrist_link: str,
+    link_names: Sequence[str],
+    held: Sequence[str] = (),
 ) -> KinematicModel:
     """Build the model computing ``link_names`` in the ``wrist_link`` frame, with qpos in ``joint_names`` order.
 
-    Movable joints the config does not list are held at zero (logged). The wrist link must be rigidly
-    attached to the URDF root, so its frame is a constant.
+    Mimic joints that follow a listed joint (and are not ``held``) move with it; other movable joints the
+    config does not list are held at zero (``app.robot.urdf.check_movable_joints`` refuses a config that
+    leaves one out unsaid). The wrist link must be rigidly attached to the URDF root, so its frame is a
+    constant. The listed joints' limits are narrowed where a follower would leave its own.
     """
     root, _, joints = read_urdf(urdf)
+    coupled = {c.joint: c for c in mimic_couplings(joints, joint_names, held)}
     by_parent: dict[str, list[UrdfJoint]] = {}
     for j in joints:
         by_parent.setdefault(j.parent, []).append(j)
@@ -145,7 +206,7 @@ def load_kinematic_model(
         links[link] = (anchor, T_anchor_link)
         for joint in by_parent.get(link, []):
             T_anchor_joint = T_anchor_link @ joint.T_parent_joint
-            if joint.kind != "fixed" and joint.name in joint_names:
+            if joint.kind != "fixed" and (joint.name in joint_names or joint.name in coupled):
                 movable[joint.name] = joint
                 kind = "prismatic" if joint.kind == "prismatic" else "revolute"
                 tree.append((joint.name, anchor, T_anchor_joint, joint.axis, kind))
@@ -157,10 +218,11 @@ def load_kinematic_model(
 
     walk(root, None, torch.eye(4, dtype=torch.float64))
 
-    missing = [j for j in joint_names if j not in movable]
+    missing = [j for j in joint_names if j not in movable or movable[j].mimic is not None]
     if missing:
-        known = [j.name for j in joints if j.kind != "fixed"]
-        raise ConfigError(f"joint_names: {missing} are not movable joints of {urdf}; it has {known}")
+        known = [j.name for j in joints if j.movable and j.mimic is None]
+        raise ConfigError(f"joint_names: {missing} are not movable joints of {urdf} to drive (a mimic joint follows "
+                          f"the joint it mimics); it has {known}")  # fmt: skip
     for name in [wrist_link, *link_names]:
         if _point(name)[0] not in links:
             raise ConfigError(f"link {name!r} is not in {urdf}; links: {sorted(links)}")
@@ -202,17 +264,25 @@ def load_kinematic_model(
         p_frame_point.append(T_anchor_link @ p_link_point)
         ancestor.append([1.0 if t[0] in ancestors[anchor] else 0.0 for t in order])
 
-    lower = torch.tensor([movable[j].lower for j in joint_names], dtype=torch.float64)
-    upper = torch.tensor([movable[j].upper for j in joint_names], dtype=torch.float64)
-    slot_q = torch.tensor([qcol[t[0]] for t in order])
+    lower, upper = _coupled_limits(movable, joint_names, coupled.values())
+    driver = {t[0]: coupled[t[0]] if t[0] in coupled else Coupling(t[0], t[0], 1.0, 0.0) for t in order}
+    slot_q = torch.tensor([qcol[driver[t[0]].driver] for t in order])
+    slot_mult = torch.tensor([driver[t[0]].mult for t in order], dtype=torch.float64)
+    slot_map = torch.zeros(len(order), len(joint_names), dtype=torch.float64)
+    slot_map[torch.arange(len(order)), slot_q] = slot_mult
+    slot_of = {t[0]: i for i, t in enumerate(order)}
     kind = {t[0]: t[4] for t in order}
     return KinematicModel(
         joint_names=tuple(joint_names),
         lower=lower,
         upper=upper,
         link_names=tuple(link_names),
+        slot_names=tuple(t[0] for t in order),
         slot_q=slot_q,
-        q_slot=torch.argsort(slot_q),
+        slot_mult=slot_mult,
+        slot_offset=torch.tensor([driver[t[0]].offset for t in order], dtype=torch.float64),
+        q_slot=torch.tensor([slot_of[j] for j in joint_names]),
+        slot_map=slot_map,
         T_wrist_root=torch.linalg.inv(T_root_wrist),
         T_parent_joint=torch.stack([t[2] for t in order]),
         K=K,
@@ -224,12 +294,32 @@ def load_kinematic_model(
         p_frame_point=torch.stack(p_frame_point),
         ancestor=torch.tensor(ancestor, dtype=torch.float64),
         upstream=torch.tensor(
-            [[1.0 if a in ancestors[b] and kind[a] != "prismatic" else 0.0 for b in joint_names] for a in joint_names],
+            [[1.0 if a[0] in ancestors[b[0]] and kind[a[0]] != "prismatic" else 0.0 for b in order] for a in order],
             dtype=torch.float64,
         ),
         prismatic=prismatic,
         any_prismatic=bool(prismatic.any()),
+        any_mimic=bool(coupled),
     )
+
+
+def _coupled_limits(movable: dict[str, UrdfJoint], joint_names: Sequence[str], couplings) -> tuple:
+    """(lower, upper) (N,) of the listed joints, each narrowed so that every mimic following it stays within its
+    own URDF limits; ConfigError where nothing is left."""
+    lower = torch.tensor([movable[j].lower for j in joint_names], dtype=torch.float64)
+    upper = torch.tensor([movable[j].upper for j in joint_names], dtype=torch.float64)
+    col = {j: i for i, j in enumerate(joint_names)}
+    for c in couplings:
+        f = movable[c.joint]
+        if c.mult == 0.0:
+            continue
+        a, b = sorted(((f.lower - c.offset) / c.mult, (f.upper - c.offset) / c.mult))
+        i = col[c.driver]
+        lower[i], upper[i] = max(lower[i].item(), a), min(upper[i].item(), b)
+        if lower[i] > upper[i]:
+            raise ConfigError(f"mimic joint {c.joint!r} ({c.mult:g}·{c.driver} + {c.offset:g}): no value of "
+                              f"{c.driver} keeps both joints within their limits")  # fmt: skip
+    return lower, upper
 
 
 def _mesh_candidates(urdf: Path, filename: str) -> list[Path]:
@@ -260,20 +350,23 @@ def links_without_inertial(urdf: str | Path) -> list[str]:
 
 
 def check_movable_joints(urdf: str | Path, joint_names: Sequence[str], held: Sequence[str] = ()) -> None:
-    """ConfigError unless every movable joint of the URDF is in ``joint_names`` or ``held`` (kept at 0, said so
-    on purpose), naming the ones that are not. A mimic joint must be held: the kinematics do not couple mimic
-    joints yet, and a coupled finger solved as if the joint stood still ends centimetres from where the solver
-    thinks it is."""
+    """ConfigError unless every movable joint of the URDF is in ``joint_names``, a mimic following one of them,
+    or ``held`` (kept at 0, said so on purpose), naming the ones that are not."""
     _, _, joints = read_urdf(urdf)
     movable = {j.name: j for j in joints if j.movable}
     listed = set(joint_names)
     problems = []
-    mimics = [j for j in movable.values() if j.mimic is not None and j.name not in held]
-    if mimics:
+    listed_mimics = [n for n in joint_names if n in movable and movable[n].mimic is not None]
+    if listed_mimics:
         problems.append(
-            "mimic joints " + ", ".join(f"{j.name} (follows {j.mimic})" for j in mimics) + ": handretarget does "
-            "not couple mimic joints yet; list them under held: to accept them standing at 0"
+            f"joint_names: {listed_mimics} are mimic joints (they follow "
+            f"{[movable[n].mimic for n in listed_mimics]}): leave them out, they move with the joint they follow"
         )
+    coupled = {c.joint for c in mimic_couplings(joints, joint_names, held)}
+    orphans = [n for n, j in movable.items() if j.mimic is not None and n not in coupled and n not in held
+               and n not in listed]  # fmt: skip
+    if orphans:
+        problems.append(f"mimic joints {orphans} follow no joint of joint_names: list what they follow, or hold them")
     free = [n for n, j in movable.items() if n not in listed and n not in held and j.mimic is None]
     if free:
         problems.append(f"movable joints {free} are neither in joint_names nor held: (held joints stay at 0)")

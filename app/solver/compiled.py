@@ -25,20 +25,23 @@ _TINY = 1e-12
 
 class KernelModel(NamedTuple):
     """A KinematicModel and VectorSet as flat float64/int64 arrays (qpos order where it says so): the one record
-    the kernels take for the robot and its vector set. N joints, P points, V vectors."""
+    the kernels take for the robot and its vector set. N joints (qpos), S slots (N plus the mimic joints, see
+    ``app.robot.kinematics``), P points, V vectors."""
 
-    slot_q: np.ndarray  # (N,) qpos column of each slot
-    parent: np.ndarray  # (N,) frame index of each slot's parent (0 = root, 1 + slot)
+    slot_q: np.ndarray  # (S,) qpos column driving each slot
+    slot_mult: np.ndarray  # (S,) θ_s = slot_mult·q[slot_q] + slot_offset
+    slot_offset: np.ndarray  # (S,)
+    parent: np.ndarray  # (S,) frame index of each slot's parent (0 = root, 1 + slot)
     T_wrist_root: np.ndarray  # (4, 4) the URDF root in the robot wrist frame
-    T_parent_joint: np.ndarray  # (N, 4, 4) each joint frame in its parent frame at q = 0
-    K: np.ndarray  # (N, 3, 3) skew(axis)
-    K2: np.ndarray  # (N, 3, 3) skew(axis)²
-    axis: np.ndarray  # (N, 3) unit axis in the joint frame
-    prismatic: np.ndarray  # (N,) bool
+    T_parent_joint: np.ndarray  # (S, 4, 4) each joint frame in its parent frame at q = 0
+    K: np.ndarray  # (S, 3, 3) skew(axis)
+    K2: np.ndarray  # (S, 3, 3) skew(axis)²
+    axis: np.ndarray  # (S, 3) unit axis in the joint frame
+    prismatic: np.ndarray  # (S,) bool
     point_frame: np.ndarray  # (P,) frame each point rides on
     p_frame_point: np.ndarray  # (P, 3) each point in its frame
-    ancestor: np.ndarray  # (P, N) qpos order: 1 where the joint moves the point
-    upstream: np.ndarray  # (N, N) qpos order
+    ancestor: np.ndarray  # (P, S): 1 where the slot's joint moves the point
+    upstream: np.ndarray  # (S, S): 1 where slot a is revolute and b or an ancestor of b
     head: np.ndarray  # (V,) point index of each vector's head
     tail: np.ndarray  # (V,) point index of each vector's tail
     cols: np.ndarray  # (V, N) the joints that move each vector (first ncols[v] entries): the sparsity of J_r
@@ -73,7 +76,7 @@ class Settings(NamedTuple):
 
 def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
     n = model.n_joints
-    parent = np.zeros(n, dtype=np.int64)
+    parent = np.zeros(model.n_slots, dtype=np.int64)
     for first, end, frames in model.levels:
         if frames is None:  # contiguous: the previous level's frames in order, or all the root
             prev = [0] * (end - first) if first == 0 else list(range(first - (end - first) + 1, first + 1))
@@ -82,9 +85,8 @@ def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
             parent[first:end] = frames.cpu().numpy()
     D = vectors.D_robot.cpu().numpy()
     slot_q = model.slot_q.cpu().numpy().astype(np.int64)
-    ancestor_slot = model.ancestor.cpu().numpy().astype(np.float64)
-    ancestor_q = np.zeros_like(ancestor_slot)
-    ancestor_q[:, slot_q] = ancestor_slot
+    ancestor_slot = np.ascontiguousarray(model.ancestor.cpu().numpy(), dtype=np.float64)
+    ancestor_q = ancestor_slot @ (model.slot_map.cpu().numpy() != 0)  # (P, N): > 0 where the column moves it
 
     def f64(x):
         return np.ascontiguousarray(x.detach().cpu().numpy(), dtype=np.float64)
@@ -97,6 +99,8 @@ def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
         cols[v, : ncols[v]] = np.flatnonzero(moves[v])
     return KernelModel(
         slot_q=slot_q,
+        slot_mult=f64(model.slot_mult),
+        slot_offset=f64(model.slot_offset),
         parent=parent,
         T_wrist_root=f64(model.T_wrist_root),
         T_parent_joint=f64(model.T_parent_joint),
@@ -106,7 +110,7 @@ def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
         prismatic=model.prismatic.cpu().numpy().astype(np.bool_),
         point_frame=model.point_frame.cpu().numpy().astype(np.int64),
         p_frame_point=f64(model.p_frame_point[:, :3]),
-        ancestor=np.ascontiguousarray(ancestor_q),
+        ancestor=ancestor_slot,
         upstream=f64(model.upstream),
         head=head,
         tail=tail,
@@ -120,20 +124,19 @@ def pack(model: KinematicModel, vectors: VectorSet) -> KernelModel:
 
 @nb.njit(cache=True, nogil=True)
 def _forward(q, m):  # q first, as every kernel here
-    """Forward kinematics of the robot ``m`` at q (N,): each joint's world axis ω (N, 3) and origin (N, 3),
-    qpos order, and the points (P, 3), all in the wrist frame."""
+    """Forward kinematics of the robot ``m`` at q (N,): each slot's world axis ω (S, 3) and origin (S, 3), and
+    the points (P, 3), all in the wrist frame."""
     slot_q, parent, T_wrist_root, T_parent_joint = m.slot_q, m.parent, m.T_wrist_root, m.T_parent_joint
     K, K2, axis, prismatic, point_frame, p_frame_point = m.K, m.K2, m.axis, m.prismatic, m.point_frame, m.p_frame_point
-    N = q.shape[0]
+    S = slot_q.shape[0]
     P = point_frame.shape[0]
-    frames = np.empty((N + 1, 4, 4))
+    frames = np.empty((S + 1, 4, 4))
     frames[0] = T_wrist_root
-    omega = np.zeros((N, 3))
-    origin = np.zeros((N, 3))
+    omega = np.zeros((S, 3))
+    origin = np.zeros((S, 3))
     Tj = np.empty((4, 4))
     R = np.empty((3, 3))
-    for s in range(N):
-        col = slot_q[s]
+    for s in range(S):
         Tp = frames[parent[s]]
         for i in range(4):
             for j in range(4):
@@ -141,9 +144,9 @@ def _forward(q, m):  # q first, as every kernel here
                 for k in range(4):
                     acc += Tp[i, k] * T_parent_joint[s, k, j]
                 Tj[i, j] = acc
-        qs = q[col]
+        qs = m.slot_mult[s] * q[slot_q[s]] + m.slot_offset[s]
         for i in range(3):
-            omega[col, i] = Tj[i, 0] * axis[s, 0] + Tj[i, 1] * axis[s, 1] + Tj[i, 2] * axis[s, 2]
+            omega[s, i] = Tj[i, 0] * axis[s, 0] + Tj[i, 1] * axis[s, 1] + Tj[i, 2] * axis[s, 2]
         out = frames[s + 1]
         out[3, 0] = 0.0
         out[3, 1] = 0.0
@@ -153,7 +156,7 @@ def _forward(q, m):  # q first, as every kernel here
             for i in range(3):
                 for j in range(3):
                     out[i, j] = Tj[i, j]
-                out[i, 3] = Tj[i, 3] + omega[col, i] * qs
+                out[i, 3] = Tj[i, 3] + omega[s, i] * qs
         else:
             sn, cs = math.sin(qs), math.cos(qs)
             for i in range(3):
@@ -165,7 +168,7 @@ def _forward(q, m):  # q first, as every kernel here
                     out[i, j] = Tj[i, 0] * R[0, j] + Tj[i, 1] * R[1, j] + Tj[i, 2] * R[2, j]
                 out[i, 3] = Tj[i, 3]
         for i in range(3):
-            origin[col, i] = out[i, 3]
+            origin[s, i] = out[i, 3]
     p = np.empty((P, 3))
     for a in range(P):
         F = frames[point_frame[a]]
@@ -250,27 +253,30 @@ def _evaluate(q, m, f, gamma, delta, want_derivatives, grad, H, G):
     if not want_derivatives:
         return cost
 
-    # point Jacobians J[a, :, col]
-    s_of = np.empty(N, dtype=np.int64)
-    for s in range(N):
-        s_of[slot_q[s]] = s
+    # point Jacobians per slot Js[a, :, s] = ∂p_a/∂θ_s, and per qpos column J[a, :, col] = Σ_s mult_s·Js
+    NS = slot_q.shape[0]
+    slot_mult = m.slot_mult
+    Js = np.zeros((P, 3, NS))
     J = np.zeros((P, 3, N))
     for a in range(P):
         if not needed[a]:  # only on keep-apart rows that are far enough apart: no derivative needs it
             continue
-        for col in range(N):
-            if ancestor[a, col] == 0.0:
+        for s in range(NS):
+            if ancestor[a, s] == 0.0:
                 continue
-            if prismatic[s_of[col]]:
+            if prismatic[s]:
                 for i in range(3):
-                    J[a, i, col] = omega[col, i]
+                    Js[a, i, s] = omega[s, i]
             else:
-                lx = p[a, 0] - origin[col, 0]
-                ly = p[a, 1] - origin[col, 1]
-                lz = p[a, 2] - origin[col, 2]
-                J[a, 0, col] = omega[col, 1] * lz - omega[col, 2] * ly
-                J[a, 1, col] = omega[col, 2] * lx - omega[col, 0] * lz
-                J[a, 2, col] = omega[col, 0] * ly - omega[col, 1] * lx
+                lx = p[a, 0] - origin[s, 0]
+                ly = p[a, 1] - origin[s, 1]
+                lz = p[a, 2] - origin[s, 2]
+                Js[a, 0, s] = omega[s, 1] * lz - omega[s, 2] * ly
+                Js[a, 1, s] = omega[s, 2] * lx - omega[s, 0] * lz
+                Js[a, 2, s] = omega[s, 0] * ly - omega[s, 1] * lx
+            col = slot_q[s]
+            for i in range(3):
+                J[a, i, col] += slot_mult[s] * Js[a, i, s]
     for i in range(N):
         grad[i] = 2.0 * gamma * (q[i] - q_ref[i])
         for j in range(N):
@@ -345,22 +351,26 @@ def _evaluate(q, m, f, gamma, delta, want_derivatives, grad, H, G):
                 hd = w2 * (Jr[0, ci] * Jr[0, cj] + Jr[1, ci] * Jr[1, cj] + Jr[2, ci] * Jr[2, cj])
                 H[i, j] += hd + a_n2 * (Ju[ci] * Jw[cj] + Jw[ci] * Ju[cj]) + curv_b * Jb[ci] * Jb[cj] + curv_t * gi * gj
                 G[i, j] += hd + g_rows * gi * gj
-    # second-order kinematics: Σ_P S_P·(ω_a × J_P[:, b]) for a upstream of b
-    C = np.zeros((N, 3))
+    # second-order kinematics: Σ_P S_P·(ω_a × Js_P[:, b]) for slot a upstream of slot b, into the columns
+    # that drive them, scaled by both multipliers
+    C = np.zeros((NS, 3))
     for a in range(P):
         if not needed[a]:
             continue
-        for col in range(N):
-            C[col, 0] += J[a, 1, col] * S[a, 2] - J[a, 2, col] * S[a, 1]
-            C[col, 1] += J[a, 2, col] * S[a, 0] - J[a, 0, col] * S[a, 2]
-            C[col, 2] += J[a, 0, col] * S[a, 1] - J[a, 1, col] * S[a, 0]
-    for i in range(N):
-        for j in range(N):
-            if upstream[i, j] != 0.0:
-                x = omega[i, 0] * C[j, 0] + omega[i, 1] * C[j, 1] + omega[i, 2] * C[j, 2]
+        for s in range(NS):
+            C[s, 0] += Js[a, 1, s] * S[a, 2] - Js[a, 2, s] * S[a, 1]
+            C[s, 1] += Js[a, 2, s] * S[a, 0] - Js[a, 0, s] * S[a, 2]
+            C[s, 2] += Js[a, 0, s] * S[a, 1] - Js[a, 1, s] * S[a, 0]
+    for sa in range(NS):
+        for sb in range(NS):
+            if upstream[sa, sb] != 0.0:
+                x = slot_mult[sa] * slot_mult[sb] * (omega[sa, 0] * C[sb, 0] + omega[sa, 1] * C[sb, 1]
+                                                     + omega[sa, 2] * C[sb, 2])  # fmt: skip
+                i, j = slot_q[sa], slot_q[sb]
                 H[i, j] += x
-                if i != j:
+                if sa != sb:
                     H[j, i] += x
+    for i in range(N):
         H[i, i] += 2.0 * gamma
         G[i, i] += 2.0 * gamma
     return cost

@@ -1,5 +1,5 @@
-"""Every movable joint of a robot's URDF is accounted for: in joint_names, or held at 0 on purpose; mimic
-joints (not coupled yet) must be held; unquoted numeric joint names are names."""
+"""Every movable joint of a robot's URDF is accounted for: in joint_names, a mimic following one of them, or
+held at 0 on purpose; unquoted numeric joint names are names."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_a_movable_joint_left_out_is_refused_by_name_unless_held(tmp_path) -> No
         load_mapper_config(_config(tmp_path, text, held=["palm"]))
 
 
-def test_a_mimic_joint_must_be_held_as_it_is_not_coupled(tmp_path) -> None:
+def test_a_mimic_joint_follows_its_joint_and_cannot_be_listed(tmp_path) -> None:
     mimic = URDF.read_text().replace(
         '<axis xyz="0 1 0"/>\n    <limit effort="10" lower="-0.227" upper="1.618" velocity="3.14"/>\n  </joint>',
         '<axis xyz="0 1 0"/>\n    <limit effort="10" lower="-0.227" upper="1.618" velocity="3.14"/>\n'
@@ -45,12 +45,17 @@ def test_a_mimic_joint_must_be_held_as_it_is_not_coupled(tmp_path) -> None:
         1,
     )
     assert "<mimic" in mimic
-    with pytest.raises(ConfigError, match=r"mimic joints joint_3.0 \(follows joint_2.0\).*held"):
+    with pytest.raises(ConfigError, match=r"joint_names: \['joint_3.0'\] are mimic joints .*follow \['joint_2.0'\]"):
         load_mapper_config(_config(tmp_path, mimic))
     names = [j for j in JOINTS if j != "joint_3.0"]
-    config = load_mapper_config(_config(tmp_path, mimic, joint_names=names, held=["joint_3.0"],
-                                        keep_apart=[], vectors=_vectors_without("link_3.0")))  # fmt: skip
-    assert config.held == ("joint_3.0",)
+    assert load_mapper_config(_config(tmp_path, mimic, joint_names=names)).held == ()
+    held = load_mapper_config(_config(tmp_path, mimic, joint_names=names, held=["joint_3.0"],
+                                      keep_apart=[], vectors=_vectors_without("link_3.0")))  # fmt: skip
+    assert held.held == ("joint_3.0",)
+    # a mimic of a held joint follows nothing that moves: it must be held too
+    orphan = [j for j in names if j != "joint_2.0"]
+    with pytest.raises(ConfigError, match=r"mimic joints \['joint_3.0'\] follow no joint of joint_names"):
+        load_mapper_config(_config(tmp_path, mimic, joint_names=orphan, held=["joint_2.0"]))
 
 
 def _vectors_without(link: str) -> list[dict]:

@@ -45,9 +45,8 @@ def _chain_float64(urdf_path: Path) -> pk.chain.Chain:
 def test_committed_urdfs_match_generator(tmp_path: Path) -> None:
     """A hand edit to a URDF, or a generator change without regenerating, must not slip in."""
     subprocess.run([sys.executable, str(GENERATOR), "--out-dir", str(tmp_path)], check=True)
-    for hand in HANDS:
-        name = f"allegro_hand_{hand}.urdf"
-        assert (tmp_path / name).read_text(encoding="utf-8") == _project_urdf(hand).read_text(
+    for name in [*(f"allegro_hand_{hand}.urdf" for hand in HANDS), "allegro_hand_right_coupled.urdf"]:
+        assert (tmp_path / name).read_text(encoding="utf-8") == (URDF_DIR / name).read_text(
             encoding="utf-8"
         ), f"urdf/{name} is stale: run python urdf/make_allegro.py"
 
