@@ -14,6 +14,7 @@ from app.cli import (
     bench_cmd,
     calibrate_cmd,
     check_cmd,
+    check_config_cmd,
     demo_cmd,
     exo_cmd,
     experiments_cmd,
@@ -33,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
-        experiments_cmd, init_config_cmd,
+        experiments_cmd, init_config_cmd, check_config_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)
