@@ -177,3 +177,20 @@ def test_config_errors_name_the_problem(two_joint_urdf: Path, joints, wrist, lin
 def test_missing_urdf_is_a_config_error(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="no such file"):
         load_kinematic_model(tmp_path / "absent.urdf", ["j1"], "wrist", ["tip"])
+
+
+def test_a_floating_root_and_a_continuous_joint(tmp_path: Path, two_joint_urdf: Path) -> None:
+    """A URDF whose hand hangs off a world link by a floating joint is the same hand in its wrist frame; a
+    continuous joint gets one turn, [−π, π]."""
+    text = TWO_JOINT_URDF.replace('<link name="base"/>', '<link name="world"/> <link name="base"/>').replace(
+        '<joint name="wrist_joint"', '<joint name="float" type="floating"><parent link="world"/>'
+        '<child link="base"/><origin xyz="1 2 3" rpy="0.3 0 0"/></joint>\n  <joint name="wrist_joint"', 1
+    ).replace('name="j1" type="revolute"', 'name="j1" type="continuous"')  # fmt: skip
+    (tmp_path / "floating.urdf").write_text(text)
+    floating = load_kinematic_model(tmp_path / "floating.urdf", ["j2", "j1"], "wrist", ["tip"])
+    fixed = load_kinematic_model(two_joint_urdf, ["j2", "j1"], "wrist", ["tip"])
+    np.testing.assert_allclose(floating.lower.numpy(), [0.0, -np.pi])
+    np.testing.assert_allclose(floating.upper.numpy(), [0.05, np.pi])
+    q = torch.tensor([[0.01, 2.5], [0.04, -3.0]], dtype=torch.float64)
+    torch.testing.assert_close(forward_points(floating, q)[1], forward_points(fixed, q)[1], rtol=0, atol=1e-14)
+    torch.testing.assert_close(forward_points(floating, q)[0], forward_points(fixed, q)[0], rtol=0, atol=1e-14)
