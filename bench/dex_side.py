@@ -1,17 +1,20 @@
 """The dex-retargeting 0.5.0 half of the side-by-side benchmark: retarget a keypoint sequence to the Allegro
-right hand with its vector and DexPilot optimizers, timing every call, and save what it produced.
+or the LEAP right hand with its vector and DexPilot optimizers, timing every call, and save what it produced.
 
     bash bench/dex_setup.sh                      # once: builds bench/.venv-dex
-    bench/.venv-dex/bin/python bench/dex_side.py --out out/dex_side.npz [--frames N] [--keypoints PATH.npz]
+    bench/.venv-dex/bin/python bench/dex_side.py --out out/dex_side.npz [--hand allegro|leap] [--frames N]
+        [--keypoints PATH.npz]
 
 Runs in its own environment (dex-retargeting needs numpy >= 2, the project pins numpy < 2), so it imports
-nothing from app/. The robot is ../shared/reference/allegro_hand/allegro_hand_right.urdf; the settings are
-dex-retargeting's own packaged teleop configs (allegro_hand_right.yml, allegro_hand_right_dexpilot.yml) with
-only urdf_path and low_pass_alpha overridden. Each mode runs twice on a freshly built retargeter: raw
-(low-pass filter off) and `*_lowpass` (the config's alpha). Timing covers `SeqRetargeting.retarget` alone,
-streaming and warm-started from the previous answer, as dex-retargeting does by default. The filter acts on
-retarget()'s output only (the warm start stays unfiltered), so `*_lowpass_qpos` is exactly the raw run's qpos
-low-passed, and its timings differ from the raw run's by noise.
+nothing from app/. The robot is ../shared/reference/allegro_hand/allegro_hand_right.urdf (``--hand allegro``,
+the default) or ../shared/reference/leap_hand/leap_hand_right.urdf (``--hand leap``); the settings are
+dex-retargeting's own packaged teleop configs (allegro_hand_right.yml, allegro_hand_right_dexpilot.yml;
+leap_hand_right.yml, leap_hand_right_dexpilot.yml) with only urdf_path and low_pass_alpha overridden. Each
+mode runs twice on a freshly built retargeter: raw (low-pass filter off) and `*_lowpass` (the config's
+alpha). Timing covers `SeqRetargeting.retarget` alone, streaming and warm-started from the previous answer, as
+dex-retargeting does by default. The filter acts on retarget()'s output only (the warm start stays
+unfiltered), so `*_lowpass_qpos` is exactly the raw run's qpos low-passed, and its timings differ from the raw
+run's by noise.
 
 Input frame: dex-retargeting's example (example/vector_retargeting/single_hand_detector.py,
 SingleHandDetector.detect) turns MediaPipe world landmarks into its MANO-convention operator frame with
@@ -20,7 +23,8 @@ SingleHandDetector.detect) turns MediaPipe world landmarks into its MANO-convent
 idempotent, and the shared fixture is already in that frame, so there it rotates by ~0° (reported).
 
 npz keys (R = vector, vector_lowpass, dexpilot, dexpilot_lowpass):
-    R_qpos (T, 16) float64, rad, columns in joint_names order (the URDF's joint_0.0 .. joint_15.0)
+    R_qpos (T, 16) float64, rad, columns in joint_names order (the Allegro's joint_0.0 .. joint_15.0; the
+        LEAP's "0" .. "15", which is not Pinocchio's order: the LEAP's chains list "1" before "0")
     R_ms (T,) float64, wall time of each retarget call
     joint_names (16,) str;  lowpass_alpha ( ) float;  summary_json ( ) str, the JSON printed to stdout
 """
@@ -33,6 +37,7 @@ import json
 import resource
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,17 +45,38 @@ from dex_retargeting.constants import OPERATOR2MANO_RIGHT, HandType, Retargeting
 from dex_retargeting.retargeting_config import RetargetingConfig
 
 REPO = Path(__file__).resolve().parent.parent
-ALLEGRO_DIR = REPO.parent / "shared" / "reference" / "allegro_hand"
+REFERENCE = REPO.parent / "shared" / "reference"
 FIXTURE = REPO.parent / "shared" / "fixtures" / "human_hand_right_wrist_frame.npz"
-URDF_JOINT_NAMES = [f"joint_{i}.0" for i in range(16)]
 MODES = {"vector": RetargetingType.vector, "dexpilot": RetargetingType.dexpilot}
-# Fingertip check: robot tip link ↔ MediaPipe tip index (thumb, index, middle, ring), as in the vector config.
-TIPS = {
-    "thumb": ("link_15.0_tip", 4),
-    "index": ("link_3.0_tip", 8),
-    "middle": ("link_7.0_tip", 12),
-    "ring": ("link_11.0_tip", 16),
-}
+
+
+@dataclass(frozen=True)
+class Hand:
+    robot: RobotName
+    urdf: Path
+    joint_names: list[str]  # the order of the saved qpos columns
+    wrist: str  # the origin link of dex-retargeting's vectors
+    tips: dict[str, tuple[str, int]]  # fingertip check: robot tip link ↔ MediaPipe tip index, as in the vector config
+
+
+HANDS = {
+    "allegro": Hand(
+        RobotName.allegro,
+        REFERENCE / "allegro_hand" / "allegro_hand_right.urdf",
+        [f"joint_{i}.0" for i in range(16)],
+        "wrist",
+        {"thumb": ("link_15.0_tip", 4), "index": ("link_3.0_tip", 8), "middle": ("link_7.0_tip", 12),
+         "ring": ("link_11.0_tip", 16)},
+    ),
+    "leap": Hand(
+        RobotName.leap,
+        REFERENCE / "leap_hand" / "leap_hand_right.urdf",
+        [str(i) for i in range(16)],
+        "base",
+        {"thumb": ("thumb_tip_head", 4), "index": ("index_tip_head", 8), "middle": ("middle_tip_head", 12),
+         "ring": ("ring_tip_head", 16)},
+    ),
+}  # fmt: skip
 
 
 def to_operator_frame(p_in: np.ndarray) -> tuple[np.ndarray, float]:
@@ -77,11 +103,13 @@ def to_operator_frame(p_in: np.ndarray) -> tuple[np.ndarray, float]:
     return p @ R_in_op, float(np.degrees(np.arccos(cos)).max())
 
 
-def build(mode: str, urdf: Path, lowpass: bool):
-    """A fresh SeqRetargeting from dex-retargeting's packaged Allegro-right config for `mode`."""
-    config_path = get_default_config_path(RobotName.allegro, MODES[mode], HandType.right)
+def build(mode: str, hand: Hand, lowpass: bool):
+    """A fresh SeqRetargeting from dex-retargeting's packaged right-hand config of `hand` for `mode`."""
+    config_path = get_default_config_path(hand.robot, MODES[mode], HandType.right)
     # build() makes a filter only for 0 <= alpha <= 1, so -1 turns it off.
-    override = {"urdf_path": str(urdf)} if lowpass else {"urdf_path": str(urdf), "low_pass_alpha": -1.0}
+    override = {"urdf_path": str(hand.urdf)}
+    if not lowpass:
+        override["low_pass_alpha"] = -1.0
     config = RetargetingConfig.load_from_file(config_path, override=override)
     return config, config.build()
 
@@ -105,17 +133,18 @@ def run(retargeting, p_op: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return qpos, ms, len(captured.getvalue().splitlines())
 
 
-def tip_check(robot, qpos_pin: np.ndarray, p_op: np.ndarray, scaling: float) -> dict:
+def tip_check(robot, hand: Hand, qpos_pin: np.ndarray, p_op: np.ndarray, scaling: float) -> dict:
     """Wrist→tip vectors of the robot vs `scaling` × the human's, both in the robot root frame as the
     vector objective compares them: per finger, median length ratio and mean vector error in mm."""
-    wrist_id = robot.get_link_index("wrist")
-    tip_ids = [robot.get_link_index(link) for link, _ in TIPS.values()]
-    v_robot = np.empty((len(qpos_pin), len(TIPS), 3))
+    tips = hand.tips
+    wrist_id = robot.get_link_index(hand.wrist)
+    tip_ids = [robot.get_link_index(link) for link, _ in tips.values()]
+    v_robot = np.empty((len(qpos_pin), len(tips), 3))
     for t, q in enumerate(qpos_pin):
         robot.compute_forward_kinematics(q)
         p_wrist = robot.get_link_pose(wrist_id)[:3, 3]
         v_robot[t] = [robot.get_link_pose(i)[:3, 3] - p_wrist for i in tip_ids]
-    v_human = scaling * (p_op[:, [k for _, k in TIPS.values()]] - p_op[:, :1])
+    v_human = scaling * (p_op[:, [k for _, k in tips.values()]] - p_op[:, :1])
     ratio = np.linalg.norm(v_robot, axis=-1) / np.linalg.norm(v_human, axis=-1)
     err_mm = np.linalg.norm(v_robot - v_human, axis=-1) * 1e3
     return {
@@ -123,13 +152,14 @@ def tip_check(robot, qpos_pin: np.ndarray, p_op: np.ndarray, scaling: float) -> 
             "len_ratio_p50": round(float(np.median(ratio[:, j])), 3),
             "vec_err_mm_mean": round(float(err_mm[:, j].mean()), 1),
         }
-        for j, finger in enumerate(TIPS)
+        for j, finger in enumerate(tips)
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True, help="npz to write")
+    parser.add_argument("--hand", choices=sorted(HANDS), default="allegro", help="robot hand (default: allegro)")
     parser.add_argument("--frames", type=int, default=None, help="use only the first N frames")
     parser.add_argument(
         "--keypoints",
@@ -141,9 +171,9 @@ def main() -> None:
 
     if args.frames is not None and args.frames < 1:
         sys.exit(f"dex_side: --frames must be >= 1, got {args.frames}")
-    urdf = ALLEGRO_DIR / "allegro_hand_right.urdf"
-    if not urdf.is_file():
-        sys.exit(f"dex_side: {urdf} not found; the benchmark needs the shared Allegro reference URDF")
+    hand = HANDS[args.hand]
+    if not hand.urdf.is_file():
+        sys.exit(f"dex_side: {hand.urdf} not found; the benchmark needs the shared {args.hand} reference URDF")
     if not args.keypoints.is_file():
         sys.exit(f"dex_side: --keypoints {args.keypoints} not found")
     p_in = np.load(args.keypoints)["keypoints"][: args.frames].astype(np.float64)
@@ -152,16 +182,16 @@ def main() -> None:
     p_op, reframe_deg = to_operator_frame(p_in)
 
     # torch's one-off start-up (first autograd call) is not charged to the first timed run.
-    run(build("vector", urdf, lowpass=False)[1], p_op[:1])
+    run(build("vector", hand, lowpass=False)[1], p_op[:1])
 
-    out, runs = {"joint_names": np.array(URDF_JOINT_NAMES)}, {}
+    out, runs = {"joint_names": np.array(hand.joint_names)}, {}
     for mode in MODES:
         for lowpass in (False, True):
             name = f"{mode}_lowpass" if lowpass else mode
-            config, retargeting = build(mode, urdf, lowpass)
+            config, retargeting = build(mode, hand, lowpass)
             robot = retargeting.optimizer.robot
             qpos_pin, ms, failures = run(retargeting, p_op)
-            to_urdf = [robot.dof_joint_names.index(j) for j in URDF_JOINT_NAMES]
+            to_urdf = [robot.dof_joint_names.index(j) for j in hand.joint_names]
             limits = robot.joint_limits[to_urdf]  # (16, 2) rad, from the URDF via pinocchio
             qpos = qpos_pin[:, to_urdf]
             out[f"{name}_qpos"], out[f"{name}_ms"] = qpos, ms
@@ -176,11 +206,12 @@ def main() -> None:
                 "solver_failures": failures,
                 # Expect 1e-3 here: Optimizer.set_joint_limit widens nlopt's bounds by epsilon = 1e-3 rad.
                 "limit_violation_max_rad": float(np.maximum(limits[:, 0] - qpos, qpos - limits[:, 1]).max(initial=0)),
-                "tips_vs_scaled_human": tip_check(robot, qpos_pin, p_op, config.scaling_factor),
+                "tips_vs_scaled_human": tip_check(robot, hand, qpos_pin, p_op, config.scaling_factor),
             }
 
     versions = {pkg: importlib.metadata.version(pkg) for pkg in ("dex-retargeting", "torch", "numpy", "pin", "nlopt")}
     summary = {
+        "hand": args.hand,
         "keypoints": str(args.keypoints),
         "frames": len(p_op),
         "input_reframe_max_deg": round(reframe_deg, 6),

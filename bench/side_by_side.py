@@ -1,7 +1,12 @@
 """handretarget next to dex-retargeting 0.5.0 on the same keypoints, in the same run: speed and quality.
 
     bash bench/dex_setup.sh                              # once: dex-retargeting in bench/.venv-dex
-    .venv/bin/python bench/side_by_side.py [--rounds 3] [--json OUT.json]
+    .venv/bin/python bench/side_by_side.py [--hand allegro|leap] [--rounds 3] [--json OUT.json]
+
+``--hand allegro`` (the default): ours is models/allegro_right.yaml, dex-retargeting's its packaged Allegro
+configs. ``--hand leap``: ours is models/leap_right.yaml with its ``urdf:`` pointed at the reference LEAP URDF,
+dex-retargeting's its packaged ``leap_hand_right`` configs on that file; dex's joint columns are matched to
+ours by name (its Pinocchio order lists each LEAP finger's "1" before its "0").
 
 Inputs: ../shared/fixtures/human_hand_right_wrist_frame.npz (621 real frames, wrist frame) and the generated
 sequences of fixtures/synthetic_sequences.npz (open/close, pinch, wave; wrist frame). Each round runs ours,
@@ -17,7 +22,9 @@ one set of definitions (``app.quality.quality_metrics``):
 |robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
 a human pinch closing below 3 cm, the project's sigmoid-scaled length, which rewards closing the pinch);
 pinch kept (human tips < 2 cm → robot tips < 2 cm); jitter mean |Δ²q|; joint-limit violations against the
-URDF limits; self-collision frames from the PyBullet check on the reference URDF (its meshes).
+URDF limits; self-collision frames from the PyBullet check on the reference URDF (its meshes). The length
+target's scale is our config's β: 1.6 on the Allegro (dex-retargeting's scaling_factor too), 1.27 on the LEAP
+(dex-retargeting's LEAP configs keep 1.6), and the lengths are ours: the vectors of our config.
 """
 
 from __future__ import annotations
@@ -47,7 +54,11 @@ from app.retarget.vector_config import VectorConfig  # noqa: E402
 
 SHARED = REPO / ".." / "shared"
 RECORDING = SHARED / "fixtures" / "human_hand_right_wrist_frame.npz"
-REFERENCE_URDF = SHARED / "reference" / "allegro_hand" / "allegro_hand_right.urdf"
+REFERENCE_URDFS = {
+    "allegro": SHARED / "reference" / "allegro_hand" / "allegro_hand_right.urdf",
+    "leap": SHARED / "reference" / "leap_hand" / "leap_hand_right.urdf",
+}
+CONFIGS = {"allegro": "allegro_right", "leap": "leap_right"}
 SYNTHETIC = REPO / "fixtures" / "synthetic_sequences.npz"
 DEX_PYTHON = REPO / "bench" / ".venv-dex" / "bin" / "python"
 DEX_MODES = ("vector", "vector_lowpass", "dexpilot", "dexpilot_lowpass")
@@ -97,17 +108,22 @@ def ours_trajectory(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
     return {"ours trajectory": {"qpos": out.qpos, "fps": len(keypoints) / (time.perf_counter() - start)}}
 
 
-def dex(keypoints: np.ndarray, workdir: Path) -> dict[str, dict]:
+def dex(keypoints: np.ndarray, workdir: Path, hand: str, joint_names: list[str]) -> dict[str, dict]:
+    """dex-retargeting's runs, qpos columns in ``joint_names`` order (matched by name)."""
     src, out = workdir / "keypoints.npz", workdir / "dex.npz"
     np.savez(src, keypoints=keypoints)
     cmd = [str(DEX_PYTHON), str(REPO / "bench" / "dex_side.py"), "--out", str(out), "--keypoints", str(src)]
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([*cmd, "--hand", hand], check=True, stdout=subprocess.DEVNULL)
     with np.load(out) as d:
+        dex_names = [str(n) for n in d["joint_names"]]
+        if sorted(dex_names) != sorted(joint_names):
+            sys.exit(f"side_by_side: dex-retargeting's joints {dex_names} are not ours {joint_names}")
+        columns = [dex_names.index(name) for name in joint_names]
         runs = {}
         for mode in DEX_MODES:
             ms = d[f"{mode}_ms"]
             runs[mode] = {
-                "qpos": d[f"{mode}_qpos"], "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99),
+                "qpos": d[f"{mode}_qpos"][:, columns], "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99),
                 "fps": 1e3 / ms.mean(),
             }  # fmt: skip
         return runs
@@ -127,16 +143,16 @@ def _quiet_stdout():
             os.close(saved)
 
 
-def collision_frames(r: Retargeter, qpos: np.ndarray) -> int:
+def collision_frames(r: Retargeter, qpos: np.ndarray, reference_urdf: Path) -> int:
     from app.sim.check import check_trajectory
 
     lower = np.full(qpos.shape[1], -np.inf)  # limits are counted separately; here only the collisions matter
     with _quiet_stdout():
-        report = check_trajectory(REFERENCE_URDF, r.joint_names, qpos, lower, -lower, r.config.sim)
+        report = check_trajectory(reference_urdf, r.joint_names, qpos, lower, -lower, r.config.sim)
     return report.summary()["self_collision_frames"]
 
 
-def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray) -> dict:
+def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, reference_urdf: Path) -> dict:
     m = quality_metrics(r, keypoints, qpos)
     return {
         "wrist_tip_mm": (m["wrist_tip_error_mm"]["mean"], m["wrist_tip_error_mm"]["p95"]),
@@ -144,24 +160,30 @@ def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray) -> dict:
         "pinch": m["pinch_preserved"],
         "jitter": m["jitter"],
         "limit_violations": m["limit_violations"],
-        "self_collision_frames": collision_frames(r, qpos),
+        "self_collision_frames": collision_frames(r, qpos, reference_urdf),
     }
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--hand", choices=sorted(CONFIGS), default="allegro", help="robot hand (default: allegro)")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--json", type=Path, help="also write every figure here")
     args = p.parse_args()
-    for need, how in ((RECORDING, "the shared recording"), (REFERENCE_URDF, "the reference URDF")):
+    reference_urdf = REFERENCE_URDFS[args.hand]
+    for need, how in ((RECORDING, "the shared recording"), (reference_urdf, "the reference URDF")):
         if not need.is_file():
             sys.exit(f"side_by_side: {how} is missing: {need}")
     if not DEX_PYTHON.is_file():
         sys.exit(f"side_by_side: {DEX_PYTHON} is missing; run: bash bench/dex_setup.sh")
     torch.set_num_threads(2)
-    r = Retargeter.load("allegro_right")
+    name = CONFIGS[args.hand]
+    # The Allegro runs on the project's URDF (the reference serves the collision check); the LEAP config on
+    # the reference itself, the same kinematics as urdf/leap_hand_right.urdf.
+    on = {"urdf": reference_urdf} if args.hand == "leap" else {}
+    r = Retargeter(load_config(VectorConfig, name, **on))
     lowpass = FilterParams(kind="lowpass", alpha=DEX_LOW_PASS)
-    r_lowpass = Retargeter(load_config(VectorConfig, "allegro_right", filter=lowpass))
+    r_lowpass = Retargeter(load_config(VectorConfig, name, filter=lowpass, **on))
     report = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, keypoints in inputs().items():
@@ -171,14 +193,14 @@ def main() -> int:
                 rounds.append(
                     {
                         "ours": ours(r, keypoints), **ours_lowpass(r_lowpass, keypoints),
-                        **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp)),
+                        **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp), args.hand, r.joint_names),
                     }  # fmt: skip
                 )
             rows = {}
             for lib in rounds[0]:
                 keys = [k for k in ("p50", "p99", "fps", "fps_sequence") if k in rounds[0][lib]]
                 rows[lib] = {k: float(np.median([rd[lib][k] for rd in rounds])) for k in keys} | quality(
-                    r, keypoints, rounds[-1][lib]["qpos"]
+                    r, keypoints, rounds[-1][lib]["qpos"], reference_urdf
                 )
             report[name] = rows
     print(format_tables(report))

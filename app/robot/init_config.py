@@ -55,22 +55,57 @@ def _chains(urdf: Path, root: str, links: list[str], joints: list) -> tuple[str,
     return palm, {leaf: movable for leaf, (_, movable) in chains.items()}
 
 
-def _wrist_link(joints: list, palm: str) -> str:
-    """A link fixed to the palm and named like a wrist, if the URDF has one; else the palm."""
-    fixed_to_palm, frontier = [], [palm]
+def _rigid_links(joints: list, palm: str) -> list[str]:
+    """The palm and every link joined to it by fixed joints alone, up toward the root and down."""
+    found, frontier = [palm], [palm]
     while frontier:
         link = frontier.pop()
         for j in joints:
-            if j.parent == link and j.kind == "fixed":
-                fixed_to_palm.append(j.child)
-                frontier.append(j.child)
-    return next((link for link in fixed_to_palm if "wrist" in link.lower()), palm)
+            if j.kind != "fixed":
+                continue
+            other = j.child if j.parent == link else j.parent if j.child == link else None
+            if other is not None and other not in found:
+                found.append(other)
+                frontier.append(other)
+    return found
+
+
+def _zero_pose(urdf: Path, joint_names: list[str], frame: str, links: list[str]):
+    """(the links' origins (L, 3) in ``frame`` at q = 0 (clipped into the limits), the model)."""
+    model = load_kinematic_model(urdf, joint_names, frame, links)
+    q0 = torch.as_tensor(np.clip(0.0, model.lower.numpy(), model.upper.numpy()))[None]
+    return forward_points(model, q0, jacobian=False)[0][0].numpy(), model
+
+
+def _wrist_link(urdf: Path, joints: list, joint_names: list[str], palm: str, bases: list[str], z: np.ndarray):
+    """A link rigid with the palm and named like a wrist, if the URDF has one; else the rigid link farthest back
+    from the finger bases against the fingers' direction ``z`` (in the palm frame) when that is over 2 cm —
+    the LEAP's root sits at the wrist, its palm link at the knuckles; else the palm."""
+    rigid = _rigid_links(joints, palm)
+    named = next((link for link in rigid if "wrist" in link.lower()), None)
+    if named is not None:
+        return named
+    p, _ = _zero_pose(urdf, joint_names, palm, [*rigid, *bases])
+    behind = (p[len(rigid) :] @ z).mean() - p[: len(rigid)] @ z
+    k = int(np.argmax(behind))
+    return rigid[k] if behind[k] > 0.02 else palm
 
 
 def _rpy(R: np.ndarray) -> tuple[float, float, float]:
     """R = Rz(yaw)·Ry(pitch)·Rx(roll) → (roll, pitch, yaw), the URDF convention."""
     pitch = math.asin(-max(-1.0, min(1.0, R[2, 0])))
     return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
+def _thumb_and_direction(p: np.ndarray, n: int) -> tuple[int, np.ndarray]:
+    """p: n tips then n chain bases (2n, 3) → (the chain opposing the others: the thumb, the others' mean
+    direction base → tip (3,), unit)."""
+    direction = p[:n] - p[n:]
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    agreement = [np.mean([direction[i] @ direction[k] for k in range(n) if k != i]) for i in range(n)]
+    thumb = int(np.argmin(agreement))
+    z = direction[[i for i in range(n) if i != thumb]].mean(0)
+    return thumb, z / np.linalg.norm(z)
 
 
 def init_config(urdf: str | Path, hand: str = "right", name: str | None = None) -> dict:
@@ -80,22 +115,15 @@ def init_config(urdf: str | Path, hand: str = "right", name: str | None = None) 
         raise ConfigError(f"hand: {hand!r} is not one of ['right', 'left']")
     root, links, joints = read_urdf(urdf)
     palm, chains = _chains(urdf, root, links, joints)
-    wrist = _wrist_link(joints, palm)
     joint_names = [j.name for j in joints if j.movable and j.mimic is None]  # mimic joints follow theirs
     leaves = list(chains)
     bases = [chains[leaf][0].child for leaf in leaves]
-    model = load_kinematic_model(urdf, joint_names, wrist, [*leaves, *bases])
-    q0 = torch.as_tensor(np.clip(0.0, model.lower.numpy(), model.upper.numpy()))[None]
-    p = forward_points(model, q0, jacobian=False)[0][0].numpy()
+    _, z_palm = _thumb_and_direction(_zero_pose(urdf, joint_names, palm, [*leaves, *bases])[0], len(leaves))
+    wrist = _wrist_link(urdf, joints, joint_names, palm, bases, z_palm)
+    p, model = _zero_pose(urdf, joint_names, wrist, [*leaves, *bases])
     tips, base = p[: len(leaves)], p[len(leaves) :]
-    direction = tips - base
-    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    n = len(leaves)
-    agreement = [np.mean([direction[i] @ direction[k] for k in range(n) if k != i]) for i in range(n)]
-    thumb = int(np.argmin(agreement))
+    thumb, z = _thumb_and_direction(p, len(leaves))
     others = [i for i in range(len(leaves)) if i != thumb]
-    z = direction[others].mean(0)
-    z /= np.linalg.norm(z)
     # y: along the row of the other fingers' bases (their main direction across z), signed toward the thumb's tip
     spread = base[others] - base[others].mean(0)
     spread -= np.outer(spread @ z, z)

@@ -42,6 +42,8 @@ def test_on_the_leap_hand_it_writes_a_config_that_retargets(tmp_path, shared_tra
     raw = yaml.safe_load(out.read_text())
     assert raw["joint_names"] == [str(i) for i in range(16)] and "- '0'" in out.read_text()
     assert raw["vectors"][0]["links"][1] == "thumb_tip_head"
+    # its root sits at the wrist, 10 cm behind the knuckle row where its palm link is: the root is the wrist
+    assert raw["wrist_link"] == "base" and raw["objective"]["beta"] == pytest.approx(0.228 / 0.18, rel=0.01)
     tips = [v["links"][1] for v in raw["vectors"] if v["name"] in ("wrist_index", "wrist_middle", "wrist_ring")]
     assert tips == ["index_tip_head", "middle_tip_head", "ring_tip_head"]
     m = load_mapper(out)

@@ -34,7 +34,8 @@ def test_robots_lists_configs_with_limits(client, robots):
     assert body["default"] == "allegro_right"
     assert [r["name"] for r in body["robots"]] == [
         "allegro_left", "allegro_left_cartesian", "allegro_left_hybrid", "allegro_left_joint", "allegro_right",
-        "allegro_right_cartesian", "allegro_right_hybrid", "allegro_right_joint", "three_finger",
+        "allegro_right_cartesian", "allegro_right_coupled", "allegro_right_hybrid", "allegro_right_joint",
+        "leap_left", "leap_right", "three_finger",
     ]
     right = next(r for r in body["robots"] if r["name"] == "allegro_right")
     r = robots.get("allegro_right")
