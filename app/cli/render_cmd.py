@@ -43,7 +43,7 @@ def run_render(args: argparse.Namespace) -> int:
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), args.fps, (args.size, args.size))
     if not writer.isOpened():
         raise InvalidInput(f"{out}: cannot write a video there")
-    with HandRenderer(config.urdf, config.joint_names, args.size, args.size) as renderer:
+    with HandRenderer.from_config(config, args.size, args.size) as renderer:
         for rgb in tqdm(renderer.render_all(qpos), total=len(qpos), desc="render", unit="frame", file=sys.stderr):
             writer.write(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
     writer.release()

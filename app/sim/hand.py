@@ -15,7 +15,7 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError
-from app.robot.urdf import links_without_inertial, missing_meshes
+from app.robot.urdf import links_without_inertial, mimic_couplings, missing_meshes, read_urdf
 from app.sim.params import SimParams
 
 log = logging.getLogger(__name__)
@@ -40,6 +40,22 @@ def _quaternion(R: np.ndarray) -> list[float]:
     return Rotation.from_matrix(R).as_quat().tolist()
 
 
+def _mesh_pad(p_link_vertices: np.ndarray) -> tuple[np.ndarray, float]:
+    """A fingertip mesh (V, 3) in its link frame, whose frame sits at the fingertip (the URDF convention of a
+    tip link) → the sphere its end rounds into: the radius half the mesh's narrower width across the finger,
+    the centre that far back from the end, on the mesh's axis. The finger's direction is the box axis closest
+    to the line from the mesh's middle to the link origin."""
+    lo, hi = p_link_vertices.min(axis=0), p_link_vertices.max(axis=0)
+    middle = 0.5 * (lo + hi)
+    toward_tip = -middle if np.linalg.norm(middle) > 1e-9 else np.array([0.0, 0.0, 1.0])
+    axis = int(np.argmax(np.abs(toward_tip)))
+    across = [a for a in range(3) if a != axis]
+    radius = 0.5 * float(min(hi[across] - lo[across]))
+    centre = middle.copy()
+    centre[axis] = hi[axis] - radius if toward_tip[axis] > 0 else lo[axis] + radius
+    return centre, radius
+
+
 @dataclass(frozen=True)
 class Collision:
     link_a: str
@@ -61,6 +77,7 @@ class SimHand:
         joint_names: Sequence[str],
         params: SimParams | None = None,
         T_world_base: np.ndarray | None = None,
+        held: Sequence[str] = (),
     ):
         self.params = params = params or SimParams()
         self.client = pb.connect(pb.DIRECT)
@@ -96,6 +113,12 @@ class SimHand:
             raise ConfigError(f"joint_names: {missing} not in {urdf}")
         self.joint_names = list(joint_names)
         self.joint_index = [by_name[j] for j in joint_names]
+        # mimic joints (not ``held``) follow their joint here as in the solver: value = mult·q[col] + offset
+        couplings = mimic_couplings(read_urdf(urdf)[2], joint_names, held)
+        self._follower_index = [by_name[c.joint] for c in couplings]
+        self._follower_col = np.array([self.joint_names.index(c.driver) for c in couplings], dtype=np.int64)
+        self._follower_mult = np.array([c.mult for c in couplings])
+        self._follower_offset = np.array([c.offset for c in couplings])
         self.link_names = {-1: pb.getBodyInfo(self.body, physicsClientId=self.client)[0].decode()}
         self.link_names.update({info[0]: info[12].decode() for info in infos})
         self._link_index_of = {name: i for i, name in self.link_names.items()}
@@ -118,7 +141,7 @@ class SimHand:
                 if name in self._link_index_of:
                     pb.changeDynamics(self.body, self._link_index_of[name], mass=params.missing_link_mass,
                                       localInertiaDiagonal=[inertia] * 3, physicsClientId=self.client)  # fmt: skip
-        for j in self.joint_index:  # PyBullet's default velocity motors would fight position control
+        for j in self.joint_index + self._follower_index:  # default velocity motors would fight position control
             pb.setJointMotorControl2(self.body, j, pb.VELOCITY_CONTROL, force=0.0, physicsClientId=self.client)
         if T_world_base is not None:
             for link in self.link_names:
@@ -155,28 +178,45 @@ class SimHand:
         return np.array(p) + np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3) @ np.asarray(p_link, dtype=float)
 
     def pad(self, name: str) -> tuple[np.ndarray, float]:
-        """A fingertip's sphere: (centre (3,) in its link frame, radius), from the link's collision shape."""
-        for shape in pb.getCollisionShapeData(self.body, self._link_index(name), physicsClientId=self.client):
+        """A fingertip's sphere: (centre (3,) in its link frame, radius), from the link's collision shape: its
+        sphere, or the rounded end of its mesh (``_mesh_pad``)."""
+        i = self._link_index(name)
+        shapes = pb.getCollisionShapeData(self.body, i, physicsClientId=self.client)
+        for shape in shapes:
             if shape[2] == pb.GEOM_SPHERE:
                 return np.array(shape[5]), float(shape[3][0])
-        raise ConfigError(f"link {name!r}: no sphere collision shape (a fingertip pad) to grasp with")
+        if any(shape[2] == pb.GEOM_MESH for shape in shapes):
+            p_link_vertices = np.array(pb.getMeshData(self.body, i, physicsClientId=self.client)[1])
+            if len(p_link_vertices):
+                return _mesh_pad(p_link_vertices)
+        raise ConfigError(f"link {name!r}: no sphere (or mesh) collision shape (a fingertip pad) to grasp with")
+
+    def _with_followers(self, q: np.ndarray) -> tuple[list[int], np.ndarray]:
+        """q (N,) → (every driven joint's PyBullet index, its value): the listed joints, then the mimic joints."""
+        q = np.asarray(q, dtype=np.float64)
+        if len(q) != len(self.joint_index):
+            raise ValueError(f"expected {len(self.joint_index)} joint values, got {len(q)}")
+        followers = self._follower_mult * q[self._follower_col] + self._follower_offset
+        return self.joint_index + self._follower_index, np.concatenate([q, followers])
 
     def reset(self, q: np.ndarray) -> None:
-        """Put the joints at q (N,) instantly, at rest (no dynamics)."""
-        for j, value in zip(self.joint_index, q, strict=True):
+        """Put the joints at q (N,) instantly, at rest (no dynamics); mimic joints where they follow q."""
+        for j, value in zip(*self._with_followers(q), strict=True):
             pb.resetJointState(self.body, j, float(value), 0.0, physicsClientId=self.client)
 
     def drive(self, q_cmd: np.ndarray, steps: int) -> np.ndarray:
-        """Position-control toward q_cmd (N,) for ``steps`` physics steps; returns the joints reached (N,)."""
+        """Position-control toward q_cmd (N,) for ``steps`` physics steps (mimic joints toward where they follow
+        it, as a coupled drive would); returns the listed joints reached (N,)."""
         p = self.params
+        index, target = self._with_followers(q_cmd)
         pb.setJointMotorControlArray(
             self.body,
-            self.joint_index,
+            index,
             pb.POSITION_CONTROL,
-            targetPositions=[float(x) for x in q_cmd],
-            positionGains=[p.position_gain] * len(self.joint_index),
-            velocityGains=[p.velocity_gain] * len(self.joint_index),
-            forces=[p.max_force] * len(self.joint_index),
+            targetPositions=[float(x) for x in target],
+            positionGains=[p.position_gain] * len(index),
+            velocityGains=[p.velocity_gain] * len(index),
+            forces=[p.max_force] * len(index),
             physicsClientId=self.client,
         )
         for _ in range(steps):

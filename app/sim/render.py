@@ -1,46 +1,211 @@
-"""Pictures of the simulated hand: PyBullet's TinyRenderer (CPU, no window) from a fixed camera."""
+"""Pictures of the simulated hand: PyBullet's TinyRenderer (CPU, no window), shaded, one colour per finger.
+
+The camera looks at the robot hand the way a camera looks at a human hand. ``HandRenderer.look_from`` takes
+the human wrist frame's axes in a camera's frame (``R_cam_wrist``, camera axes as OpenCV's: x right, y down,
+z forward) and puts the virtual camera where it sees the robot's wrist frame the same way, the two wrist
+frames related by the config's ``R_robot_human``: the palm the camera sees is the palm it shows. Without a
+view, a fixed default (``DEFAULT_R_CAM_WRIST``). ``SideBySideWriter`` estimates that rotation from each
+frame's keypoints and smooths it over frames (``ViewFollower``).
+"""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pybullet as pb
+from scipy.spatial.transform import Rotation
 
+from app.errors import ConfigError, InvalidInput
+from app.human.keypoints import image_to_metric
+from app.human.wrist_frame import estimate_R_world_wrist
+from app.robot.urdf import rpy_xyz_matrix
 from app.sim.hand import SimHand
 
-# Looking at the palm side (+x) of the wrist frame's hand, fingers up, from a little to the thumb side.
-CAMERA_TARGET = (0.0, 0.0, 0.03)
-CAMERA_DISTANCE = 0.5
-CAMERA_YAW, CAMERA_PITCH = 80.0, -15.0
+FOV_DEG = 35.0
+MARGIN = 1.08  # the hand's box at q = 0 fills 1/MARGIN of the picture's height or width
+# The palm faces the camera, fingers up (wrist x toward the camera, z up); then turned 20° about the fingers
+# toward the thumb side and seen from 15° above, so that fingers in front of one another stay apart.
+_PALM_TO_CAMERA = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
+DEFAULT_R_CAM_WRIST = Rotation.from_euler("xy", [-15.0, 20.0], degrees=True).as_matrix() @ _PALM_TO_CAMERA
+# Colours (RGB, 0–1) where the URDF gives none worth keeping: the palm grey-blue, fingers in the order of
+# their first joint in joint_names (Allegro and LEAP: index, middle, ring, thumb), each distal link lighter.
+PALM_COLOUR = (0.30, 0.34, 0.40)
+FINGER_COLOURS = ((0.16, 0.42, 0.80), (0.17, 0.58, 0.30), (0.90, 0.55, 0.10), (0.82, 0.20, 0.24), (0.52, 0.30, 0.72))
+TIP_LIGHTEN = 0.45  # the distal link: this much of the way to white
+BACKGROUND_TOP, BACKGROUND_BOTTOM = (246, 247, 250), (216, 222, 232)  # uint8 RGB, a soft vertical gradient
+# Light from above and beside the camera, so the sides it sees are lit and creases shade
+LIGHT = {"lightAmbientCoeff": 0.5, "lightDiffuseCoeff": 0.6, "lightSpecularCoeff": 0.08, "lightColor": [1, 1, 1]}
+
+
+def _finger_chains(body: int, client: int, joint_index: Sequence[int]) -> dict[int, int]:
+    """Link index → finger number (0, 1, …, by the first of its joints in ``joint_index``), −1 for the palm:
+    the links joined to the root by fixed joints only."""
+    n = pb.getNumJoints(body, physicsClientId=client)
+    infos = [pb.getJointInfo(body, j, physicsClientId=client) for j in range(n)]
+    parent = {info[0]: info[16] for info in infos}
+    fixed = {info[0]: info[2] == pb.JOINT_FIXED for info in infos}
+    rank = {j: k for k, j in enumerate(joint_index)}
+    root_of: dict[int, int] = {-1: -1}  # link → the link under the palm that starts its chain, or −1
+
+    def chain(link: int) -> int:
+        if link not in root_of:
+            up = chain(parent[link])
+            root_of[link] = up if up != -1 else (-1 if fixed[link] else link)
+        return root_of[link]
+
+    for link in range(n):
+        chain(link)
+    roots = {r for r in root_of.values() if r != -1}
+    first = {r: min((rank.get(j, n + j) for j in range(n) if root_of[j] == r), default=n) for r in roots}
+    order = {r: k for k, r in enumerate(sorted(roots, key=lambda r: first[r]))}
+    return {link: -1 if r == -1 else order[r] for link, r in root_of.items()}
+
+
+def _has_own_colours(visuals) -> bool:
+    """Whether the URDF's colours tell links apart: any saturated one (not black, grey or white meshes)."""
+    return any(max(v[7][:3]) - min(v[7][:3]) > 0.25 for v in visuals)
 
 
 class HandRenderer:
-    """Renders joint configurations of one hand to RGB images; one PyBullet client, reused for every frame."""
+    """Renders joint configurations of one hand to RGB images; one PyBullet client, reused for every frame.
 
-    def __init__(self, urdf: str | Path, joint_names: Sequence[str], width: int = 480, height: int = 480):
+    ``wrist_link`` and ``R_robot_human`` (3, 3) place the human wrist frame on the robot (defaults: the base
+    link, identity; ``from_config`` takes a vector config's); ``side`` is the human hand's. ``colours``:
+    "auto" keeps the URDF's colours where they tell links apart, else paints fingers; "urdf", "fingers".
+    ``supersample`` renders that many times larger and averages down, smoothing the edges (2: five times the
+    time a frame takes)."""
+
+    def __init__(
+        self,
+        urdf: str | Path,
+        joint_names: Sequence[str],
+        width: int = 480,
+        height: int = 480,
+        *,
+        wrist_link: str | None = None,
+        R_robot_human: np.ndarray | None = None,
+        side: Literal["right", "left"] = "right",
+        colours: Literal["auto", "urdf", "fingers"] = "auto",
+        supersample: int = 1,
+    ):
+        if colours not in ("auto", "urdf", "fingers"):
+            raise InvalidInput(f"colours: {colours!r} is not one of ['auto', 'urdf', 'fingers']")
         self.hand = SimHand(urdf, joint_names)
-        self.width, self.height = width, height
-        self.view = pb.computeViewMatrixFromYawPitchRoll(
-            CAMERA_TARGET, CAMERA_DISTANCE, CAMERA_YAW, CAMERA_PITCH, 0.0, 2, physicsClientId=self.hand.client
-        )
+        self.width, self.height, self.side = width, height, side
+        self.supersample = max(1, int(supersample))
+        client, body = self.hand.client, self.hand.body
+        self.hand.reset(np.zeros(len(joint_names)))
+        links = [-1, *range(pb.getNumJoints(body, physicsClientId=client))]
+        boxes = np.array([pb.getAABB(body, link, physicsClientId=client) for link in links])
+        lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+        self._corners = np.array([[(lo, hi)[(k >> a) & 1][a] for a in range(3)] for k in range(8)])  # base frame
+        self._far = 2.0 * float(np.linalg.norm(hi - lo)) / math.tan(math.radians(FOV_DEG) / 2)
+        R_base_wrist = np.eye(3)
+        if wrist_link is not None:
+            index = {name: i for i, name in self.hand.link_names.items()}
+            if wrist_link not in index:
+                self.close()
+                raise ConfigError(f"wrist_link: {wrist_link!r} is not in {urdf}; links: {sorted(index)}")
+            i = index[wrist_link]
+            if i >= 0:
+                q = pb.getLinkState(body, i, computeForwardKinematics=True, physicsClientId=client)[5]
+                R_base_wrist = np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
+        R_rh = np.eye(3) if R_robot_human is None else np.asarray(R_robot_human, dtype=float)
+        self.R_base_human = R_base_wrist @ R_rh  # the human wrist frame's axes, placed on the robot
         self.projection = pb.computeProjectionMatrixFOV(
-            45.0, width / height, 0.01, 2.0, physicsClientId=self.hand.client
+            FOV_DEG, width / height, 0.01, self._far, physicsClientId=client
         )
+        visuals = pb.getVisualShapeData(body, physicsClientId=client)
+        if colours == "fingers" or (colours == "auto" and not _has_own_colours(visuals)):
+            self._paint_fingers({v[1] for v in visuals})
+        t = np.linspace(0.0, 1.0, height * self.supersample)[:, None, None]
+        top, bottom = np.array(BACKGROUND_TOP, float), np.array(BACKGROUND_BOTTOM, float)
+        column = np.rint((1 - t) * top + t * bottom).astype(np.uint8)
+        self._background = np.ascontiguousarray(np.broadcast_to(column, (len(t), width * self.supersample, 3)))
+        self.look_from(None)
+
+    @classmethod
+    def from_config(cls, config, width: int = 480, height: int = 480, **options) -> HandRenderer:
+        """A renderer for a robot config: its URDF and joints; where it has them (vector configs), its wrist
+        link and ``R_robot_human_rpy``, so that ``look_from`` shows the palm the camera sees."""
+        rpy = getattr(config, "R_robot_human_rpy", None)
+        R = None if rpy is None else rpy_xyz_matrix(rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
+        return cls(
+            config.urdf, config.joint_names, width, height, wrist_link=getattr(config, "wrist_link", None),
+            R_robot_human=R, side=config.hand, **options,
+        )  # fmt: skip
+
+    def _paint_fingers(self, with_visuals: set[int]) -> None:
+        client, body = self.hand.client, self.hand.body
+        finger = _finger_chains(body, client, self.hand.joint_index)
+        children = {finger_link: [] for finger_link in finger}
+        for link in finger:
+            if link >= 0:
+                children[pb.getJointInfo(body, link, physicsClientId=client)[16]].append(link)
+
+        def seen_below(link: int) -> bool:
+            return any(c in with_visuals or seen_below(c) for c in children[link])
+
+        for link in with_visuals:
+            k = finger.get(link, -1)
+            if k < 0:
+                rgb = np.array(PALM_COLOUR)
+            else:
+                rgb = np.array(FINGER_COLOURS[k % len(FINGER_COLOURS)])
+                if not seen_below(link):  # the last link one sees of the finger: its tip
+                    rgb = rgb + TIP_LIGHTEN * (1.0 - rgb)
+            pb.changeVisualShape(body, link, rgbaColor=[*rgb.tolist(), 1.0], physicsClientId=client)
+
+    def look_from(self, R_cam_wrist: np.ndarray | None) -> None:
+        """See the robot hand as a camera with the human wrist axes ``R_cam_wrist`` (3, 3) sees the human hand
+        (None: ``DEFAULT_R_CAM_WRIST``); later renders use this view."""
+        R_cam_wrist = DEFAULT_R_CAM_WRIST if R_cam_wrist is None else np.asarray(R_cam_wrist, dtype=float)
+        R_base_cam = self.R_base_human @ R_cam_wrist.T
+        right, down, forward = R_base_cam.T
+        # frame the hand's box at q = 0 as this camera sees it: centred, the larger side filling the picture
+        p_cam = self._corners @ R_base_cam
+        lo, hi = p_cam.min(axis=0), p_cam.max(axis=0)
+        half = max(0.5 * (hi[1] - lo[1]), 0.5 * (hi[0] - lo[0]) * self.height / self.width)
+        distance = MARGIN * half / math.tan(math.radians(FOV_DEG) / 2) + 0.5 * (hi[2] - lo[2])
+        target = R_base_cam @ (0.5 * (lo + hi))
+        eye = target - distance * forward
+        client = self.hand.client
+        self.view = pb.computeViewMatrix(eye.tolist(), target.tolist(), (-down).tolist(), physicsClientId=client)
+        # a light above and to the left of the camera, moving with it
+        self._light = (target + distance * (-forward - 0.8 * down - 0.5 * right)).tolist()
+        self._light_distance = 2.0 * distance
+
+    def background(self) -> np.ndarray:
+        """(H, W, 3) uint8: the picture with no hand in it."""
+        return self._downsample(self._background)
 
     def render(self, q: np.ndarray) -> np.ndarray:
         """q (N,) → (H, W, 3) uint8 RGB."""
         self.hand.reset(q)
-        _, _, rgba, _, _ = pb.getCameraImage(
-            self.width,
-            self.height,
-            self.view,
-            self.projection,
-            renderer=pb.ER_TINY_RENDERER,
-            physicsClientId=self.hand.client,
-        )
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[..., :3].copy()
+        s = self.supersample
+        w, h = self.width * s, self.height * s
+        _, _, rgba, _, seg = pb.getCameraImage(
+            w, h, self.view, self.projection, lightDirection=self._light, lightDistance=self._light_distance,
+            shadow=0, renderer=pb.ER_TINY_RENDERER, physicsClientId=self.hand.client, **LIGHT,
+        )  # fmt: skip
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[..., :3]
+        empty = (np.asarray(seg).reshape(h, w) < 0)[..., None]
+        return self._downsample(np.where(empty, self._background, rgb))
+
+    def _downsample(self, rgb: np.ndarray) -> np.ndarray:
+        """(H·s, W·s, 3) uint8 → (H, W, 3) uint8, each pixel the mean of its s × s block."""
+        s = self.supersample
+        if s == 1:
+            return np.array(rgb)  # a copy: the background must not be handed out to be drawn on
+        total = np.zeros((self.height, self.width, 3), np.uint16)
+        for i in range(s):  # strided adds: numpy's sum over a reshaped block is ten times slower
+            for j in range(s):
+                total += rgb[i::s, j::s]
+        return ((total + s * s // 2) // (s * s)).astype(np.uint8)
 
     def render_all(self, qpos: Iterable[np.ndarray]) -> Iterable[np.ndarray]:
         for q in qpos:
@@ -56,6 +221,40 @@ class HandRenderer:
         self.close()
 
 
+def camera_R_wrist(
+    p_image: np.ndarray, image_size: tuple[int, int], side: Literal["right", "left"]
+) -> np.ndarray | None:
+    """MediaPipe image landmarks (21, 3) of one frame (x, y in [0, 1], z relative depth) → the wrist frame's
+    axes in the camera's frame (3, 3), or None where wrist and knuckles span no palm."""
+    try:
+        return estimate_R_world_wrist(image_to_metric(np.asarray(p_image, float)[None], image_size), side)[0]
+    except InvalidInput:
+        return None
+
+
+class ViewFollower:
+    """The camera's view of the wrist, smoothed over frames: each frame moves the view ``1 − exp(−1/(fps·τ))``
+    of the rotation toward the newest estimate, a first-order low-pass on SO(3) with time constant τ
+    (``time_constant_s``). Image depth is the keypoints' noisiest axis; unsmoothed, the view shakes."""
+
+    def __init__(self, side: Literal["right", "left"], fps: float = 30.0, time_constant_s: float = 0.3):
+        self.side = side
+        self.alpha = 1.0 - math.exp(-1.0 / (max(fps, 1e-6) * time_constant_s)) if time_constant_s > 0 else 1.0
+        self.R_cam_wrist: np.ndarray | None = None  # None until the first hand: the renderer's default view
+
+    def update(self, p_image: np.ndarray | None, image_size: tuple[int, int]) -> np.ndarray | None:
+        """One frame's landmarks (21, 3) or None (no hand: the view holds) → the view to render it with."""
+        R_new = None if p_image is None else camera_R_wrist(p_image, image_size, self.side)
+        if R_new is not None:
+            if self.R_cam_wrist is None:
+                self.R_cam_wrist = R_new
+            else:
+                now = Rotation.from_matrix(self.R_cam_wrist)
+                step = Rotation.from_rotvec(self.alpha * (now.inv() * Rotation.from_matrix(R_new)).as_rotvec())
+                self.R_cam_wrist = (now * step).as_matrix()
+        return self.R_cam_wrist
+
+
 # MediaPipe's hand skeleton: (from, to) keypoint pairs.
 HAND_EDGES = (
     (0, 1), (1, 2), (2, 3), (3, 4), (0, 5), (5, 6), (6, 7), (7, 8), (5, 9), (9, 10), (10, 11), (11, 12),
@@ -64,17 +263,20 @@ HAND_EDGES = (
 
 
 class SideBySideWriter:
-    """An MP4 of the camera frame with the detected keypoints drawn, beside the robot hand's render."""
+    """An MP4 of the camera frame with the detected keypoints drawn, beside the robot hand's render, seen
+    from the direction the camera sees the human hand (``ViewFollower`` on the keypoints)."""
 
     def __init__(self, path: str | Path, renderer: HandRenderer, fps: float, height: int = 480):
         import cv2  # only the video paths need OpenCV
 
         self._cv2 = cv2
         self.path, self.renderer, self.fps, self.height = Path(path), renderer, fps or 30.0, height
+        self.follower = ViewFollower(renderer.side, self.fps)
         self._writer = None
 
-    def write(self, rgb: np.ndarray, p_image: np.ndarray | None, q: np.ndarray | None) -> None:
-        """rgb (H, W, 3) frame; p_image (21, 3) normalised keypoints or None; q (N,) the command or None."""
+    def compose(self, rgb: np.ndarray, p_image: np.ndarray | None, q: np.ndarray | None) -> np.ndarray:
+        """rgb (H, W, 3) frame; p_image (21, 3) normalised keypoints or None; q (N,) the command or None →
+        the side-by-side picture (height × (scaled width + height) × 3) uint8 RGB."""
         cv2 = self._cv2
         h, w = rgb.shape[:2]
         frame = cv2.resize(rgb, (2 * max(1, round(w * self.height / h / 2)), self.height))  # codecs want even sizes
@@ -84,10 +286,16 @@ class SideBySideWriter:
                 cv2.line(frame, tuple(px[a]), tuple(px[b]), (0, 200, 0), 2, cv2.LINE_AA)
             for p in px:
                 cv2.circle(frame, tuple(p), 3, (220, 0, 0), -1, cv2.LINE_AA)
-        robot = np.full((self.height, self.height, 3), 255, np.uint8)
-        if q is not None and np.isfinite(q).all():
-            robot = cv2.resize(self.renderer.render(q), (self.height, self.height))
-        side = np.hstack([frame, robot])
+        self.renderer.look_from(self.follower.update(p_image, (w, h)))
+        drawn = q is not None and np.isfinite(q).all()
+        robot = self.renderer.render(q) if drawn else self.renderer.background()
+        robot = cv2.resize(robot, (self.height, self.height), interpolation=cv2.INTER_AREA)
+        return np.hstack([frame, robot])
+
+    def write(self, rgb: np.ndarray, p_image: np.ndarray | None, q: np.ndarray | None) -> None:
+        """Append ``compose(rgb, p_image, q)`` to the video."""
+        cv2 = self._cv2
+        side = self.compose(rgb, p_image, q)
         if self._writer is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             fourcc = cv2.VideoWriter_fourcc(*"mp4v")

@@ -156,3 +156,24 @@ def test_init_config_on_a_coupled_hand_drives_only_the_actuated_joints(tmp_path,
     assert list(m.config.joint_names) == DRIVEN and m.config.held == ()
     res = m.retarget_batch(synthetic_sequences["open_close"][::10], frame="wrist")
     assert res.converged.mean() > 0.9 and np.isfinite(res.qpos).all()
+
+
+def test_the_check_moves_mimic_joints_with_their_joint(coupled) -> None:
+    import pybullet as pb
+
+    from app.sim.hand import SimHand
+
+    q = random_q(coupled, 1, seed=4)[0].numpy()
+    names, values = full_joint_values(mimic_couplings(read_urdf(COUPLED_URDF)[2], DRIVEN), DRIVEN, q)
+    tips = [f"link_{i}.0_tip" for i in (3, 7, 11, 15)]
+    with SimHand(COUPLED_URDF, DRIVEN) as sim_coupled, SimHand(FULL_URDF, ALL) as sim_full:
+        sim_coupled.reset(q)
+        sim_full.reset(values[[names.index(j) for j in ALL]])
+        for tip in tips:
+            np.testing.assert_allclose(sim_coupled.link_position(tip), sim_full.link_position(tip), atol=1e-9)
+        sim_coupled.reset(np.zeros(13))
+        reached = sim_coupled.drive(q, 480)
+        dip = sim_coupled.joint_index[0] + 3  # joint_3.0 follows joint_2.0
+        assert pb.getJointInfo(sim_coupled.body, dip, physicsClientId=sim_coupled.client)[1] == b"joint_3.0"
+        dip_angle = pb.getJointState(sim_coupled.body, dip, physicsClientId=sim_coupled.client)[0]
+        assert dip_angle == pytest.approx(0.8 * reached[DRIVEN.index("joint_2.0")] + 0.05, abs=0.02)
