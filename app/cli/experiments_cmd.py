@@ -29,6 +29,12 @@ def add_parser(sub) -> None:
     g.add_argument("--trials", type=positive_int, default=20, help="trials per object (default 20)")
     g.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     g.add_argument("--objects", help="comma-separated subset (default: all eight)")
+    g.add_argument(
+        "--urdf",
+        metavar="PATH",
+        help="another URDF of the same hand (its joint and link names) in place of the config's; default: the "
+        "project's generated Allegro",
+    )
     g.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
     g.set_defaults(run=run_grasp)
     d = which.add_parser(
@@ -123,7 +129,7 @@ def run_grasp(args: argparse.Namespace) -> int:
 
     from app.experiments.grasp import GraspSuite, summarise  # pybullet prints a banner on import
 
-    suite = GraspSuite.load()
+    suite = GraspSuite.load(urdf=args.urdf)
     jobs = [(name, args.seed + k) for name in objects for k in range(args.trials)]
     results = [suite.run_trial(name, seed) for name, seed in tqdm(jobs, desc="grasp", unit="trial", file=sys.stderr)]
     rows = summarise(results)

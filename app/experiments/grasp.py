@@ -16,12 +16,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
 from app.config import load_config
-from app.errors import InvalidInput
+from app.errors import ConfigError, InvalidInput
 from app.human.grasp_demo import PHASES_S, R_WORLD_WRIST, grasp_demonstration, synergy
 from app.human.hand_model import HandShape, HumanHandModel
 from app.retarget.filters import FilterParams
@@ -64,6 +65,12 @@ TABLE_CLEARANCE_M = 0.005  # and the pads this far above the table
 # One value for every object, chosen by a sweep over the suite (docs/benchmarks.md).
 SQUEEZE_M = 0.045
 _WORKING = {"power": ("index", "middle", "ring"), "tripod": ("index", "middle"), "pinch": ("index",)}
+# Soft fingertips: a rubber pad touches over a patch a few millimetres across, so it resists twisting about
+# the contact normal and rolling, which PyBullet's point contacts do not: an object held by two pads swings
+# about the line between them and rolls out. Bullet's spinning and rolling friction are lengths (torque per
+# newton of normal force); a 5 mm patch with μ = 1 resists twisting with (2/3)·μ·a ≈ 3 mm, and the pressure
+# centre of a rolling soft pad shifts about a millimetre. Measured effect: docs/benchmarks.md.
+PAD_SPINNING_FRICTION_M, PAD_ROLLING_FRICTION_M = 0.003, 0.001
 PALM_FACE_X = 0.0117  # base frame: the palm's front face (the palm box's +x side)
 # R_world_base = R_world_wrist: the robot's wrist frame has the human wrist frame's axes (R_robot_human = I)
 R_WORLD_BASE = R_WORLD_WRIST
@@ -109,10 +116,18 @@ class GraspSuite:
     """Runs trials on one retargeter (a right-hand config on the project's Allegro)."""
 
     @classmethod
-    def load(cls, config: str = "allegro_right") -> GraspSuite:
+    def load(cls, config: str = "allegro_right", urdf: str | Path | None = None) -> GraspSuite:
         """A suite on ``config`` with the teleoperation filter (a low-pass on the joints, ``TELEOP_FILTER``):
-        unfiltered, keypoint noise makes the fingers tremble (with 2 mm of it every object was shaken loose)."""
-        return cls(Retargeter(load_config(VectorConfig, config, filter=TELEOP_FILTER)))
+        unfiltered, keypoint noise makes the fingers tremble (with 2 mm of it every object was shaken loose).
+        ``urdf``: another description of the same hand (same joint and link names) in place of the config's,
+        e.g. one with the maker's meshes."""
+        if urdf is None:
+            return cls(Retargeter(load_config(VectorConfig, config, filter=TELEOP_FILTER)))
+        try:
+            loaded = load_config(VectorConfig, config, filter=TELEOP_FILTER, urdf=Path(urdf).resolve())
+        except ConfigError as exc:
+            raise ConfigError(f"urdf {str(urdf)!r}: not usable in place of {config!r}'s: {exc}") from exc
+        return cls(Retargeter(loaded))
 
     def __init__(self, retargeter: Retargeter):
         if retargeter.config.hand != "right":
@@ -206,6 +221,10 @@ class GraspSuite:
         steps = max(1, round(1.0 / (demo.fps * self.r.config.sim.timestep)))
         lifts, hold_contacts, hold_force = [], 0, 0.0
         with SimHand(self._urdf, self.r.joint_names, self.r.config.sim, T_world_base=T_world_base) as hand:
+            pads = {self._tips[f"wrist_{f}"] for f in ("thumb", "index", "middle", "ring")}
+            for link in (i for i, name in hand.link_names.items() if name in pads):
+                pb.changeDynamics(hand.body, link, spinningFriction=PAD_SPINNING_FRICTION_M,
+                                  rollingFriction=PAD_ROLLING_FRICTION_M, physicsClientId=hand.client)  # fmt: skip
             pb.createMultiBody(
                 0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=hand.client), physicsClientId=hand.client
             )

@@ -15,7 +15,9 @@ from app.experiments.grasp import (
     summarise,
     task_of,
 )
+from app.sim.hand import SimHand, _mesh_pad
 from app.sim.objects import OBJECTS, ObjectSpec, Part
+from tests.conftest import shared_path
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +91,56 @@ def test_experiments_command(capsys):
     assert out[0].startswith("| task |") and len(out) == 3
     assert "plush toy" in out[2] and "(1/1)" in out[2]
     assert main(["experiments", "grasp", "--objects", "pear"]) == 2
+
+
+REFERENCE_ALLEGRO = shared_path("reference", "allegro_hand", "allegro_hand_right.urdf")
+
+
+@pytest.fixture(scope="module")
+def reference_suite():
+    if not REFERENCE_ALLEGRO.is_file():
+        pytest.skip(f"reference Allegro absent: {REFERENCE_ALLEGRO}")
+    return GraspSuite.load(urdf=REFERENCE_ALLEGRO)
+
+
+def test_another_urdf_of_the_hand_replaces_the_generated_one(suite, reference_suite):
+    assert reference_suite._urdf == REFERENCE_ALLEGRO.resolve() and suite._urdf.name == "allegro_hand_right.urdf"
+    assert suite._urdf.parent.name == "urdf"  # the default stays the project's generated URDF
+    with SimHand(reference_suite._urdf, reference_suite.r.joint_names) as kin:
+        centre, radius = kin.pad("link_3.0_tip")  # a mesh tip: its rounded end, 12 mm as the generated sphere
+    np.testing.assert_allclose(centre, [0.0, 0.0, -0.012], atol=2e-4)
+    assert radius == pytest.approx(0.012, abs=2e-4)
+    # the same kinematics: the plans agree within a millimetre
+    for grasp in ("power", "pinch"):
+        (c_gen, p_gen, _), (c_ref, p_ref, _) = (s.plan(grasp, _sphere(0.07)) for s in (suite, reference_suite))
+        assert abs(c_gen - c_ref) < 0.03 and np.abs(p_gen - p_ref).max() < 1e-3
+
+
+def test_a_trial_on_the_reference_meshes(reference_suite):
+    r = reference_suite.run_trial("plush_toy", 0)
+    assert r.success and r.hold_contacts > 0, r
+
+
+def test_experiments_command_with_another_urdf(capsys, tmp_path):
+    if not REFERENCE_ALLEGRO.is_file():
+        pytest.skip(f"reference Allegro absent: {REFERENCE_ALLEGRO}")
+    assert main(["experiments", "grasp", "--trials", "1", "--objects", "water_bottle", "--urdf",
+                 str(REFERENCE_ALLEGRO)]) == 0  # fmt: skip
+    out = capsys.readouterr().out.strip().splitlines()
+    assert "water bottle" in out[2] and "(1/1)" in out[2]
+    assert main(["experiments", "grasp", "--objects", "apple", "--urdf", str(tmp_path / "none.urdf")]) == 2
+    assert "none.urdf" in capsys.readouterr().err
+
+
+def test_mesh_pad_is_the_rounded_end_of_the_tip():
+    """A capsule-like tip mesh along z, ending at its link origin: the sphere its end rounds into."""
+    a = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = np.stack([0.01 * np.cos(a), 0.01 * np.sin(a)], -1)
+    cap = [np.append(0.01 * np.sin(t) * np.array([np.cos(b), np.sin(b)]), -0.01 + 0.01 * np.cos(t))
+           for t in np.linspace(0, np.pi / 2, 6) for b in a]  # fmt: skip
+    p_link = np.vstack([np.hstack([ring, np.full((24, 1), z)]) for z in (-0.03, -0.02, -0.01)] + [np.array(cap)])
+    centre, radius = _mesh_pad(p_link)
+    np.testing.assert_allclose(centre, [0.0, 0.0, -0.01], atol=1e-9)
+    assert radius == pytest.approx(0.01)
+    centre, radius = _mesh_pad(p_link[:, [2, 0, 1]] * [-1, 1, 1])  # the same tip pointing along −x
+    np.testing.assert_allclose(centre, [0.01, 0.0, 0.0], atol=1e-9)
