@@ -37,3 +37,7 @@ class StorageError(RetargetError, OSError):
 
 class UnknownCalibration(RetargetError, LookupError):
     """A calibration id that no stored calibration has."""
+
+
+class UnknownRecording(RetargetError, LookupError):
+    """A recording id, or an episode index in one, that no stored recording has."""

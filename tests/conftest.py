@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import subprocess
 from pathlib import Path
 from typing import ClassVar, Literal
 
@@ -155,3 +156,27 @@ def listener():
     sock.settimeout(5.0)
     yield sock
     sock.close()
+
+
+@pytest.fixture(scope="session")
+def full_disk():
+    """``full_disk(writer)``: leave a recording writer's database two pages of room; SQLite then refuses
+    any page beyond them with 'database or disk is full', as a disk about to run out would."""
+
+    def fill(writer) -> None:
+        db = writer._db
+        (pages,) = db.execute("PRAGMA page_count").fetchone()
+        db.execute(f"PRAGMA max_page_count = {pages + 2}")
+
+    return fill
+
+
+def stop_server(proc) -> None:
+    """End a server subprocess a test started: SIGTERM, then SIGKILL after 15 s."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from app import Retargeter
+from tests.conftest import stop_server
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = ROOT / "fixtures" / "synthetic_sequences.npz"
@@ -111,12 +112,7 @@ def server():
                 time.sleep(0.2)
         yield base
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop_server(proc)
         proc.stderr.close()
 
 

@@ -19,6 +19,8 @@ from app.cli import (
     exo_cmd,
     experiments_cmd,
     init_config_cmd,
+    record_cmd,
+    recordings_cmd,
     render_cmd,
     retarget_cmd,
     serve_cmd,
@@ -34,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
-        experiments_cmd, init_config_cmd, check_config_cmd,
+        experiments_cmd, init_config_cmd, check_config_cmd, record_cmd, recordings_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)

@@ -13,6 +13,7 @@ import logging
 import sys
 import time
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -21,8 +22,9 @@ from tqdm import tqdm
 
 from app.cli.options import add_config, positive_int
 from app.errors import InvalidInput
+from app.retarget.base import RetargetResult
 from app.retarget.mappers import Mapper, load_mapper
-from app.vision.detector import HandDetector
+from app.vision.detector import Detection, HandDetector
 from app.vision.factory import make_detector
 
 log = logging.getLogger(__name__)
@@ -83,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         if args.render:
             from app.sim.render import HandRenderer, SideBySideWriter  # pybullet only when asked for
 
-            side = SideBySideWriter(args.render, HandRenderer(r.config.urdf, r.joint_names), fps)
+            side = SideBySideWriter(args.render, HandRenderer.from_config(r.config), fps)
         with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
             rows = _process(frames, detector, r, fps, side)
     finally:
@@ -102,26 +104,28 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _process(frames, detector: HandDetector, r: Mapper | None, fps: float, side=None) -> dict[str, list]:
-    """Detect in every frame, and retarget where the hand suits the config; one entry per frame in each list.
-    ``side``: a SideBySideWriter that gets every frame with its keypoints and the command (held if none)."""
-    keys = ("detected", "world", "image", "hand", "score", "detect_ms", "size")
-    keys += ("retargeted", "qpos", "cost", "iterations", "converged", "retarget_ms")
-    rows: dict[str, list] = {k: [] for k in keys}
+@dataclass(frozen=True)
+class Tracked:
+    """One video frame: the hand seen in it and, where it suits the config, the robot's answer."""
+
+    index: int
+    rgb: np.ndarray  # (H, W, 3) uint8
+    detection: Detection | None
+    detect_ms: float
+    result: RetargetResult | None  # None: no hand, another side's hand, or one that could not be retargeted
+    retarget_ms: float  # NaN where not retargeted
+
+
+def track(frames, detector: HandDetector, r: Mapper | None, fps: float) -> Iterator[Tracked]:
+    """Detect in every frame and retarget, on the streaming path, where the hand suits the config (``r`` None:
+    detect only). A hand of the other side is warned about once."""
     if r is not None:
         r.reset()
     warned_side = False
-    held = None
     for t, rgb in enumerate(frames):
         start = time.perf_counter()
         det = detector.detect(rgb)
-        rows["detect_ms"].append((time.perf_counter() - start) * 1e3)
-        rows["size"].append(rgb.shape[1::-1])  # (width, height)
-        rows["detected"].append(det is not None)
-        rows["world"].append(None if det is None else det.p_world)
-        rows["image"].append(None if det is None else det.p_image)
-        rows["hand"].append("" if det is None else det.handedness)
-        rows["score"].append(np.nan if det is None else det.score)
+        detect_ms = (time.perf_counter() - start) * 1e3
         res, ms = None, np.nan
         if det is not None and r is not None:
             if det.handedness != r.config.hand:
@@ -138,15 +142,34 @@ def _process(frames, detector: HandDetector, r: Mapper | None, fps: float, side=
                     ms = (time.perf_counter() - start) * 1e3
                 except InvalidInput as exc:  # a degenerate palm from the detector: skip the frame, say so
                     log.warning("frame %d: not retargeted: %s", t, exc)
+        yield Tracked(t, rgb, det, detect_ms, res, ms)
+
+
+def _process(frames, detector: HandDetector, r: Mapper | None, fps: float, side=None) -> dict[str, list]:
+    """``track`` every frame into one entry per frame in each list. ``side``: a SideBySideWriter that gets
+    every frame with its keypoints and the command (held if none)."""
+    keys = ("detected", "world", "image", "hand", "score", "detect_ms", "size")
+    keys += ("retargeted", "qpos", "cost", "iterations", "converged", "retarget_ms")
+    rows: dict[str, list] = {k: [] for k in keys}
+    held = None
+    for f in track(frames, detector, r, fps):
+        det, res = f.detection, f.result
+        rows["detect_ms"].append(f.detect_ms)
+        rows["size"].append(f.rgb.shape[1::-1])  # (width, height)
+        rows["detected"].append(det is not None)
+        rows["world"].append(None if det is None else det.p_world)
+        rows["image"].append(None if det is None else det.p_image)
+        rows["hand"].append("" if det is None else det.handedness)
+        rows["score"].append(np.nan if det is None else det.score)
         rows["retargeted"].append(res is not None)
-        rows["retarget_ms"].append(ms)
+        rows["retarget_ms"].append(f.retarget_ms)
         rows["qpos"].append(None if res is None else res.qpos)
         rows["cost"].append(np.nan if res is None else res.cost)
         rows["iterations"].append(0 if res is None else res.iterations)
         rows["converged"].append(res is not None and res.converged)
         held = res.qpos if res is not None else held
         if side is not None:
-            side.write(rgb, None if det is None else det.p_image, held)
+            side.write(f.rgb, None if det is None else det.p_image, held)
     return rows
 
 

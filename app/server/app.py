@@ -14,10 +14,12 @@ import anyio
 from fastapi import FastAPI
 
 from app.human.exoskeleton.store import CalibrationStore
-from app.server import errors
+from app.record import RecordingStore
+from app.server import errors, logs
 from app.server.deps import Authorized
 from app.server.detectors import DetectorFactory, Detectors
 from app.server.limits import BodyLimit
+from app.server.recordings import Recordings
 from app.server.registry import RobotRegistry
 from app.server.routers import (
     calibrations,
@@ -26,6 +28,7 @@ from app.server.routers import (
     exoskeleton,
     frames,
     health,
+    recordings,
     retarget,
     robots,
     sessions,
@@ -40,7 +43,7 @@ log = logging.getLogger(__name__)
 # routers that need the token when one is set
 PROTECTED_ROUTERS = (
     robots.router, retarget.router, frames.router, sessions.router, check.router, calibrations.router,
-    exoskeleton.router,
+    exoskeleton.router, recordings.router,
 )  # fmt: skip
 DEFAULT = object()  # "build the default": MediaPipe when app.vision has it
 
@@ -61,6 +64,7 @@ def create_app(
     detector_factory: DetectorFactory | None | object = DEFAULT,
 ) -> FastAPI:
     settings = settings or Settings()
+    logs.install(settings.token_value())  # here, so that every way of serving the app redacts its logs
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -72,13 +76,16 @@ def create_app(
         store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s)
         app.state.robots, app.state.detectors, app.state.sessions = registry, detectors, store
         app.state.calibrations = CalibrationStore(settings.data_dir / "calibrations")
+        recording_store = RecordingStore(settings.data_dir / "recordings")
+        await anyio.to_thread.run_sync(recording_store.recover_all)  # what a killed server left open
+        app.state.recordings = Recordings(recording_store, store, registry)
         async with anyio.create_task_group() as tg:
             tg.start_soon(_expire_sessions, store)
             try:
                 yield
             finally:
                 tg.cancel_scope.cancel()
-        await anyio.to_thread.run_sync(store.close_all)
+        await anyio.to_thread.run_sync(store.close_all)  # and so stops the sessions' recordings
         await anyio.to_thread.run_sync(detectors.close)
 
     app = FastAPI(

@@ -11,6 +11,8 @@ from starlette.requests import HTTPConnection
 from app.human.exoskeleton.store import CalibrationStore
 from app.server.detectors import Detectors
 from app.server.errors import Unauthorized
+from app.server.logs import SUBPROTOCOL
+from app.server.recordings import Recordings
 from app.server.registry import RobotRegistry
 from app.server.sessions import SessionStore
 from app.server.settings import Settings
@@ -36,24 +38,51 @@ def get_calibrations(conn: HTTPConnection) -> CalibrationStore:
     return conn.app.state.calibrations
 
 
+def get_recordings(conn: HTTPConnection) -> Recordings:
+    return conn.app.state.recordings
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 CalibrationsDep = Annotated[CalibrationStore, Depends(get_calibrations)]
+RecordingsDep = Annotated[Recordings, Depends(get_recordings)]
 RobotsDep = Annotated[RobotRegistry, Depends(get_robots)]
 SessionsDep = Annotated[SessionStore, Depends(get_sessions)]
 DetectorsDep = Annotated[Detectors, Depends(get_detectors)]
 
 
 def check_token(settings: Settings, conn: HTTPConnection, allow_query: bool = False) -> None:
-    """Unauthorized unless no token is configured or the request carries it (``Authorization: Bearer``;
-    for a WebSocket also ``?token=``, since browsers cannot set headers on one)."""
+    """Unauthorized unless no token is configured or the request carries it: ``Authorization: Bearer``, or for
+    a WebSocket (``allow_query``) also the subprotocols ``[SUBPROTOCOL, token]`` or ``?token=``, since
+    browsers cannot set headers on one; the subprotocol keeps the token out of URLs and access logs."""
     expected = settings.token_value()
     if expected is None:
         return
     scheme, _, given = conn.headers.get("authorization", "").partition(" ")
     if scheme.lower() != "bearer" or not given:
-        given = conn.query_params.get("token", "") if allow_query else ""
+        given = (_offered_token(conn) or conn.query_params.get("token", "")) if allow_query else ""
     if not secrets.compare_digest(given.strip().encode(), expected.encode()):
-        raise Unauthorized("authorization: send 'Authorization: Bearer <token>' (the server's HANDRETARGET_TOKEN)")
+        raise Unauthorized(
+            "authorization: send 'Authorization: Bearer <token>' (the server's HANDRETARGET_TOKEN); a WebSocket "
+            f"may offer the subprotocols '{SUBPROTOCOL}', '<token>' instead"
+        )
+
+
+def _offered(conn: HTTPConnection) -> list[str]:
+    return [p.strip() for p in conn.headers.get("sec-websocket-protocol", "").split(",") if p.strip()]
+
+
+def _offered_token(conn: HTTPConnection) -> str:
+    """The subprotocol after ``SUBPROTOCOL`` in the client's offer, or ""."""
+    offered = _offered(conn)
+    if SUBPROTOCOL in offered[:-1]:
+        return offered[offered.index(SUBPROTOCOL) + 1]
+    return ""
+
+
+def accepted_subprotocol(conn: HTTPConnection) -> str | None:
+    """What a WebSocket's accept echoes: ``SUBPROTOCOL`` when offered (a browser fails a handshake that offers
+    subprotocols and gets none back), never the token."""
+    return SUBPROTOCOL if SUBPROTOCOL in _offered(conn) else None
 
 
 def require_token(conn: HTTPConnection, settings: SettingsDep) -> None:

@@ -23,6 +23,7 @@ from app.errors import (
     RetargetError,
     StorageError,
     UnknownCalibration,
+    UnknownRecording,
     UnknownRobot,
 )
 
@@ -56,6 +57,18 @@ class UnsupportedMediaType(ServiceError):
     status, code = 415, "unsupported_media_type"
 
 
+class RecordingConflict(ServiceError):
+    """A session that already records, or a change to a recording that has stopped."""
+
+    status, code = 409, "recording_conflict"
+
+
+class RecordingStopped(ServiceError):
+    """A frame solved but not written: its recording stopped (the message says why); the stream goes on."""
+
+    status, code = 507, "recording_stopped"
+
+
 class TooManySessions(ServiceError):
     status, code = 429, "too_many_sessions"
 
@@ -84,6 +97,7 @@ class ErrorInfo:
 _LIBRARY_ERRORS: tuple[tuple[type[RetargetError], int, str], ...] = (
     (UnknownRobot, 404, "unknown_robot"),
     (UnknownCalibration, 404, "unknown_calibration"),
+    (UnknownRecording, 404, "unknown_recording"),
     (StorageError, 507, "storage_unavailable"),
     (InvalidImage, 422, "invalid_image"),
     (InvalidInput, 422, "invalid_input"),

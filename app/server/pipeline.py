@@ -7,12 +7,16 @@ its warm start and filter, under its lock.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from app.errors import InvalidInput
 from app.human.keypoints import as_keypoints
+from app.record import HumanInput
+from app.record.build import hand_frame, image_frame, keypoint_frames
+from app.retarget.base import RetargetResult
 from app.server.detectors import Detectors
 from app.server.errors import PayloadTooLarge
 from app.server.registry import RobotRegistry
@@ -71,9 +75,11 @@ def retarget_keypoints(
     landmarks: str = "world",
     image_size=None,
     t: float | None = None,
+    seq: int | None = None,
     max_frames: int | None = None,
 ) -> Joints:
-    """keypoints: (21, 3) or (T, 21, 3) → joints shaped alike; T hands on a stream are solved in order."""
+    """keypoints: (21, 3) or (T, 21, 3) → joints shaped alike; T hands on a stream are solved in order, and
+    written to the stream's recording, if it has one, before this returns."""
     p, single = as_keypoints(keypoints)  # (T, 21, 3), finite
     if max_frames is not None and p.shape[0] > max_frames:
         raise PayloadTooLarge(f"keypoints: {p.shape[0]} hands in one request; at most {max_frames}")
@@ -84,9 +90,16 @@ def retarget_keypoints(
         b = r.retarget_batch(p, **kw)
         qpos, cost, converged, iterations = b.qpos, b.cost, b.converged, b.iterations
     else:
+        t_each = t if single else None
         with stream.lock:
             rs = stream.robot(robot)
-            out = [rs.step(k, t=t if single else None, **kw) for k in p]
+            out, ms = [], []
+            for k in p:
+                start = time.perf_counter()
+                out.append(rs.step(k, t=t_each, **kw))
+                ms.append((time.perf_counter() - start) * 1e3)
+            if stream.recorder is not None:
+                stream.recorder.write(keypoint_frames(p, out, ms, t=t_each, seq=seq, **kw))
         qpos = np.stack([o.qpos for o in out])
         cost, converged, iterations = ([getattr(o, f) for o in out] for f in ("cost", "converged", "iterations"))
     cost = [_finite(c) for c in cost]
@@ -94,6 +107,20 @@ def retarget_keypoints(
     if single:
         return Joints(robot, r.joint_names, qpos[0].tolist(), cost[0], converged[0], iterations[0])
     return Joints(robot, r.joint_names, qpos.tolist(), cost, converged, iterations)
+
+
+def solve_on_stream(
+    stream: StreamState, robot: str, hand, human: HumanInput, *, t: float | None = None, seq: int | None = None
+) -> RetargetResult:
+    """One hand (a one-frame HandState, or keypoints) on the stream's warm start and filter; written to the
+    stream's recording, if it has one, with ``human`` as its input, before this returns."""
+    with stream.lock:
+        start = time.perf_counter()
+        res = stream.robot(robot).step(hand, t=t)
+        ms = (time.perf_counter() - start) * 1e3
+        if stream.recorder is not None:
+            stream.recorder.write([hand_frame(human, res, ms, t=t, seq=seq)])
+    return res
 
 
 # JPEGs are decoded at the smallest 1/2^k scale keeping this many pixels on the shorter side (decode_image).
@@ -145,8 +172,10 @@ def process_frame(
     max_pixels: int,
     mirrored: bool = False,
     t: float | None = None,
+    seq: int | None = None,
 ) -> FrameResult:
-    """One encoded image → the hand in it and the robot's joints; no hand is an answer, not an error."""
+    """One encoded image → the hand in it and the robot's joints; no hand is an answer, not an error. On a
+    stream with a recording the frame, image included, is written before this returns."""
     rgb, size = read_image(data, max_pixels)
 
     def detect(detector):  # report the image's own size, not the reduced decode's
@@ -159,10 +188,17 @@ def process_frame(
         return _frame_result(robots, robot, detection, lambda p: retarget_keypoints(robots, None, robot, p))
     with stream.lock:
         detection = detect(stream.detector())
+        solve_ms = []
 
         def solve(p):
+            start = time.perf_counter()
             res = stream.robot(robot).step(p, t=t)
+            solve_ms.append((time.perf_counter() - start) * 1e3)
             names = robots.get(robot).joint_names
             return Joints(robot, names, res.qpos.tolist(), _finite(res.cost), bool(res.converged), int(res.iterations))
 
-        return _frame_result(robots, robot, detection, solve)
+        result = _frame_result(robots, robot, detection, solve)
+        if stream.recorder is not None:
+            ms = solve_ms[0] if solve_ms else None
+            stream.recorder.write([image_frame(data, size, detection, result.joints, ms, result.reason, t=t, seq=seq)])
+        return result

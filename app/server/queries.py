@@ -42,6 +42,9 @@ class StreamQuery(_Query):
 class ExoQuery(_Query):
     calibration: CalibrationId | None = Field(None, description="An id from POST /v1/calibrations; none: record one.")
     robot: RobotName | None = Field(None, description="Also drive this robot from the reconstructed hand.")
+    session: SessionId | None = Field(
+        None, description="Drive the robot on this HTTP session (its warm start, filter and recording)."
+    )
     ring: Leader = Field("middle", description="What the ring finger follows (a tracked finger, or rest).")
     little: Leader = Field("middle", description="What the little finger follows.")
 

@@ -20,6 +20,7 @@ from app.retarget.filters import FilterParams, JointFilter
 from app.retarget.mappers import Mapper
 from app.server.detectors import Detectors
 from app.server.errors import SessionConflict, TooManySessions, UnknownSession
+from app.server.recorder import Recorder
 from app.server.registry import RobotRegistry
 from app.server.schemas import DEFAULT_ROBOT
 from app.vision.detector import HandDetector
@@ -65,6 +66,7 @@ class StreamState:
         self._robots, self._detectors = robots, detectors
         self._streams: dict[str, RobotStream] = {}
         self._detector: HandDetector | None = None
+        self.recorder: Recorder | None = None  # an HTTP session's recording (POST /v1/recordings)
 
     def robot(self, name: str) -> RobotStream:
         if name not in self._streams:
@@ -78,6 +80,8 @@ class StreamState:
 
     def close(self) -> None:
         with self.lock:
+            if self.recorder is not None:
+                self.recorder.stop("its session ended")
             if self._detector is not None:
                 self._detector.close()
                 self._detector = None

@@ -43,7 +43,7 @@ class Settings(BaseModel):
     glove: str = Field("cyberglove_18", description="Glove calibration (models/gloves/<name>.yaml) for /v1/teleop.")
     data_dir: Path = Field(
         Path("~/.handretarget"), validate_default=True,  # so that the default's ~ is expanded too
-        description="Where the server keeps what it stores (exoskeleton calibrations).",
+        description="Where the server keeps what it stores (exoskeleton calibrations, recordings).",
     )
     preload: tuple[str, ...] = Field(
         ("allegro_right",), description="Robot configs loaded and warmed up at start (comma-separated in env)."

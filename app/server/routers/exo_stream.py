@@ -1,14 +1,16 @@
 """``/v1/exoskeleton`` (WebSocket): exoskeleton frames in, the operator's joint angles out — and the robot's
-joints when ``?robot=`` names one, solved on this connection's streaming session. With the server's
-``udp_port`` set the joint angles also go out over UDP at ``udp_rate_hz`` (``app/teleop/udp.py``'s layouts,
-the human hand's 20 joint names).
+joints when ``?robot=`` names one, solved on this connection's streaming session, or on an HTTP session's with
+``?session=`` (and written, fingertip poses and command, to the session's recording before the answer goes
+out, while it records). With the server's ``udp_port`` set the joint angles also go out over UDP at
+``udp_rate_hz`` (``app/teleop/udp.py``'s layouts, the human hand's 20 joint names).
 
 Without ``?calibration=`` the connection first records: each ``exo`` frame is kept (answered ``recorded``)
 until an ``exo_calibrate`` message arc-fits each finger over the recorded frames, stores the calibration and
 switches the connection to it. Recording and calibrating happen as messages arrive, so the latest-wins buffer
 that may skip answers never skips a recorded frame or a calibration.
 
-Query: ``calibration``, ``robot``, ``ring`` and ``little`` (what they follow, default middle), ``token``.
+Query: ``calibration``, ``robot``, ``session``, ``ring`` and ``little`` (what they follow, default middle),
+``token``.
 """
 
 from __future__ import annotations
@@ -22,7 +24,9 @@ from app.errors import InvalidInput, RetargetError
 from app.human.exoskeleton.calibration import arcs_of, calibrate
 from app.human.exoskeleton.reconstruct import Reconstructor, read_poses
 from app.human.hand_model import JOINT_NAMES
-from app.server.deps import CalibrationsDep, RobotsDep, SettingsDep, check_token
+from app.record import HumanInput
+from app.server import pipeline
+from app.server.deps import CalibrationsDep, RobotsDep, SessionsDep, SettingsDep, accepted_subprotocol, check_token
 from app.server.errors import BadMessage, error_response
 from app.server.exo_schemas import MAX_SWEEP_POINTS
 from app.server.messages import (
@@ -41,11 +45,16 @@ router = APIRouter()
 
 
 @router.websocket("/v1/exoskeleton")
-async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep, store: CalibrationsDep) -> None:
+async def exo_stream(
+    websocket: WebSocket, settings: SettingsDep, robots: RobotsDep, store: CalibrationsDep, sessions: SessionsDep
+) -> None:
     try:
         check_token(settings, websocket, allow_query=True)
         q = parse_query(ExoQuery, websocket.query_params)
-        mapper = None if q.robot is None else await run_in_threadpool(robots.get, q.robot)
+        bound, robot_name = None, q.robot
+        if q.session is not None:
+            bound, robot_name = await run_in_threadpool(sessions.resolve, q.session, q.robot)
+        mapper = None if robot_name is None else await run_in_threadpool(robots.get, robot_name)
         calibration = None if q.calibration is None else await run_in_threadpool(store.get, q.calibration)
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body
         await websocket.send_denial_response(error_response(exc))
@@ -55,12 +64,12 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
     reconstructor = None if calibration is None else Reconstructor(calibration, follow=follow, side=side)
     state = {"id": q.calibration, "reconstructor": reconstructor}  # changed by exo_calibrate
     recorded: list[np.ndarray] = []
-    session = None if mapper is None else mapper.new_session()
+    session = None if mapper is None or bound is not None else mapper.new_session()
     udp = None
     if settings.udp_port is not None:
         udp = UdpSender(list(JOINT_NAMES), settings.udp_host, settings.udp_port, settings.udp_rate_hz,
                         settings.udp_format)  # fmt: skip
-    await websocket.accept()
+    await websocket.accept(subprotocol=accepted_subprotocol(websocket))
 
     def calibrate_recorded(message: ExoCalibrateMessage):
         if len(recorded) < 5:
@@ -97,11 +106,15 @@ async def exo_stream(websocket: WebSocket, settings: SettingsDep, robots: Robots
         angles = out.joint_angles[0]
         if udp is not None:
             udp.update(message.seq or 0, 0.0 if message.t is None else message.t, angles)
-        robot = None if session is None else session.retarget(hand, timestamp=message.t)
+        if bound is not None:
+            poses = HumanInput(kind="fingertip_poses", values=read_poses(message.poses)[0][0], frame="world")
+            robot = pipeline.solve_on_stream(bound, robot_name, hand, poses, t=message.t, seq=message.seq)
+        else:
+            robot = None if session is None else session.retarget(hand, timestamp=message.t)
         return HumanJointsMessage(
             calibration=state["id"], joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
             reachable=out.reachable[0].tolist(), consistent=out.consistent[0].tolist(),
-            robot=None if robot is None else q.robot,
+            robot=None if robot is None else robot_name,
             qpos=None if robot is None else robot.qpos.tolist(),
         )  # fmt: skip
 

@@ -88,5 +88,6 @@ async def post_frame(
         max_pixels=settings.max_image_pixels,
         mirrored=mirrored,
         t=t,
+        seq=seq,
     )
     return FrameResponse(**result.answer_fields(), seq=seq, session=session)

@@ -26,6 +26,7 @@ def retarget(
         landmarks=body.landmarks,
         image_size=body.image_size,
         t=body.t,
+        seq=body.seq,
         max_frames=settings.max_batch_frames,
     )
     return RetargetResponse(

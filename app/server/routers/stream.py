@@ -1,8 +1,9 @@
 """``/v1/stream``: the WebSocket. Keypoint messages or binary images in, one result per solved message out.
 
 Each connection has its own streaming state (warm start, filter, tracking detector), or uses an HTTP
-session's with ``?session=``. The messages are ``app.server.messages``; the plumbing (latest-wins,
-threads, stamping) is ``app.server.transport``.
+session's with ``?session=``, and then, while the session records (``POST /v1/recordings``), each solved
+frame is written to the recording before its result is sent. The messages are ``app.server.messages``; the
+plumbing (latest-wins, threads, stamping) is ``app.server.transport``.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.errors import InvalidInput, RetargetError
 from app.server import pipeline
-from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep, check_token
+from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep, accepted_subprotocol, check_token
 from app.server.errors import BadMessage, SessionConflict, error_response
 from app.server.messages import (
     FrameResultMessage,
@@ -49,7 +50,7 @@ async def stream(
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body
         await websocket.send_denial_response(error_response(exc))
         return
-    await websocket.accept()
+    await websocket.accept(subprotocol=accepted_subprotocol(websocket))
     state = bound if bound is not None else StreamState(robots, detectors, mirrored=q.mirrored)
 
     def robot_of(message: Message) -> str:
@@ -78,6 +79,7 @@ async def stream(
                 robot=name,
                 max_pixels=settings.max_image_pixels,
                 t=message.t,
+                seq=message.seq,
             )
             return FrameResultMessage(**fr.answer_fields())
         j = pipeline.retarget_keypoints(
@@ -89,6 +91,7 @@ async def stream(
             landmarks=message.landmarks or "world",
             image_size=message.image_size,
             t=message.t,
+            seq=message.seq,
         )
         return ResultMessage(
             robot=name, joint_names=j.joint_names, qpos=j.qpos, cost=j.cost, converged=j.converged,

@@ -17,7 +17,7 @@ from starlette.concurrency import run_in_threadpool
 from app.errors import InvalidInput, RetargetError
 from app.human.glove import Glove, GloveCalibration
 from app.human.hand_model import HandShape, HumanHandModel
-from app.server.deps import RobotsDep, SettingsDep, check_token
+from app.server.deps import RobotsDep, SettingsDep, accepted_subprotocol, check_token
 from app.server.errors import BadMessage, error_response
 from app.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
 from app.server.queries import TeleopQuery, parse_query
@@ -65,7 +65,7 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
         await websocket.send_denial_response(error_response(exc))
         return
     try:
-        await websocket.accept()
+        await websocket.accept(subprotocol=accepted_subprotocol(websocket))
     except BaseException:
         with anyio.CancelScope(shield=True):
             await run_in_threadpool(session.close)

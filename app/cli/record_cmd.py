@@ -1,0 +1,90 @@
+"""``handretarget record VIDEO -o DIR``: a video → one recording in DIR (one episode), as the server records
+a camera stream: each frame's JPEG, the hand MediaPipe saw, the command and the solver's status.
+
+Detection and retargeting are ``handretarget video``'s (``video_cmd.track``). DIR holds recordings as the
+server's data directory does (``<DIR>/<id>/recording.sqlite``); ``handretarget recordings DIR`` lists them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import cv2
+from tqdm import tqdm
+
+from app.cli.options import add_config, positive_int
+from app.cli.video_cmd import Tracked, open_video, read_frames, track
+from app.errors import InvalidInput, StorageError
+from app.record import FrameRecord, RecordingMeta, RecordingStore, config_json
+from app.record.build import image_frame
+from app.retarget.mappers import Mapper, load_mapper
+from app.vision.factory import make_detector
+
+JPEG_QUALITY = 90  # what a camera streaming to the server would typically send
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "record",
+        help="detect and retarget a video into a recording (one episode), as the server records a stream",
+        description="Writes DIR/<id>/recording.sqlite and prints the recording (as GET /v1/recordings/{id}) "
+        "as JSON on stdout.",
+    )
+    p.add_argument("input", metavar="VIDEO", help="a video file cv2 can read (e.g. .mp4)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="the recordings directory (made if absent)")
+    add_config(p)
+    p.add_argument("--task", help="the episode's task text (default: the video's file name)")
+    p.add_argument("--operator", default="", help="who operated")
+    p.add_argument("--mirrored", action="store_true", help="the video is a mirrored (selfie) view")
+    p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after the first N frames")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cap, fps, n_stated = open_video(args.input)  # before loading the robot, so a bad file fails fast
+    try:
+        r = load_mapper(args.config)
+        meta = RecordingMeta(robot=r.config.name, joint_names=list(r.joint_names), config=config_json(r.config),
+                             operator=args.operator, source=f"video {Path(args.input).resolve()}")  # fmt: skip
+        store = RecordingStore(args.output)
+        writer = store.create(meta)
+        try:
+            writer.begin_episode(args.task or Path(args.input).name)
+            total = min(n_stated, args.max_frames or n_stated) or None
+            frames = tqdm(read_frames(cap, args.max_frames), total=total, unit="frame", desc="record")
+            with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
+                for f in track(frames, detector, r, fps):
+                    writer.append([_record(f, r, fps)])
+        except StorageError:
+            writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame
+            raise
+        finally:
+            writer.close()
+    finally:
+        cap.release()
+    info = store.info(writer.id)
+    if info.frames == 0:
+        store.delete(writer.id)
+        raise InvalidInput(f"{args.input}: no frames could be read")
+    print(json.dumps(info.to_json()))
+    print(f"handretarget: {info.frames} frames recorded in {store.path(writer.id)}", file=sys.stderr)
+    return 0
+
+
+def _record(f: Tracked, r: Mapper, fps: float) -> FrameRecord:
+    ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+    if not ok:
+        raise InvalidInput(f"frame {f.index}: could not be encoded as JPEG")
+    det = f.detection
+    if det is None:
+        reason = "no hand detected"
+    elif det.handedness != r.config.hand:
+        reason = f"a {det.handedness} hand; {r.config.name} follows a {r.config.hand} hand"
+    else:
+        reason = None if f.result is not None else "the detected hand could not be retargeted"
+    size = (f.rgb.shape[1], f.rgb.shape[0])
+    t = f.index / fps if fps > 0 else None
+    return image_frame(jpeg.tobytes(), size, det, f.result, f.retarget_ms, reason, t=t, seq=f.index)

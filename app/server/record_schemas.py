@@ -1,0 +1,68 @@
+"""Request and response bodies of ``/v1/recordings``, split by direction as in ``app.server.schemas``."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, Field, Strict
+
+from app.record import ID_PATTERN
+from app.server.exo_schemas import CalibrationId, Operator
+from app.server.schemas import SessionId, _Request
+
+RecordingId = Annotated[str, Field(pattern=ID_PATTERN, description="An id from POST /v1/recordings.")]
+Task = Annotated[str, Strict(), Field(min_length=1, max_length=1000, description="What the episode shows, in words "
+                                      "a policy is trained on, e.g. 'pick up the red cube'.")]  # fmt: skip
+ClosedBy = Literal["stop", "recovered"]
+
+# ---- requests -------------------------------------------------------------------------------------------
+
+
+class RecordingCreate(_Request):
+    session: SessionId = Field(description="The HTTP session (POST /v1/sessions) whose solved frames are recorded.")
+    operator: Operator = Field("", description="Who operates.")
+    calibration: CalibrationId | None = Field(None, description="The exoskeleton calibration in use, if any.")
+    task: Task | None = Field(None, description="Open the first episode at once, with this task.")
+
+
+class EpisodeCreate(_Request):
+    task: Task
+
+
+# ---- responses ------------------------------------------------------------------------------------------
+
+
+class EpisodeResponse(BaseModel):
+    index: int
+    task: str
+    started: float = Field(description="s since the epoch, server clock")
+    closed: float | None = Field(description="When stopped, or its last frame's time when recovered; null: open.")
+    closed_by: ClosedBy | None
+    frames: int
+
+
+class RecordingResponse(BaseModel):
+    id: str
+    state: Literal["recording", "stopped"]
+    session: str | None = Field(description="The session it records, while it does.")
+    episode: int | None = Field(description="The open episode's index; frames are written only while one is open.")
+    robot: str
+    joint_names: list[str] = Field(description="The order of every frame's qpos.")
+    config_hash: str = Field(description="sha256 of the resolved robot config (canonical JSON).")
+    operator: str
+    calibration: str | None
+    created: float
+    stopped: float | None
+    stopped_by: ClosedBy | None
+    stopped_reason: str | None = Field(description="Why this server stopped it, e.g. a full disk; null if unknown.")
+    frames: int
+    episodes: list[EpisodeResponse]
+
+
+class RecordingList(BaseModel):
+    recordings: list[RecordingResponse] = Field(description="Oldest first.")
+
+
+class RecordingDeleted(BaseModel):
+    id: str
+    deleted: Literal[True] = True

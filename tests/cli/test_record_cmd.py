@@ -1,0 +1,76 @@
+"""``handretarget record VIDEO -o DIR`` and ``handretarget recordings DIR``: a video as one recorded episode."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from app.cli.main import main
+from app.record import RecordingStore
+
+VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
+N_FRAMES = 12
+
+
+def _run(*args) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> tuple[Path, dict]:
+    if not VIDEO.is_file():
+        pytest.skip(f"shared video absent: {VIDEO}")
+    root = tmp_path_factory.mktemp("recordings")
+    code, out, err = _run("record", VIDEO, "-o", root, "--max-frames", N_FRAMES, "--task", "wave", "--operator", "ada")
+    assert code == 0, err
+    assert f"{N_FRAMES} frames recorded" in err
+    return root, json.loads(out)
+
+
+def test_a_video_becomes_one_closed_episode_of_every_frame(recorded, right_retargeter):
+    root, info = recorded
+    assert (info["robot"], info["operator"], info["frames"], info["stopped_by"]) == ("allegro_right", "ada", N_FRAMES,
+                                                                                     "stop")  # fmt: skip
+    (episode,) = info["episodes"]
+    assert (episode["task"], episode["closed_by"], episode["frames"]) == ("wave", "stop", N_FRAMES)
+    assert info["source"] == f"video {VIDEO.resolve()}"
+    with RecordingStore(root).reader(info["id"]) as rec:
+        frames = list(rec.frames(0))
+    assert [f.client_seq for f in frames] == list(range(N_FRAMES))
+    assert [f.t for f in frames] == [i / 30 for i in range(N_FRAMES)]
+    first = cv2.imdecode(np.frombuffer(frames[0].image, np.uint8), cv2.IMREAD_COLOR)
+    assert first.shape == (720, 1280, 3) and frames[0].image_size == (1280, 720)
+    assert sum(f.qpos is not None for f in frames) >= N_FRAMES - 1  # MediaPipe sees the hand in every frame
+    right_retargeter.reset()  # the recorded command is the streaming answer to the recorded hand
+    for f in frames:
+        if f.qpos is None:
+            assert f.reason and f.solver is None
+            continue
+        assert f.human.kind == "keypoints" and f.human.frame == "world"
+        expected = right_retargeter.retarget(f.human.values, frame="world", timestamp=f.t)
+        assert f.qpos.tobytes() == expected.qpos.tobytes()
+        assert (f.solver.converged, f.solver.iterations) == (expected.converged, expected.iterations)
+
+
+def test_recordings_lists_what_record_wrote(recorded):
+    root, info = recorded
+    code, out, _ = _run("recordings", root)
+    assert code == 0
+    (listed,) = json.loads(out)["recordings"]
+    assert listed == info
+
+
+def test_unreadable_inputs_exit_2(tmp_path):
+    code, _, err = _run("record", tmp_path / "missing.mp4", "-o", tmp_path / "rec")
+    assert code == 2 and "no such file" in err and not (tmp_path / "rec").exists()
+    code, _, err = _run("recordings", tmp_path / "nowhere")
+    assert code == 2 and "no such directory" in err
