@@ -81,10 +81,11 @@ class Closing:
     """The robot closing a synergy: K closures, and per closure, base frame, metres."""
 
     closure: np.ndarray  # (K,) 0 … 1
-    gap: np.ndarray  # (K,) thumb pad to the working fingers' mean pad, surface to surface
-    middle: np.ndarray  # (K, 3) midpoint of those pads' centres
-    reach: np.ndarray  # (K,) the deepest any of those pads has gone below the base (along x) up to here
-    axis: np.ndarray  # (K, 3) unit vector from the thumb's pad centre to the working fingers' mean
+    opposed: tuple[str, ...]  # (K,) the working finger whose pad is nearest the thumb's: the one it closes onto
+    gap: np.ndarray  # (K,) thumb pad to the opposed finger's pad, surface to surface
+    middle: np.ndarray  # (K, 3) midpoint of those two pads' centres
+    reach: np.ndarray  # (K,) the deepest any working pad (or the thumb's) has gone below the base (along x) up to here
+    axis: np.ndarray  # (K, 3) unit vector from the thumb's pad centre to the opposed finger's
 
 
 def _first_at_most(values: np.ndarray, limit: float) -> int:
@@ -141,7 +142,10 @@ class GraspSuite:
         self._closings: dict[str, Closing] = {}
 
     def _closing(self, grasp: str) -> Closing:
-        """The robot closing the synergy, retargeted from the nominal demonstrator (cached per grasp)."""
+        """The robot closing the synergy, retargeted from the nominal demonstrator (cached per grasp). The
+        aperture is measured to the finger the thumb closes onto (the nearest working pad), not to the fingers'
+        mean: the robot's thumb sweeps across the palm onto the index, so an object centred on the fingers'
+        mean is squeezed from one side by the thumb and the index and pushed out."""
         if grasp not in self._closings:
             model = HumanHandModel(HandShape(hand_length=NOMINAL_HAND_LENGTH_M))
             c = np.linspace(0.0, 1.0, 41)
@@ -154,24 +158,27 @@ class GraspSuite:
                     kin.reset(qk)
                     centres.append([kin.link_position(link, p) for link, (p, _) in zip(links, pads, strict=True)])
             centres = np.array(centres)  # (K, 1 + fingers, 3): the pad spheres' centres
-            fingers = centres[:, 1:].mean(axis=1)
-            radius = pads[0][1]
+            radius = np.array([r for _, r in pads])
+            gaps = np.linalg.norm(centres[:, 1:] - centres[:, :1], axis=-1) - radius[0] - radius[1:]  # (K, fingers)
+            nearest = gaps.argmin(axis=1)
+            p_thumb, p_opposed = centres[:, 0], centres[np.arange(len(c)), 1 + nearest]
             self._closings[grasp] = Closing(
                 closure=c,
-                gap=np.linalg.norm(centres[:, 0] - fingers, axis=-1) - pads[0][1] - pads[1][1],
-                middle=0.5 * (centres[:, 0] + fingers),
-                reach=np.maximum.accumulate(centres[..., 0].max(axis=1) + radius),
-                axis=(fingers - centres[:, 0]) / np.linalg.norm(fingers - centres[:, 0], axis=-1, keepdims=True),
+                opposed=tuple(_WORKING[grasp][i] for i in nearest),
+                gap=gaps.min(axis=1),
+                middle=0.5 * (p_thumb + p_opposed),
+                reach=np.maximum.accumulate((centres[..., 0] + radius).max(axis=1)),
+                axis=(p_opposed - p_thumb) / np.linalg.norm(p_opposed - p_thumb, axis=-1, keepdims=True),
             )
         return self._closings[grasp]
 
     def plan(self, grasp: str, spec: ObjectSpec) -> tuple[float, np.ndarray, float]:
         """(closure, p_base_object (3,), yaw): the operator closes until the robot's aperture is the object's
-        width less a squeeze; the object's grasp centre goes where the thumb and fingers touch it (the pads'
-        midpoint at the closure whose aperture is the width), but never into the palm, and high enough in the
-        hand that no pad has reached the table by the time they touch it (after that the object stops them);
-        its grasp axis turned (yaw, world) onto the line from thumb to fingers, as an operator turns the hand
-        to an oblong object."""
+        width less a squeeze; the object's grasp centre goes where the thumb and the finger it opposes touch it
+        (their pads' midpoint at the closure whose aperture is the width), but never into the palm, and high
+        enough in the hand that no pad has reached the table by the time they touch it (after that the object
+        stops them); its grasp axis turned (yaw, world) onto the line from thumb to that finger, as an operator
+        turns the hand to an oblong object."""
         k = self._closing(grasp)
         touch = _first_at_most(k.gap, spec.grasp_width)
         end = _first_at_most(k.gap, spec.grasp_width - SQUEEZE_M)

@@ -15,6 +15,8 @@ from app.experiments.grasp import (
     summarise,
     task_of,
 )
+from app.human.grasp_demo import synergy
+from app.human.hand_model import HandShape, HumanHandModel
 from app.sim.hand import SimHand, _mesh_pad
 from app.sim.objects import OBJECTS, ObjectSpec, Part
 from tests.conftest import shared_path
@@ -54,7 +56,31 @@ def test_oblong_objects_are_turned_onto_the_grasp_axis(suite):
     assert abs(thin_axis @ horizontal) == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize(("name", "seed"), [("apple", 1), ("plush_toy", 0), ("water_bottle", 2)])  # one per task
+@pytest.mark.parametrize("grasp", [t.grasp for t in TASKS])
+def test_the_aperture_is_to_the_finger_the_thumb_closes_onto(suite, grasp):
+    """At every closure the gap is the thumb pad's to the nearest working pad, measured here afresh from the
+    closing's joint angles; in the power grasp the robot's thumb sweeps across the palm onto the index."""
+    k = suite._closing(grasp)
+    working = {"power": 3, "tripod": 2, "pinch": 1}[grasp]  # index, middle, ring in that order
+    model = HumanHandModel(HandShape(hand_length=0.18))
+    q = suite.r.retarget_batch(model.keypoints(synergy(grasp, model, k.closure)), frame="wrist").qpos
+    names = ["thumb", *("index", "middle", "ring")[:working]]
+    links = [suite._tips[f"wrist_{f}"] for f in names]
+    with SimHand(suite._urdf, suite.r.joint_names) as kin:
+        pads = [kin.pad(link) for link in links]
+        for i in (0, len(q) // 2, len(q) - 1):
+            kin.reset(q[i])
+            p = np.array([kin.link_position(link, c) for link, (c, _) in zip(links, pads, strict=True)])
+            gaps = np.linalg.norm(p[1:] - p[0], axis=-1) - pads[0][1] - np.array([r for _, r in pads[1:]])
+            assert k.gap[i] == pytest.approx(gaps.min(), abs=1e-6)
+            assert k.opposed[i] == names[1 + gaps.argmin()]
+            np.testing.assert_allclose(k.middle[i], 0.5 * (p[0] + p[1 + gaps.argmin()]), atol=1e-6)
+    if grasp == "power":
+        touch = int(np.nonzero(k.gap <= object_spec("apple").grasp_width)[0][0])
+        assert k.opposed[touch] == "index"
+
+
+@pytest.mark.parametrize(("name", "seed"), [("apple", 2), ("plush_toy", 0), ("water_bottle", 2)])  # one per task
 def test_one_trial_per_task_type(suite, name, seed):
     r = suite.run_trial(name, seed)
     assert r.task == task_of(name).name and r.object == name
