@@ -18,6 +18,7 @@ from app.cli import (
     demo_cmd,
     exo_cmd,
     experiments_cmd,
+    export_cmd,
     init_config_cmd,
     record_cmd,
     recordings_cmd,
@@ -37,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
         experiments_cmd, init_config_cmd, check_config_cmd, record_cmd, recordings_cmd,
+        export_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)
