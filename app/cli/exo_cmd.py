@@ -11,14 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from app.cli.options import host_port
 from app.errors import InvalidInput
-
-
-def _address(text: str) -> tuple[str, int]:
-    host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit() or not 0 <= int(port) < 65536:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected HOST:PORT")
-    return host or "127.0.0.1", int(port)
 
 
 def add_parser(sub) -> None:
@@ -34,8 +28,8 @@ def add_parser(sub) -> None:
     )
     p.add_argument("calibration", metavar="CAL.json", nargs="?")
     p.add_argument("--record", metavar="ARCS.npz", help="record a calibration motion instead of relaying")
-    p.add_argument("--listen", type=_address, default=("127.0.0.1", 9871), help="HOST:PORT (default 127.0.0.1:9871)")
-    p.add_argument("--udp", type=_address, default=("127.0.0.1", 9870), help="HOST:PORT (default 127.0.0.1:9870)")
+    p.add_argument("--listen", type=host_port, default=("127.0.0.1", 9871), help="HOST:PORT (default 127.0.0.1:9871)")
+    p.add_argument("--udp", type=host_port, default=("127.0.0.1", 9870), help="HOST:PORT (default 127.0.0.1:9870)")
     p.add_argument("--rate", type=float, default=200.0, help="send rate, Hz (default 200)")
     p.add_argument("--format", choices=("json", "binary"), default="json", help="output layout (default json)")
     p.add_argument("--config", help="send this robot config's joint commands instead of the operator's joint angles "

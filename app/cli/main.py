@@ -20,6 +20,7 @@ from app.cli import (
     experiments_cmd,
     export_cmd,
     init_config_cmd,
+    live_cmd,
     record_cmd,
     recordings_cmd,
     render_cmd,
@@ -38,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
         experiments_cmd, init_config_cmd, check_config_cmd, record_cmd, recordings_cmd,
-        export_cmd,
+        export_cmd, live_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)

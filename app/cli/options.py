@@ -45,3 +45,11 @@ def keypoint_kwargs(args: argparse.Namespace, frame: str) -> dict:
     """The keyword arguments of ``Retargeter.retarget``/``retarget_batch`` that say how to read keypoints."""
     image_size = tuple(args.image_size) if args.image_size else None
     return {"frame": frame, "landmarks": args.landmarks, "image_size": image_size}
+
+
+def host_port(text: str) -> tuple[str, int]:
+    """argparse type: ``HOST:PORT`` (an empty host is 127.0.0.1) → (host, port)."""
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected HOST:PORT")
+    return host or "127.0.0.1", int(port)

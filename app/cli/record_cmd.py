@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
             frames = tqdm(read_frames(cap, args.max_frames), total=total, unit="frame", desc="record")
             with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
                 for f in track(frames, detector, r, fps):
-                    writer.append([_record(f, r, fps)])
+                    writer.append([frame_record(f, r, fps)])
         except StorageError:
             writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame
             raise
@@ -74,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _record(f: Tracked, r: Mapper, fps: float) -> FrameRecord:
+def frame_record(f: Tracked, r: Mapper, fps: float) -> FrameRecord:
+    """One tracked video frame as the store keeps it: its JPEG, the hand, the command and the solver's status."""
     ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
     if not ok:
         raise InvalidInput(f"frame {f.index}: could not be encoded as JPEG")

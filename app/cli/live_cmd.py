@@ -1,0 +1,122 @@
+"""``handretarget live --camera 0|URL|FILE``: what a teleoperator runs at the robot — camera → MediaPipe →
+the config's streaming retargeter → joint commands over UDP, optionally recorded.
+
+Detection and retargeting are ``handretarget video``'s (``video_cmd.track``), a frame's record is ``handretarget
+record``'s, and the UDP output is the server's (``app.teleop.udp.UdpSender``: the newest command repeated at a
+steady rate, so a hand that leaves the view holds the last command). Runs until the source ends, --max-frames,
+or Ctrl-C; the recording's episode is closed on each of these, and a crash leaves it for the next open to
+recover.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+from app.cli.options import add_config, host_port, positive_int
+from app.cli.record_cmd import frame_record
+from app.cli.video_cmd import track
+from app.errors import StorageError
+from app.record import RecordingMeta, RecordingStore, config_json
+from app.retarget.mappers import load_mapper
+from app.teleop.udp import UdpSender
+from app.vision.camera import Camera
+from app.vision.factory import make_detector
+
+log = logging.getLogger(__name__)
+PROGRESS_EVERY_S = 5.0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "live",
+        help="camera → hand → robot joint commands over UDP, live (optionally recorded)",
+        description="Captures from a camera (a device index, a stream URL, or a video file played at its own "
+        "fps), detects the hand (MediaPipe, tracking), retargets it on the config's streaming path and sends "
+        "each command over UDP (JSON or the binary HRJQ layout, the newest repeated at --udp-rate). With "
+        "--record, each frame (JPEG, keypoints, command, status) goes into one episode of a new recording in "
+        "DIR. Prints a one-line JSON summary on stdout at the end.",
+    )
+    p.add_argument("--camera", required=True, metavar="0|URL|FILE", help="device index, stream URL or video file")
+    add_config(p)
+    p.add_argument("--udp", type=host_port, metavar="HOST:PORT", help="send the joint commands here (default: none)")
+    p.add_argument("--udp-rate", type=float, default=200.0, help="UDP send rate, Hz (default 200)")
+    p.add_argument("--udp-format", choices=("json", "binary"), default="json", help="UDP layout (default json)")
+    p.add_argument("--record", metavar="DIR", help="record into a new recording in DIR (made if absent)")
+    p.add_argument("--task", help="the episode's task text (default: the camera source)")
+    p.add_argument("--operator", default="", help="who operated (recorded)")
+    p.add_argument("--mirrored", action="store_true", help="the camera gives a mirrored (selfie) view")
+    p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after N frames")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    camera = Camera(args.camera)  # before loading the robot, so a bad camera fails fast
+    udp = writer = None
+    counts = {"frames": 0, "detected": 0, "retargeted": 0}
+    stopped_by = "end"
+    try:
+        r = load_mapper(args.config)
+        fps = camera.fps
+        if args.udp is not None:
+            udp = UdpSender(list(r.joint_names), args.udp[0], args.udp[1], args.udp_rate, args.udp_format)
+        if args.record is not None:
+            meta = RecordingMeta(robot=r.config.name, joint_names=list(r.joint_names), config=config_json(r.config),
+                                 operator=args.operator, source=f"camera {_source(args.camera)}")  # fmt: skip
+            store = RecordingStore(args.record)
+            writer = store.create(meta)
+            writer.begin_episode(args.task or args.camera)
+        print(f"handretarget live: {camera.kind} {args.camera} ({fps:g} fps), robot {r.config.name}"
+              + (f", udp to {args.udp[0]}:{args.udp[1]}" if udp else "")
+              + (f", recording {writer.id}" if writer else ""), file=sys.stderr, flush=True)  # fmt: skip
+        start = last_report = time.perf_counter()
+        try:
+            with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
+                for f in track(camera.frames(args.max_frames), detector, r, fps):
+                    counts["frames"] += 1
+                    counts["detected"] += f.detection is not None
+                    if f.result is not None:
+                        counts["retargeted"] += 1
+                        if udp is not None:
+                            t = f.index / fps if fps > 0 else time.perf_counter() - start
+                            udp.update(f.index, t, f.result.qpos)
+                    if writer is not None:
+                        writer.append([frame_record(f, r, fps)])
+                    now = time.perf_counter()
+                    if now - last_report >= PROGRESS_EVERY_S:
+                        last_report = now
+                        print(f"handretarget live: {counts['frames']} frames, {counts['retargeted']} retargeted, "
+                              f"{counts['frames'] / (now - start):.1f} fps", file=sys.stderr, flush=True)  # fmt: skip
+            if args.max_frames is not None and counts["frames"] == args.max_frames:
+                stopped_by = "max-frames"
+        except KeyboardInterrupt:
+            stopped_by = "interrupt"
+        except StorageError:
+            writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame
+            raise
+        elapsed = time.perf_counter() - start
+    finally:
+        camera.close()
+        if udp is not None:
+            udp.close()
+        if writer is not None:
+            writer.close()
+    if counts["frames"] == 0 and stopped_by == "end":
+        log.warning("camera %r: no frame could be read", args.camera)
+    summary = {
+        **counts,
+        "fps": round(counts["frames"] / elapsed, 2) if elapsed > 0 else None,
+        "stopped_by": stopped_by,
+        "udp_packets": None if udp is None else udp.sent,
+        "recording": None if writer is None else writer.id,
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+def _source(camera: str) -> str:
+    return str(Path(camera).resolve()) if Path(camera).is_file() else camera
