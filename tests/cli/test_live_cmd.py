@@ -33,6 +33,7 @@ class _Receiver:
     def __init__(self):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
         self.sock.settimeout(0.05)
         self.port = self.sock.getsockname()[1]
         self.packets: list[bytes] = []
@@ -78,7 +79,8 @@ def test_summary_counts_the_frames(live):
     assert N_FRAMES - 1 <= summary["detected"] <= N_FRAMES  # MediaPipe sees the hand in (nearly) every frame
     assert N_FRAMES - 1 <= summary["retargeted"] <= summary["detected"]
     assert summary["fps"] > 0
-    assert summary["udp_packets"] == len(packets) > 0  # loopback, read in a thread: every datagram arrives
+    # loopback, read in a thread; a busy machine can still overflow the socket's buffer (rmem_max caps it)
+    assert 0 < len(packets) <= summary["udp_packets"]
 
 
 def test_the_recording_has_one_closed_episode_of_every_frame(live):
@@ -130,7 +132,7 @@ def test_json_packets_decode_as_documented(tmp_path):
         packets = receiver.close()
     assert code == 0, err
     summary = json.loads(out)
-    assert summary["recording"] is None and summary["udp_packets"] == len(packets) > 0
+    assert summary["recording"] is None and 0 < len(packets) <= summary["udp_packets"]
     message = json.loads(packets[-1])
     assert set(message) == {"seq", "t", "joint_names", "qpos"}
     assert len(message["qpos"]) == len(message["joint_names"]) == 16 and np.isfinite(message["qpos"]).all()
