@@ -63,6 +63,7 @@ class UdpSender:
         self.joint_names, self.address, self.period, self.fmt = list(joint_names), (host, port), 1.0 / rate_hz, fmt
         self.sent = 0
         self._latest: bytes | None = None
+        self._fresh = False  # an update not sent yet
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -74,19 +75,22 @@ class UdpSender:
             raise InvalidInput(f"qpos: expected {len(self.joint_names)} finite values, got {np.asarray(qpos)!r}")
         packet = encode(seq, t, self.joint_names, qpos, self.fmt)
         with self._lock:
-            self._latest = packet
+            self._latest, self._fresh = packet, True
+
+    def _send(self, packet: bytes) -> None:
+        try:
+            self._socket.sendto(packet, self.address)
+            self.sent += 1
+        except OSError as exc:  # nobody listening is fine for UDP; a bad address is logged once a while
+            log.debug("udp send to %s failed: %s", self.address, exc)
 
     def _run(self) -> None:
         next_at = time.perf_counter()
         while not self._stop.is_set():
             with self._lock:
-                packet = self._latest
+                packet, self._fresh = self._latest, False
             if packet is not None:
-                try:
-                    self._socket.sendto(packet, self.address)
-                    self.sent += 1
-                except OSError as exc:  # nobody listening is fine for UDP; a bad address is logged once a while
-                    log.debug("udp send to %s failed: %s", self.address, exc)
+                self._send(packet)
             next_at += self.period
             now = time.perf_counter()
             if next_at < now - self.period:  # fell behind (a stall): start the beat again, no burst to catch up
@@ -94,8 +98,11 @@ class UdpSender:
             self._stop.wait(max(0.0, next_at - now))
 
     def close(self) -> None:
+        """Stop the beat; a command given since its last send goes out once more, so the robot gets the last one."""
         self._stop.set()
         self._thread.join(timeout=1.0)
+        if self._fresh and self._latest is not None:
+            self._send(self._latest)
         self._socket.close()
 
     def __enter__(self) -> UdpSender:

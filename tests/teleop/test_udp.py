@@ -47,6 +47,17 @@ def test_sender_streams_the_latest_command(listener, fmt: str) -> None:
     assert sender.sent >= 3
 
 
+def test_closing_sends_a_command_the_beat_has_not_sent_yet(listener) -> None:
+    """A last command given just before close still reaches the robot: here the beat (one per 10 s) has sent
+    nothing since it started."""
+    port = listener.getsockname()[1]
+    with UdpSender(NAMES, port=port, rate_hz=0.1, fmt="binary") as sender:
+        sender.update(7, 0.25, np.full(9, 0.5))
+    seq, t, q = decode_binary(listener.recv(4096))
+    assert (seq, t, sender.sent) == (7, 0.25, 1)
+    np.testing.assert_array_equal(q, np.full(9, 0.5))
+
+
 def test_bad_settings_and_commands_are_refused(listener) -> None:
     with pytest.raises(InvalidInput, match="udp format"):
         UdpSender(NAMES, fmt="xml")
