@@ -16,10 +16,9 @@ Stdlib only, so it runs before the project's virtualenv exists.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass, replace
-from pathlib import Path
 
+from urdf_xml import generator_main
 from urdf_xml import link_lines as _link_lines
 from urdf_xml import number as _num
 from urdf_xml import origin as _origin
@@ -313,34 +312,17 @@ def urdf_text(
     return "\n".join(lines) + "\n"
 
 
-def write_hands(out_dir: Path) -> list[Path]:
-    """Write allegro_hand_right.urdf, allegro_hand_left.urdf and allegro_hand_right_coupled.urdf into out_dir;
-    return their paths."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    documents = {
+def documents() -> dict[str, str]:
+    """The project's Allegro URDFs: {file name: text}."""
+    return {
         "allegro_hand_right.urdf": urdf_text("allegro_right", RIGHT_JOINTS, RIGHT_BASE_BOXES),
         "allegro_hand_right_coupled.urdf": urdf_text("allegro_right_coupled", RIGHT_JOINTS, RIGHT_BASE_BOXES, True),
         "allegro_hand_left.urdf": urdf_text("allegro_left", left_hand_joints(), left_hand_base_boxes()),
     }
-    paths = []
-    for filename, text in documents.items():
-        path = out_dir / filename
-        path.write_text(text, encoding="utf-8", newline="\n")
-        paths.append(path)
-    return paths
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--out-dir",
-        type=Path,
-        default=Path(__file__).resolve().parent,
-        help="folder to write the URDFs into (default: this script's folder)",
-    )
-    args = parser.parse_args(argv)
-    write_hands(args.out_dir)
-    return 0
+    return generator_main(__doc__, __file__, documents, argv)
 
 
 if __name__ == "__main__":

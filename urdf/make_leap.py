@@ -15,11 +15,10 @@ Stdlib only, so it runs before the project's virtualenv exists.
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 
+from urdf_xml import generator_main
 from urdf_xml import link_lines as _link_lines
 from urdf_xml import number as _num
 from urdf_xml import origin as _origin
@@ -378,32 +377,16 @@ def urdf_text(robot_name: str, hand: Hand) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_hands(out_dir: Path) -> list[Path]:
-    """Write leap_hand_right.urdf and leap_hand_left.urdf into out_dir; return their paths."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    documents = {
+def documents() -> dict[str, str]:
+    """The project's LEAP URDFs: {file name: text}."""
+    return {
         "leap_hand_right.urdf": urdf_text("leap_right", RIGHT_HAND),
         "leap_hand_left.urdf": urdf_text("leap_left", left_hand()),
     }
-    paths = []
-    for filename, text in documents.items():
-        path = out_dir / filename
-        path.write_text(text, encoding="utf-8", newline="\n")
-        paths.append(path)
-    return paths
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--out-dir",
-        type=Path,
-        default=Path(__file__).resolve().parent,
-        help="folder to write the two URDFs into (default: this script's folder)",
-    )
-    args = parser.parse_args(argv)
-    write_hands(args.out_dir)
-    return 0
+    return generator_main(__doc__, __file__, documents, argv)
 
 
 if __name__ == "__main__":

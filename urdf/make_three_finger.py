@@ -13,11 +13,10 @@ Needs the project's virtualenv (numpy and the app package).
 
 from __future__ import annotations
 
-import argparse
 import math
-from pathlib import Path
 
 import numpy as np
+from urdf_xml import generator_main
 from urdf_xml import link_lines as _link_lines
 from urdf_xml import number as _num
 from urdf_xml import origin as _origin
@@ -148,17 +147,7 @@ def urdf_text() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--out-dir",
-        type=Path,
-        default=Path(__file__).resolve().parent,
-        help=f"folder to write {FILENAME} into (default: this script's folder)",
-    )
-    args = parser.parse_args(argv)
-    args.out_dir.mkdir(parents=True, exist_ok=True)
-    (args.out_dir / FILENAME).write_text(urdf_text(), encoding="utf-8", newline="\n")
-    return 0
+    return generator_main(__doc__, __file__, lambda: {FILENAME: urdf_text()}, argv)
 
 
 if __name__ == "__main__":
