@@ -180,3 +180,27 @@ def stop_server(proc) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """A headless Chromium for the whole run (tests/browser.py); skips where it is not installed."""
+    from tests.browser import start_browser
+
+    driver = start_browser()
+    yield driver
+    driver.quit()
+
+
+@pytest.fixture(scope="session")
+def blank_scene(browser) -> np.ndarray:
+    """The viewer's 3-D canvas with no hand in it, as Chromium draws it."""
+    from app.viewer.viewer import Viewer
+    from tests.browser import stable
+
+    viewer = Viewer(port=0)
+    try:
+        browser.get(viewer.url)
+        return stable(browser)
+    finally:
+        viewer.close()

@@ -1,11 +1,11 @@
 """``handretarget live --camera 0|URL|FILE``: what a teleoperator runs at the robot — camera → MediaPipe →
 the config's streaming retargeter → joint commands over UDP, optionally recorded.
 
-Detection and retargeting are ``handretarget video``'s (``video_cmd.track``), a frame's record is ``handretarget
-record``'s, and the UDP output is the server's (``app.teleop.udp.UdpSender``: the newest command repeated at a
-steady rate, so a hand that leaves the view holds the last command). Runs until the source ends, --max-frames,
-or Ctrl-C; the recording's episode is closed on each of these, and a crash leaves it for the next open to
-recover.
+Detection and retargeting are ``handretarget video``'s (``app.dataset.trajectory.track``), a frame's record
+is ``handretarget record``'s, and the UDP output is the server's (``app.teleop.udp.UdpSender``: the newest
+command repeated at a steady rate, so a hand that leaves the view holds the last command). Runs until the
+source ends, --max-frames, or Ctrl-C; the recording's episode is closed on each of these, and a crash leaves
+it for the next open to recover.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-from app.cli.options import add_config, host_port, positive_int
-from app.cli.record_cmd import frame_record
-from app.cli.video_cmd import track
+from app.cli.options import add_config, host_port, port_int, positive_int
+from app.dataset.recorded import frame_record
+from app.dataset.trajectory import track
 from app.errors import StorageError
 from app.record import RecordingMeta, RecordingStore, config_json
 from app.retarget.mappers import load_mapper
@@ -29,6 +29,7 @@ from app.vision.factory import make_detector
 
 log = logging.getLogger(__name__)
 PROGRESS_EVERY_S = 5.0
+VIEW_PORT = 8080
 
 
 def add_parser(sub) -> None:
@@ -51,12 +52,16 @@ def add_parser(sub) -> None:
     p.add_argument("--operator", default="", help="who operated (recorded)")
     p.add_argument("--mirrored", action="store_true", help="the camera gives a mirrored (selfie) view")
     p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after N frames")
+    p.add_argument(
+        "--view", type=port_int, nargs="?", const=VIEW_PORT, metavar="PORT",
+        help=f"show the browser viewer on http://127.0.0.1:PORT/ (default {VIEW_PORT}; loopback only)",
+    )  # fmt: skip
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     camera = Camera(args.camera)  # before loading the robot, so a bad camera fails fast
-    udp = writer = None
+    udp = writer = viewer = None
     counts = {"frames": 0, "detected": 0, "retargeted": 0}
     stopped_by = "end"
     try:
@@ -70,9 +75,15 @@ def run(args: argparse.Namespace) -> int:
             store = RecordingStore(args.record)
             writer = store.create(meta)
             writer.begin_episode(args.task or args.camera)
+        if args.view is not None:
+            from app.viewer.live import LiveViewer  # viser only when asked for
+            from app.viewer.viewer import Viewer
+
+            viewer = LiveViewer(Viewer(port=args.view), lambda _: r.config)
         print(f"handretarget live: {camera.kind} {args.camera} ({fps:g} fps), robot {r.config.name}"
               + (f", udp to {args.udp[0]}:{args.udp[1]}" if udp else "")
-              + (f", recording {writer.id}" if writer else ""), file=sys.stderr, flush=True)  # fmt: skip
+              + (f", recording {writer.id}" if writer else "")
+              + (f", viewer {viewer.viewer.url}" if viewer else ""), file=sys.stderr, flush=True)  # fmt: skip
         start = last_report = time.perf_counter()
         try:
             with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
@@ -84,8 +95,12 @@ def run(args: argparse.Namespace) -> int:
                         if udp is not None:
                             t = f.index / fps if fps > 0 else time.perf_counter() - start
                             udp.update(f.index, t, f.result.qpos)
-                    if writer is not None:
-                        writer.append([frame_record(f, r, fps)])
+                    if writer is not None or viewer is not None:
+                        record = frame_record(f, r, fps)
+                        if viewer is not None:
+                            viewer.publish(r.config.name, record, f"camera {args.camera}")
+                        if writer is not None:
+                            writer.append([record])
                     now = time.perf_counter()
                     if now - last_report >= PROGRESS_EVERY_S:
                         last_report = now
@@ -105,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
             udp.close()
         if writer is not None:
             writer.close()
+        if viewer is not None:
+            viewer.close()
     if counts["frames"] == 0 and stopped_by == "end":
         log.warning("camera %r: no frame could be read", args.camera)
     summary = {
@@ -113,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         "stopped_by": stopped_by,
         "udp_packets": None if udp is None else udp.sent,
         "recording": None if writer is None else writer.id,
+        "viewer_frames": None if viewer is None else viewer.drawn,
     }
     print(json.dumps(summary))
     return 0

@@ -15,6 +15,7 @@ from app.cli import (
     calibrate_cmd,
     check_cmd,
     check_config_cmd,
+    dataset_cmd,
     demo_cmd,
     exo_cmd,
     experiments_cmd,
@@ -27,6 +28,7 @@ from app.cli import (
     retarget_cmd,
     serve_cmd,
     video_cmd,
+    view_cmd,
 )
 from app.errors import RetargetError
 
@@ -39,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
         experiments_cmd, init_config_cmd, check_config_cmd, record_cmd, recordings_cmd,
-        export_cmd, live_cmd,
+        export_cmd, live_cmd, dataset_cmd, view_cmd,
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)

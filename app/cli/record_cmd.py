@@ -1,8 +1,9 @@
 """``handretarget record VIDEO -o DIR``: a video → one recording in DIR (one episode), as the server records
 a camera stream: each frame's JPEG, the hand MediaPipe saw, the command and the solver's status.
 
-Detection and retargeting are ``handretarget video``'s (``video_cmd.track``). DIR holds recordings as the
-server's data directory does (``<DIR>/<id>/recording.sqlite``); ``handretarget recordings DIR`` lists them.
+Detection and retargeting are ``handretarget video``'s (``app.dataset.trajectory.track``). DIR holds
+recordings as the server's data directory does (``<DIR>/<id>/recording.sqlite``); ``handretarget recordings
+DIR`` lists them.
 """
 
 from __future__ import annotations
@@ -12,18 +13,16 @@ import json
 import sys
 from pathlib import Path
 
-import cv2
 from tqdm import tqdm
 
 from app.cli.options import add_config, positive_int
-from app.cli.video_cmd import Tracked, open_video, read_frames, track
+from app.dataset.recorded import frame_record
+from app.dataset.trajectory import track
 from app.errors import InvalidInput, StorageError
-from app.record import FrameRecord, RecordingMeta, RecordingStore, config_json
-from app.record.build import image_frame
-from app.retarget.mappers import Mapper, load_mapper
+from app.record import RecordingMeta, RecordingStore, config_json
+from app.retarget.mappers import load_mapper
 from app.vision.factory import make_detector
-
-JPEG_QUALITY = 90  # what a camera streaming to the server would typically send
+from app.vision.video_file import open_video, read_frames
 
 
 def add_parser(sub) -> None:
@@ -72,20 +71,3 @@ def run(args: argparse.Namespace) -> int:
     print(json.dumps(info.to_json()))
     print(f"handretarget: {info.frames} frames recorded in {store.path(writer.id)}", file=sys.stderr)
     return 0
-
-
-def frame_record(f: Tracked, r: Mapper, fps: float) -> FrameRecord:
-    """One tracked video frame as the store keeps it: its JPEG, the hand, the command and the solver's status."""
-    ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
-    if not ok:
-        raise InvalidInput(f"frame {f.index}: could not be encoded as JPEG")
-    det = f.detection
-    if det is None:
-        reason = "no hand detected"
-    elif det.handedness != r.config.hand:
-        reason = f"a {det.handedness} hand; {r.config.name} follows a {r.config.hand} hand"
-    else:
-        reason = None if f.result is not None else "the detected hand could not be retargeted"
-    size = (f.rgb.shape[1], f.rgb.shape[0])
-    t = f.index / fps if fps > 0 else None
-    return image_frame(jpeg.tobytes(), size, det, f.result, f.retarget_ms, reason, t=t, seq=f.index)

@@ -1,13 +1,15 @@
 """``handretarget serve``: run the HTTP/WebSocket service (uvicorn) on 127.0.0.1:8000 by default.
 
 Settings come from ``HANDRETARGET_*`` variables (``app/server/settings.py``); ``--host``/``--port`` win.
-Binding beyond loopback without ``HANDRETARGET_TOKEN`` is refused (exit 2).
+Binding beyond loopback without ``HANDRETARGET_TOKEN`` is refused (exit 2). ``--viewer-port`` adds the browser
+viewer (``app.viewer``) of every stream's newest frame, on its own port, loopback only.
 """
 
 from __future__ import annotations
 
 import argparse
 
+from app.cli.options import port_int
 from app.server.settings import Settings
 
 
@@ -15,12 +17,17 @@ def add_parser(sub) -> None:
     p = sub.add_parser("serve", help="run the HTTP/WebSocket service (OpenAPI docs at /docs)")
     p.add_argument("--host", help="interface to bind (default 127.0.0.1; others need HANDRETARGET_TOKEN)")
     p.add_argument("--port", type=int, help="TCP port (default 8000)")
+    p.add_argument(
+        "--viewer-port", type=port_int, metavar="PORT",
+        help="also serve the browser viewer of the live streams on http://127.0.0.1:PORT/ (loopback only)",
+    )  # fmt: skip
     p.add_argument("--log-level", default="info", choices=("critical", "error", "warning", "info", "debug"))
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    settings = Settings.from_env(host=args.host, port=args.port)  # SettingsError → exit 2, before any import
+    # SettingsError → exit 2, before any import
+    settings = Settings.from_env(host=args.host, port=args.port, viewer_port=args.viewer_port)
     import uvicorn
 
     from app.server.app import create_app

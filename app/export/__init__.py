@@ -3,7 +3,8 @@
 Closed episodes only (an open one is still growing), and in each the frames that carry a command. The output
 directory must be new or empty; it is written beside its place and moved there whole (``output``).
 
-- ``export_recording``: one recording → one dataset directory;
+- ``export_recording``: one recording → one dataset directory; ``export_recordings`` (``several``): several
+  recordings of one robot → one dataset, their episodes numbered across them;
 - ``episodes``: what is taken from the recording, and what ``observation.state`` means;
 - ``lerobot`` / ``hdf5``: the two layouts, each module's docstring the layout as written.
 """
@@ -17,7 +18,10 @@ from app.export.episodes import estimate_fps, load_episodes
 from app.export.hdf5 import write_hdf5
 from app.export.lerobot import write_lerobot
 from app.export.output import check_output, staged_output
+from app.export.several import export_recordings
 from app.record import RecordingStore
+
+__all__ = ["FORMATS", "export_recording", "export_recordings"]
 
 FORMATS = {"lerobot": write_lerobot, "hdf5": write_hdf5}
 

@@ -36,6 +36,7 @@ class ExportEpisode:
     state: np.ndarray  # (T, N) float64 rad, the previous frame's command
     human: dict[str, np.ndarray] = field(default_factory=dict)  # kind → (T, *shape) float64, NaN where another kind
     has_image: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # (T,)
+    source: tuple[str, int] | None = None  # (recording id, its episode index) when renumbered across recordings
 
     @property
     def length(self) -> int:

@@ -40,10 +40,11 @@ def write_hdf5(rec: RecordingReader, info: RecordingInfo, episodes: list[ExportE
     shapes = human_shapes(episodes)
     video = has_video(rec, episodes)
     for i, ep in enumerate(episodes):
+        recording, recording_episode = ep.source or (info.id, ep.index)
         with h5py.File(out / episode_name(i), "w") as f:
             f.attrs.update({"sim": False, "robot": info.robot, "joint_names": list(info.joint_names),
-                            "config_hash": info.config_hash, "task": ep.task, "fps": fps, "recording": info.id,
-                            "recording_episode": ep.index})  # fmt: skip
+                            "config_hash": info.config_hash, "task": ep.task, "fps": fps, "recording": recording,
+                            "recording_episode": recording_episode})  # fmt: skip
             f.create_dataset("action", data=ep.action)
             f.create_dataset("timestamp", data=ep.timestamp)
             f.create_dataset("seq", data=ep.seq)

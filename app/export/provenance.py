@@ -1,5 +1,6 @@
 """What an export says about where it came from, beside the format's own metadata: the recording, the
-robot and its config hash, and which recording episode each exported episode is."""
+robot and its config hash, and which recording episode each exported episode is (and, exported from several
+recordings, which recording)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ PROVENANCE_NAME = "handretarget.json"
 def provenance(info: RecordingInfo, episodes: list[ExportEpisode], fps: int, fmt: str) -> dict:
     return {
         "format": fmt,
-        "recording": info.id,
+        "recording": info.id or None,  # None for several recordings: each episode names its own
         "robot": info.robot,
         "joint_names": list(info.joint_names),
         "config_hash": info.config_hash,
@@ -22,7 +23,8 @@ def provenance(info: RecordingInfo, episodes: list[ExportEpisode], fps: int, fmt
         "episodes": [
             {
                 "export_index": i,
-                "recording_episode": ep.index,
+                **({"recording_episode": ep.index} if ep.source is None
+                   else {"recording": ep.source[0], "recording_episode": ep.source[1]}),
                 "task": ep.task,
                 "frames": ep.length,
                 "recording_seq": ep.seq.tolist(),

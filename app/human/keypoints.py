@@ -21,6 +21,11 @@ KEYPOINT_NAMES: tuple[str, ...] = (
     *(f"thumb_{j}" for j in ("cmc", "mcp", "ip", "tip")),
     *(f"{f}_{j}" for f in ("index", "middle", "ring", "little") for j in ("mcp", "pip", "dip", "tip")),
 )
+# MediaPipe's hand skeleton: (from, to) keypoint pairs
+BONES: tuple[tuple[int, int], ...] = (
+    (0, 1), (1, 2), (2, 3), (3, 4), (0, 5), (5, 6), (6, 7), (7, 8), (5, 9), (9, 10), (10, 11), (11, 12),
+    (9, 13), (13, 14), (14, 15), (15, 16), (13, 17), (0, 17), (17, 18), (18, 19), (19, 20),
+)  # fmt: skip
 _MEDIAPIPE_FINGERS = {"index": "index_finger", "middle": "middle_finger", "ring": "ring_finger", "little": "pinky"}
 _INDEX_OF = {name: i for i, name in enumerate(KEYPOINT_NAMES)} | {
     name.replace(f + "_", mp + "_", 1): i

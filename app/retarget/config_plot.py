@@ -17,11 +17,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from app.human.keypoints import BONES  # noqa: E402
 from app.retarget.config_check import ConfigReport, human_keypoints  # noqa: E402
 from app.robot.urdf import rpy_xyz_matrix  # noqa: E402
 
-BONES = [(0, 1), (1, 2), (2, 3), (3, 4), (0, 5), (5, 6), (6, 7), (7, 8), (5, 9), (9, 10), (10, 11), (11, 12),
-         (9, 13), (13, 14), (14, 15), (15, 16), (13, 17), (0, 17), (17, 18), (18, 19), (19, 20)]  # fmt: skip
 AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 ROBOT, TIP, HUMAN = "0.2", "tab:red", "tab:cyan"
 

@@ -73,8 +73,11 @@ def create_app(
             await anyio.to_thread.run_sync(registry.warm_up, name)
         factory, reason = default_detector_factory() if detector_factory is DEFAULT else (detector_factory, "")
         detectors = Detectors(factory, reason=reason)
-        store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s)
+        viewer = None if settings.viewer_port is None else await anyio.to_thread.run_sync(_viewer, settings, registry)
+        store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s,
+                             viewer=viewer)  # fmt: skip
         app.state.robots, app.state.detectors, app.state.sessions = registry, detectors, store
+        app.state.viewer = viewer
         app.state.calibrations = CalibrationStore(settings.data_dir / "calibrations")
         recording_store = RecordingStore(settings.data_dir / "recordings")
         await anyio.to_thread.run_sync(recording_store.recover_all)  # what a killed server left open
@@ -87,6 +90,8 @@ def create_app(
                 tg.cancel_scope.cancel()
         await anyio.to_thread.run_sync(store.close_all)  # and so stops the sessions' recordings
         await anyio.to_thread.run_sync(detectors.close)
+        if viewer is not None:
+            await anyio.to_thread.run_sync(viewer.close)
 
     app = FastAPI(
         title="handretarget",
@@ -105,6 +110,16 @@ def create_app(
     app.include_router(teleop.router)  # likewise
     app.include_router(exo_stream.router)  # likewise
     return app
+
+
+def _viewer(settings: Settings, registry: RobotRegistry):
+    """The browser viewer on ``settings.viewer_port`` (imported here: only a server that shows one needs viser)."""
+    from app.viewer.live import LiveViewer
+    from app.viewer.viewer import Viewer
+
+    viewer = LiveViewer(Viewer(port=settings.viewer_port), lambda name: registry.get(name).config)
+    log.info("viewer on %s", viewer.viewer.url)
+    return viewer
 
 
 async def _expire_sessions(store: SessionStore) -> None:

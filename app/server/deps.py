@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import secrets
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends
 from starlette.requests import HTTPConnection
@@ -34,6 +34,11 @@ def get_detectors(conn: HTTPConnection) -> Detectors:
     return conn.app.state.detectors
 
 
+def get_viewer(conn: HTTPConnection):
+    """The server's ``app.viewer.live.LiveViewer``, or None without ``viewer_port``."""
+    return conn.app.state.viewer
+
+
 def get_calibrations(conn: HTTPConnection) -> CalibrationStore:
     return conn.app.state.calibrations
 
@@ -48,6 +53,7 @@ RecordingsDep = Annotated[Recordings, Depends(get_recordings)]
 RobotsDep = Annotated[RobotRegistry, Depends(get_robots)]
 SessionsDep = Annotated[SessionStore, Depends(get_sessions)]
 DetectorsDep = Annotated[Detectors, Depends(get_detectors)]
+ViewerDep = Annotated[Any, Depends(get_viewer)]  # Any: the viewer's module imports viser, loaded only when used
 
 
 def check_token(settings: Settings, conn: HTTPConnection, allow_query: bool = False) -> None:

@@ -79,7 +79,7 @@ def retarget_keypoints(
     max_frames: int | None = None,
 ) -> Joints:
     """keypoints: (21, 3) or (T, 21, 3) → joints shaped alike; T hands on a stream are solved in order, and
-    written to the stream's recording, if it has one, before this returns."""
+    written to the stream's recording, if it has one, before this returns (and shown in the viewer)."""
     p, single = as_keypoints(keypoints)  # (T, 21, 3), finite
     if max_frames is not None and p.shape[0] > max_frames:
         raise PayloadTooLarge(f"keypoints: {p.shape[0]} hands in one request; at most {max_frames}")
@@ -98,8 +98,7 @@ def retarget_keypoints(
                 start = time.perf_counter()
                 out.append(rs.step(k, t=t_each, **kw))
                 ms.append((time.perf_counter() - start) * 1e3)
-            if stream.recorder is not None:
-                stream.recorder.write(keypoint_frames(p, out, ms, t=t_each, seq=seq, **kw))
+            stream.publish(robot, lambda: keypoint_frames(p, out, ms, t=t_each, seq=seq, **kw))
         qpos = np.stack([o.qpos for o in out])
         cost, converged, iterations = ([getattr(o, f) for o in out] for f in ("cost", "converged", "iterations"))
     cost = [_finite(c) for c in cost]
@@ -118,8 +117,7 @@ def solve_on_stream(
         start = time.perf_counter()
         res = stream.robot(robot).step(hand, t=t)
         ms = (time.perf_counter() - start) * 1e3
-        if stream.recorder is not None:
-            stream.recorder.write([hand_frame(human, res, ms, t=t, seq=seq)])
+        stream.publish(robot, lambda: [hand_frame(human, res, ms, t=t, seq=seq)])
     return res
 
 
@@ -198,7 +196,8 @@ def process_frame(
             return Joints(robot, names, res.qpos.tolist(), _finite(res.cost), bool(res.converged), int(res.iterations))
 
         result = _frame_result(robots, robot, detection, solve)
-        if stream.recorder is not None:
-            ms = solve_ms[0] if solve_ms else None
-            stream.recorder.write([image_frame(data, size, detection, result.joints, ms, result.reason, t=t, seq=seq)])
+        ms = solve_ms[0] if solve_ms else None
+        stream.publish(
+            robot, lambda: [image_frame(data, size, detection, result.joints, ms, result.reason, t=t, seq=seq)]
+        )
         return result

@@ -50,7 +50,12 @@ class ExoQuery(_Query):
 
 
 class TeleopQuery(_Query):
-    robot: RobotName = Field("three_finger", description="A config with a grasp: section.")
+    robot: RobotName | None = Field(
+        None, description="A config with a grasp: section. Default: the session's robot, else three_finger."
+    )
+    session: SessionId | None = Field(
+        None, description="Record on this HTTP session (its recording, while one runs); its robot is driven."
+    )
     display: bool = Field(True, description="Run the local predictive simulation.")
     delay_s: float = Field(DelayParams.model_fields["constant_s"].default, description="T_m, the constant delay.")
     seed: int = Field(DelayParams.model_fields["seed"].default, description="The jitter's seed.")

@@ -12,9 +12,11 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.record import FrameRecord
 from app.retarget.base import RetargetResult
 from app.retarget.filters import FilterParams, JointFilter
 from app.retarget.mappers import Mapper
@@ -24,6 +26,9 @@ from app.server.recorder import Recorder
 from app.server.registry import RobotRegistry
 from app.server.schemas import DEFAULT_ROBOT
 from app.vision.detector import HandDetector
+
+if TYPE_CHECKING:
+    from app.viewer.live import LiveViewer  # only with a viewer: it imports viser
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +65,8 @@ class StreamState:
         filter: FilterParams | None = None,
         warm_start: bool = True,
         mirrored: bool = False,
+        viewer: LiveViewer | None = None,
+        label: str = "stream",
     ):
         self.lock = threading.Lock()
         self.filter, self.warm_start, self.mirrored = filter, warm_start, mirrored
@@ -67,6 +74,18 @@ class StreamState:
         self._streams: dict[str, RobotStream] = {}
         self._detector: HandDetector | None = None
         self.recorder: Recorder | None = None  # an HTTP session's recording (POST /v1/recordings)
+        self.viewer, self.label = viewer, label  # the browser viewer, if the server shows one; the name it shows
+
+    def publish(self, robot: str, frames: Callable[[], list[FrameRecord]]) -> None:
+        """Frames just solved on this stream (built only if someone takes them): the newest to the viewer
+        (never waits), all to the recording (on disk when this returns, or RecordingStopped). Under ``lock``."""
+        if self.recorder is None and self.viewer is None:
+            return
+        records = frames()
+        if self.viewer is not None and records:
+            self.viewer.publish(robot, records[-1], self.label)
+        if self.recorder is not None:
+            self.recorder.write(records)
 
     def robot(self, name: str) -> RobotStream:
         if name not in self._streams:
@@ -89,7 +108,7 @@ class StreamState:
 
 class ServiceSession(StreamState):
     def __init__(self, session_id: str, robot: str, robots: RobotRegistry, detectors: Detectors, **options):
-        super().__init__(robots, detectors, **options)
+        super().__init__(robots, detectors, label=f"session {session_id[:8]}", **options)
         self.id, self.robot_name = session_id, robot
         self.last_used = 0.0
 
@@ -106,8 +125,9 @@ class SessionStore:
         max_sessions: int,
         idle_s: float,
         clock: Callable[[], float] = time.monotonic,
+        viewer: LiveViewer | None = None,
     ):
-        self.robots, self.detectors = robots, detectors
+        self.robots, self.detectors, self.viewer = robots, detectors, viewer
         self.max_sessions, self.idle_s = max_sessions, idle_s
         self._clock = clock
         self._sessions: dict[str, ServiceSession] = {}
@@ -126,7 +146,9 @@ class SessionStore:
                     f"sessions: all {self.max_sessions} are in use; DELETE one or wait {self.idle_s:g} s for "
                     "idle ones to expire"
                 )
-            session = ServiceSession(secrets.token_urlsafe(16), robot, self.robots, self.detectors, **options)
+            session = ServiceSession(
+                secrets.token_urlsafe(16), robot, self.robots, self.detectors, viewer=self.viewer, **options
+            )
             session.last_used = self._clock()
             self._sessions[session.id] = session
         return session
@@ -139,6 +161,11 @@ class SessionStore:
                 raise UnknownSession(f"session: no live session {session_id!r} (deleted, expired, or never made)")
             session.last_used = self._clock()
             return session
+
+    def touch(self, session: ServiceSession) -> None:
+        """A frame on a stream bound to ``session``: it is in use, so it does not expire (nor stop its recording)."""
+        with self._lock:
+            session.last_used = self._clock()
 
     def resolve(self, session_id: str | None, robot: str | None) -> tuple[ServiceSession | None, str]:
         """The session a request names (or None) and the robot to solve for."""

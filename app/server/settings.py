@@ -6,7 +6,6 @@ anyone drive the robot hand.
 
 from __future__ import annotations
 
-import ipaddress
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, f
 
 from app.config import available_configs
 from app.errors import RetargetError
+from app.network import is_loopback
 
 ENV_PREFIX = "HANDRETARGET_"
 MIN_TOKEN_CHARS = 16
@@ -44,6 +44,9 @@ class Settings(BaseModel):
     data_dir: Path = Field(
         Path("~/.handretarget"), validate_default=True,  # so that the default's ~ is expanded too
         description="Where the server keeps what it stores (exoskeleton calibrations, recordings).",
+    )
+    viewer_port: int | None = Field(
+        None, ge=0, le=65535, description="Port of the browser viewer (loopback only, no token); unset: no viewer."
     )
     preload: tuple[str, ...] = Field(
         ("allegro_right",), description="Robot configs loaded and warmed up at start (comma-separated in env)."
@@ -112,15 +115,6 @@ class Settings(BaseModel):
 
     def token_value(self) -> str | None:
         return None if self.token is None else self.token.get_secret_value()
-
-
-def is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host.strip("[]")).is_loopback
-    except ValueError:
-        return False
 
 
 def _describe(exc: ValidationError) -> str:

@@ -20,9 +20,10 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError, InvalidInput
-from app.human.keypoints import image_to_metric
+from app.human.keypoints import BONES, image_to_metric
 from app.human.wrist_frame import estimate_R_world_wrist
 from app.robot.urdf import rpy_xyz_matrix
+from app.sim.colours import COLOUR_MODES, link_colours
 from app.sim.hand import SimHand
 
 FOV_DEG = 35.0
@@ -31,43 +32,9 @@ MARGIN = 1.08  # the hand's box at q = 0 fills 1/MARGIN of the picture's height 
 # toward the thumb side and seen from 15° above, so that fingers in front of one another stay apart.
 _PALM_TO_CAMERA = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
 DEFAULT_R_CAM_WRIST = Rotation.from_euler("xy", [-15.0, 20.0], degrees=True).as_matrix() @ _PALM_TO_CAMERA
-# Colours (RGB, 0–1) where the URDF gives none worth keeping: the palm grey-blue, fingers in the order of
-# their first joint in joint_names (Allegro and LEAP: index, middle, ring, thumb), each distal link lighter.
-PALM_COLOUR = (0.30, 0.34, 0.40)
-FINGER_COLOURS = ((0.16, 0.42, 0.80), (0.17, 0.58, 0.30), (0.90, 0.55, 0.10), (0.82, 0.20, 0.24), (0.52, 0.30, 0.72))
-TIP_LIGHTEN = 0.45  # the distal link: this much of the way to white
 BACKGROUND_TOP, BACKGROUND_BOTTOM = (246, 247, 250), (216, 222, 232)  # uint8 RGB, a soft vertical gradient
 # Light from above and beside the camera, so the sides it sees are lit and creases shade
 LIGHT = {"lightAmbientCoeff": 0.5, "lightDiffuseCoeff": 0.6, "lightSpecularCoeff": 0.08, "lightColor": [1, 1, 1]}
-
-
-def _finger_chains(body: int, client: int, joint_index: Sequence[int]) -> dict[int, int]:
-    """Link index → finger number (0, 1, …, by the first of its joints in ``joint_index``), −1 for the palm:
-    the links joined to the root by fixed joints only."""
-    n = pb.getNumJoints(body, physicsClientId=client)
-    infos = [pb.getJointInfo(body, j, physicsClientId=client) for j in range(n)]
-    parent = {info[0]: info[16] for info in infos}
-    fixed = {info[0]: info[2] == pb.JOINT_FIXED for info in infos}
-    rank = {j: k for k, j in enumerate(joint_index)}
-    root_of: dict[int, int] = {-1: -1}  # link → the link under the palm that starts its chain, or −1
-
-    def chain(link: int) -> int:
-        if link not in root_of:
-            up = chain(parent[link])
-            root_of[link] = up if up != -1 else (-1 if fixed[link] else link)
-        return root_of[link]
-
-    for link in range(n):
-        chain(link)
-    roots = {r for r in root_of.values() if r != -1}
-    first = {r: min((rank.get(j, n + j) for j in range(n) if root_of[j] == r), default=n) for r in roots}
-    order = {r: k for k, r in enumerate(sorted(roots, key=lambda r: first[r]))}
-    return {link: -1 if r == -1 else order[r] for link, r in root_of.items()}
-
-
-def _has_own_colours(visuals) -> bool:
-    """Whether the URDF's colours tell links apart: any saturated one (not black, grey or white meshes)."""
-    return any(max(v[7][:3]) - min(v[7][:3]) > 0.25 for v in visuals)
 
 
 class HandRenderer:
@@ -92,8 +59,8 @@ class HandRenderer:
         colours: Literal["auto", "urdf", "fingers"] = "auto",
         supersample: int = 1,
     ):
-        if colours not in ("auto", "urdf", "fingers"):
-            raise InvalidInput(f"colours: {colours!r} is not one of ['auto', 'urdf', 'fingers']")
+        if colours not in COLOUR_MODES:
+            raise InvalidInput(f"colours: {colours!r} is not one of {list(COLOUR_MODES)}")
         self.hand = SimHand(urdf, joint_names)
         self.width, self.height, self.side = width, height, side
         self.supersample = max(1, int(supersample))
@@ -119,9 +86,8 @@ class HandRenderer:
         self.projection = pb.computeProjectionMatrixFOV(
             FOV_DEG, width / height, 0.01, self._far, physicsClientId=client
         )
-        visuals = pb.getVisualShapeData(body, physicsClientId=client)
-        if colours == "fingers" or (colours == "auto" and not _has_own_colours(visuals)):
-            self._paint_fingers({v[1] for v in visuals})
+        for link, rgb in link_colours(body, client, self.hand.joint_index, colours).items():
+            pb.changeVisualShape(body, link, rgbaColor=[*rgb, 1.0], physicsClientId=client)
         t = np.linspace(0.0, 1.0, height * self.supersample)[:, None, None]
         top, bottom = np.array(BACKGROUND_TOP, float), np.array(BACKGROUND_BOTTOM, float)
         column = np.rint((1 - t) * top + t * bottom).astype(np.uint8)
@@ -138,27 +104,6 @@ class HandRenderer:
             config.urdf, config.joint_names, width, height, wrist_link=getattr(config, "wrist_link", None),
             R_robot_human=R, side=config.hand, **options,
         )  # fmt: skip
-
-    def _paint_fingers(self, with_visuals: set[int]) -> None:
-        client, body = self.hand.client, self.hand.body
-        finger = _finger_chains(body, client, self.hand.joint_index)
-        children = {finger_link: [] for finger_link in finger}
-        for link in finger:
-            if link >= 0:
-                children[pb.getJointInfo(body, link, physicsClientId=client)[16]].append(link)
-
-        def seen_below(link: int) -> bool:
-            return any(c in with_visuals or seen_below(c) for c in children[link])
-
-        for link in with_visuals:
-            k = finger.get(link, -1)
-            if k < 0:
-                rgb = np.array(PALM_COLOUR)
-            else:
-                rgb = np.array(FINGER_COLOURS[k % len(FINGER_COLOURS)])
-                if not seen_below(link):  # the last link one sees of the finger: its tip
-                    rgb = rgb + TIP_LIGHTEN * (1.0 - rgb)
-            pb.changeVisualShape(body, link, rgbaColor=[*rgb.tolist(), 1.0], physicsClientId=client)
 
     def look_from(self, R_cam_wrist: np.ndarray | None) -> None:
         """See the robot hand as a camera with the human wrist axes ``R_cam_wrist`` (3, 3) sees the human hand
@@ -255,13 +200,6 @@ class ViewFollower:
         return self.R_cam_wrist
 
 
-# MediaPipe's hand skeleton: (from, to) keypoint pairs.
-HAND_EDGES = (
-    (0, 1), (1, 2), (2, 3), (3, 4), (0, 5), (5, 6), (6, 7), (7, 8), (5, 9), (9, 10), (10, 11), (11, 12),
-    (9, 13), (13, 14), (14, 15), (15, 16), (13, 17), (0, 17), (17, 18), (18, 19), (19, 20),
-)  # fmt: skip
-
-
 class SideBySideWriter:
     """An MP4 of the camera frame with the detected keypoints drawn, beside the robot hand's render, seen
     from the direction the camera sees the human hand (``ViewFollower`` on the keypoints)."""
@@ -282,7 +220,7 @@ class SideBySideWriter:
         frame = cv2.resize(rgb, (2 * max(1, round(w * self.height / h / 2)), self.height))  # codecs want even sizes
         if p_image is not None:
             px = (p_image[:, :2] * [frame.shape[1], frame.shape[0]]).round().astype(int)
-            for a, b in HAND_EDGES:
+            for a, b in BONES:
                 cv2.line(frame, tuple(px[a]), tuple(px[b]), (0, 200, 0), 2, cv2.LINE_AA)
             for p in px:
                 cv2.circle(frame, tuple(p), 3, (220, 0, 0), -1, cv2.LINE_AA)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import InvalidInput
+from app.retarget.base import RetargetResult
 from app.teleop.delay import DelayGenerator, DelayParams
 from app.teleop.predictive import Teleop
 from app.teleop.scene import Command, SceneState, workspace
@@ -30,6 +31,7 @@ class TeleopStep:
     slave: SceneState | None  # the remote hand's latest state, as executed by t (None before any)
     feedback: SceneState | None  # the latest remote state that has come back to the operator by t
     in_flight: int  # commands on their way up
+    result: RetargetResult  # the solve that gave the command (its cost, iterations, convergence)
 
 
 class TeleopSession:
@@ -59,7 +61,8 @@ class TeleopSession:
         offset = np.zeros(3) if base is None else np.asarray(base, dtype=np.float64)
         if offset.shape != (3,) or not np.isfinite(offset).all() or np.abs(offset).max() > MAX_BASE_OFFSET_M:
             raise InvalidInput(f"base: expected 3 finite offsets (m) within ±{MAX_BASE_OFFSET_M}, got {base!r}")
-        q = self._stream.retarget(hand, frame=frame, timestamp=t).qpos
+        result = self._stream.retarget(hand, frame=frame, timestamp=t)
+        q = result.qpos
         cmd = Command(self._seq, t, q, self.teleop.slave.p_world_base0 + offset)
         self._seq, self._t = self._seq + 1, t
         master = self.teleop.send(cmd)
@@ -70,7 +73,7 @@ class TeleopSession:
                 self.udp.update(s.delivered.packet.seq, s.delivered.t_release, s.delivered.packet.qpos)
         log = self.teleop.slave_log
         slave = log[-1].state if log else None
-        return TeleopStep(cmd.seq, t, q, master, slave, self._feedback, self.teleop.uplink.pending)
+        return TeleopStep(cmd.seq, t, q, master, slave, self._feedback, self.teleop.uplink.pending, result)
 
     def close(self) -> None:
         for s in (self.teleop.master, self.teleop.slave):

@@ -65,7 +65,7 @@ def live(tmp_path_factory) -> tuple[Path, dict, list[bytes]]:
     try:
         code, out, err = _run("live", "--camera", VIDEO, "--config", "allegro_right", "--udp",
                               f"127.0.0.1:{receiver.port}", "--udp-format", "binary", "--udp-rate", "100",
-                              "--record", root, "--task", "wave", "--max-frames", N_FRAMES)  # fmt: skip
+                              "--record", root, "--task", "wave", "--max-frames", N_FRAMES, "--view", 0)  # fmt: skip
     finally:
         packets = receiver.close()
     assert code == 0, err
@@ -79,6 +79,7 @@ def test_summary_counts_the_frames(live):
     assert N_FRAMES - 1 <= summary["detected"] <= N_FRAMES  # MediaPipe sees the hand in (nearly) every frame
     assert N_FRAMES - 1 <= summary["retargeted"] <= summary["detected"]
     assert summary["fps"] > 0
+    assert 1 <= summary["viewer_frames"] <= N_FRAMES  # the viewer drew the newest frames, skipping none it had time for
     # loopback, read in a thread; a busy machine can still overflow the socket's buffer (rmem_max caps it)
     assert 0 < len(packets) <= summary["udp_packets"]
 
@@ -133,6 +134,7 @@ def test_json_packets_decode_as_documented(tmp_path):
     assert code == 0, err
     summary = json.loads(out)
     assert summary["recording"] is None and 0 < len(packets) <= summary["udp_packets"]
+    assert summary["viewer_frames"] is None  # no --view, no viewer
     message = json.loads(packets[-1])
     assert set(message) == {"seq", "t", "joint_names", "qpos"}
     assert len(message["qpos"]) == len(message["joint_names"]) == 16 and np.isfinite(message["qpos"]).all()

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from app.record import RecordingStore, config_json
+from app.server.schemas import EXAMPLE_HAND
 
 ID = "0" * 32
 
@@ -292,3 +293,58 @@ def test_exoskeleton_frames_on_a_recorded_session_are_recorded_with_their_poses(
     for f, frame, reply in zip(recorded, frames, replies, strict=True):
         assert f.human.kind == "fingertip_poses" and f.human.values.tobytes() == frame.tobytes()
         assert f.qpos.tobytes() == np.array(reply["qpos"]).tobytes()
+
+
+def test_teleop_frames_on_a_recorded_session_keypoints_and_glove_are_recorded(client):
+    from app.human.glove import GloveCalibration
+
+    session = client.post("/v1/sessions", json={"robot": "three_finger"}).json()["session"]
+    rec = client.post("/v1/recordings", json={"session": session, "task": "teleop"}).json()
+    glove = list(GloveCalibration.load("cyberglove_18").offset)
+    hand = np.asarray(EXAMPLE_HAND)
+    sent = [{"type": "teleop", "keypoints": (hand + k * 1e-3).tolist(), "frame": "wrist", "seq": k, "t": k / 30}
+            for k in range(3)] + [{"type": "teleop", "glove": glove, "seq": 3, "t": 0.1}]  # fmt: skip
+    with client.websocket_connect(f"/v1/teleop?session={session}&delay_s=0.05") as ws:
+        replies = []
+        for m in sent:
+            ws.send_json(m)
+            replies.append(ws.receive_json())
+    assert [r["type"] for r in replies] == ["teleop_state"] * 4 and replies[0]["robot"] == "three_finger"
+    with stored(client).reader(rec["id"]) as r:
+        frames = list(r.frames(0))
+    assert [f.client_seq for f in frames] == [0, 1, 2, 3]
+    for f, m, reply in zip(frames[:3], sent, replies, strict=False):
+        assert f.human.kind == "keypoints" and f.human.values.tobytes() == np.array(m["keypoints"]).tobytes()
+        assert f.qpos.tobytes() == np.array(reply["qpos"]).tobytes() and f.solver.iterations >= 0
+    glove_frame = frames[3]
+    assert glove_frame.human.kind == "joint_angles" and glove_frame.human.values.shape == (20,)
+    np.testing.assert_allclose(glove_frame.human.values, 0.0, atol=1e-9)  # the glove's flat open hand
+    assert glove_frame.qpos.tobytes() == np.array(replies[3]["qpos"]).tobytes()
+
+
+def test_teleop_on_a_session_of_another_robot_is_refused(client):
+    from starlette.testclient import WebSocketDenialResponse
+
+    session = client.post("/v1/sessions", json={}).json()["session"]  # allegro_right
+    with pytest.raises(WebSocketDenialResponse) as err, client.websocket_connect(
+        f"/v1/teleop?session={session}&robot=three_finger"
+    ):
+        pass
+    assert err.value.status_code == 409 and "allegro_right" in err.value.json()["error"]["message"]
+
+
+def test_streaming_on_a_session_keeps_it_and_its_recording_alive(make_client, hand):
+    """Frames over the WebSocket use the session: past its idle time it still records; idle, it ends."""
+    import time
+
+    client = make_client(session_idle_s=0.6)
+    session, rec = start(client, task="long take")
+    with client.websocket_connect(f"/v1/stream?session={session}") as ws:
+        for seq in range(15):  # 1.5 s of streaming, well past the 0.6 s idle time
+            ws.send_json(kp(hand, seq))
+            assert ws.receive_json()["type"] == "result"
+            time.sleep(0.1)
+    got = client.get(f"/v1/recordings/{rec['id']}").json()
+    assert got["state"] == "recording" and got["frames"] == 15
+    time.sleep(1.5)  # now idle: the session expires and stops its recording
+    assert client.get(f"/v1/recordings/{rec['id']}").json()["state"] == "stopped"

@@ -7,7 +7,8 @@ import re
 import pytest
 
 from app.cli.main import main
-from app.server.settings import Settings, SettingsError, is_loopback
+from app.network import is_loopback
+from app.server.settings import Settings, SettingsError
 
 
 def test_defaults_bind_loopback_without_a_token():

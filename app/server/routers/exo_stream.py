@@ -107,6 +107,7 @@ async def exo_stream(
         if udp is not None:
             udp.update(message.seq or 0, 0.0 if message.t is None else message.t, angles)
         if bound is not None:
+            sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
             poses = HumanInput(kind="fingertip_poses", values=read_poses(message.poses)[0][0], frame="world")
             robot = pipeline.solve_on_stream(bound, robot_name, hand, poses, t=message.t, seq=message.seq)
         else:

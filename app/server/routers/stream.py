@@ -17,7 +17,15 @@ from starlette.concurrency import run_in_threadpool
 
 from app.errors import InvalidInput, RetargetError
 from app.server import pipeline
-from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep, accepted_subprotocol, check_token
+from app.server.deps import (
+    DetectorsDep,
+    RobotsDep,
+    SessionsDep,
+    SettingsDep,
+    ViewerDep,
+    accepted_subprotocol,
+    check_token,
+)
 from app.server.errors import BadMessage, SessionConflict, error_response
 from app.server.messages import (
     FrameResultMessage,
@@ -41,6 +49,7 @@ async def stream(
     robots: RobotsDep,
     sessions: SessionsDep,
     detectors: DetectorsDep,
+    viewer: ViewerDep,
 ) -> None:
     """Query: ``StreamQuery``'s parameters, and ``token``."""
     try:
@@ -51,7 +60,8 @@ async def stream(
         await websocket.send_denial_response(error_response(exc))
         return
     await websocket.accept(subprotocol=accepted_subprotocol(websocket))
-    state = bound if bound is not None else StreamState(robots, detectors, mirrored=q.mirrored)
+    state = bound if bound is not None else StreamState(robots, detectors, mirrored=q.mirrored, viewer=viewer,
+                                                        label=f"websocket {id(websocket) % 10**6:06d}")  # fmt: skip
 
     def robot_of(message: Message) -> str:
         name = getattr(message, "robot", None) or robot
@@ -70,6 +80,8 @@ async def stream(
         return name
 
     def solve(message: Message, name: str) -> Message:
+        if bound is not None:
+            sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
         if isinstance(message, ImageMessage):
             fr = pipeline.process_frame(
                 message.data,

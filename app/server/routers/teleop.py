@@ -1,26 +1,41 @@
 """``/v1/teleop``: a teleoperation session on the WebSocket — the hand (keypoints or glove values) in, the
 command, the predictive display, the delayed remote hand and the operator's delayed feedback out.
 
-Query: ``TeleopQuery``'s parameters (``robot``: a config with a ``grasp:`` section, default ``three_finger``;
-``display``; ``delay_s``; ``seed``), and ``token``. With the server's ``udp_port`` set, the commands the
-remote hand executes also go out over UDP.
+Query: ``TeleopQuery``'s parameters (``robot``: a config with a ``grasp:`` section, default the session's
+robot, else ``three_finger``; ``session``: an HTTP session whose recording, while one runs, gets each frame —
+the hand as given (keypoints, or the glove's joint angles), the command and the solve — before its answer
+goes out; ``display``; ``delay_s``; ``seed``), and ``token``. With the server's ``udp_port`` set, the commands
+the remote hand executes also go out over UDP. Each command is shown in the viewer, when the server has one.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 
 import anyio
+import numpy as np
 from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
 from app.errors import InvalidInput, RetargetError
 from app.human.glove import Glove, GloveCalibration
 from app.human.hand_model import HandShape, HumanHandModel
-from app.server.deps import RobotsDep, SettingsDep, accepted_subprotocol, check_token
+from app.record import HumanInput
+from app.record.build import hand_frame
+from app.server.deps import (
+    DetectorsDep,
+    RobotsDep,
+    SessionsDep,
+    SettingsDep,
+    ViewerDep,
+    accepted_subprotocol,
+    check_token,
+)
 from app.server.errors import BadMessage, error_response
 from app.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
 from app.server.queries import TeleopQuery, parse_query
+from app.server.sessions import StreamState
 from app.server.transport import Message
 from app.teleop.delay import DelayParams
 from app.teleop.session import TeleopSession, state_json
@@ -28,12 +43,12 @@ from app.teleop.udp import UdpSender
 
 log = logging.getLogger(__name__)
 router = APIRouter()
+DEFAULT_TELEOP_ROBOT = "three_finger"
 
 
-def _session(settings, robots, query: TeleopQuery) -> tuple[str, TeleopSession, Glove]:
+def _session(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopSession, Glove]:
     """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a robot the scenes cannot
     hold. What was built is closed again if a later part fails."""
-    name = robots.check(query.robot)
     mapper = robots.get(name)
     if getattr(mapper.config, "grasp", None) is None:  # the scenes' contact forces and stability thresholds
         raise InvalidInput(
@@ -48,7 +63,7 @@ def _session(settings, robots, query: TeleopQuery) -> tuple[str, TeleopSession, 
             mapper.joint_names, settings.udp_host, settings.udp_port, settings.udp_rate_hz, settings.udp_format
         )
     try:
-        return name, TeleopSession(mapper, delay, display=query.display, udp=udp), glove
+        return TeleopSession(mapper, delay, display=query.display, udp=udp), glove
     except BaseException:
         if udp is not None:
             udp.close()
@@ -56,14 +71,27 @@ def _session(settings, robots, query: TeleopQuery) -> tuple[str, TeleopSession, 
 
 
 @router.websocket("/v1/teleop")
-async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep) -> None:
+async def teleop(
+    websocket: WebSocket,
+    settings: SettingsDep,
+    robots: RobotsDep,
+    sessions: SessionsDep,
+    detectors: DetectorsDep,
+    viewer: ViewerDep,
+) -> None:
     try:
         check_token(settings, websocket, allow_query=True)
         query = parse_query(TeleopQuery, websocket.query_params)
-        name, session, glove = await run_in_threadpool(_session, settings, robots, query)
+        bound, name = None, robots.check(query.robot or DEFAULT_TELEOP_ROBOT)
+        if query.session is not None:
+            bound, name = await run_in_threadpool(sessions.resolve, query.session, query.robot)
+        session, glove = await run_in_threadpool(_session, settings, robots, query, name)
     except RetargetError as exc:
         await websocket.send_denial_response(error_response(exc))
         return
+    # the bound session's recording and viewer; or, unbound, a stream of its own for the viewer
+    stream = bound if bound is not None else StreamState(robots, detectors, viewer=viewer,
+                                                         label=f"teleop {id(websocket) % 10**6:06d}")  # fmt: skip
     try:
         await websocket.accept(subprotocol=accepted_subprotocol(websocket))
     except BaseException:
@@ -79,12 +107,21 @@ async def teleop(websocket: WebSocket, settings: SettingsDep, robots: RobotsDep)
         if (message.keypoints is None) == (message.glove is None):
             raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
         if message.glove is not None:
-            return glove.state(message.glove), "wrist"  # joint angles and the keypoints they give
-        return message.keypoints, message.frame or "world"
+            hand = glove.state(message.glove)  # joint angles and the keypoints they give
+            return hand, "wrist", HumanInput(kind="joint_angles", values=hand.joint_angles[0])
+        values = np.asarray(message.keypoints, dtype=np.float64)
+        return message.keypoints, message.frame or "world", HumanInput(kind="keypoints", values=values,
+                                                                       frame=message.frame or "world")  # fmt: skip
 
     def solve(message: TeleopCommandMessage, payload) -> Message:
-        hand, frame = payload
-        step = session.step(hand, frame=frame, t=message.t, base=message.base)
+        hand, frame, human = payload
+        if bound is not None:
+            sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
+        with stream.lock:
+            start = time.perf_counter()
+            step = session.step(hand, frame=frame, t=message.t, base=message.base)
+            ms = (time.perf_counter() - start) * 1e3
+            stream.publish(name, lambda: [hand_frame(human, step.result, ms, t=message.t, seq=message.seq)])
         return TeleopStateMessage(
             robot=name, joint_names=session.mapper.joint_names, qpos=[float(x) for x in step.qpos],
             master=state_json(step.master), slave=state_json(step.slave), feedback=state_json(step.feedback),
