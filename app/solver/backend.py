@@ -22,6 +22,7 @@ from app.objective.cost import VectorObjective
 from app.objective.params import ObjectiveParams
 from app.objective.targets import Targets, build_targets
 from app.solver.compiled import pack, solve_compiled
+from app.solver.compiled_targets import TargetBuilder
 from app.solver.lm import solve
 from app.solver.params import SolverParams
 
@@ -165,14 +166,14 @@ class CompiledBackend(Backend):
     def __init__(self, objective: VectorObjective, solver: SolverParams):
         super().__init__(objective, solver)
         self.kernel_model = pack(objective.model, objective.vectors)
-        self._vectors = objective.vectors.numpy()
+        self._targets = TargetBuilder(objective.vectors.numpy(), self.objective_params)
 
     @property
     def default_runs(self) -> int:
         return cpu_threads()
 
     def targets(self, p_wrist, q_ref) -> Targets:
-        return build_targets(p_wrist, self._vectors, self.objective_params, q_ref)
+        return self._targets.build(p_wrist, q_ref)
 
     def _solve_targets(self, targets, q0, max_iters, gamma):
         return Solution(
