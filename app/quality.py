@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 PINCH_DISTANCE_M = 0.02  # a human pair closer than this is a pinch; the robot pair must close below it too
 FINGERTIPS = (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, RING_TIP, LITTLE_TIP)
 LIMIT_SLACK = 1e-9  # rad: the solver's projection may land a rounding error outside a limit
+MAX_LAG_FRAMES = 30  # 1 s at 30 fps: a filter that lags more than that is not a streaming filter
 
 
 def _numpy(x):
@@ -36,9 +37,38 @@ def _error_stats(err_m: torch.Tensor) -> dict[str, float | None]:
     return {"mean": float(mm.mean()), "p95": float(np.percentile(mm, 95))}
 
 
-def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos) -> dict:
+def lag_frames(qpos, q_reference, max_lag: int = MAX_LAG_FRAMES) -> float | None:
+    """The delay k ≥ 0, in frames, that best aligns ``qpos`` (T, N) with ``q_reference`` (T, N): the shift
+    minimising the mean over t ≥ k of ‖qpos[t] − q_reference[t − k]‖², all joints together, refined below a
+    frame by a parabola through the best shift and its neighbours (the neighbour at −1 included, so a lag
+    under half a frame is not read as 0). The reference is what the output would be without its filter (the
+    same library's unfiltered per-frame solve), so the figure is the filter's delay on this motion; an EMA of
+    weight α delays a slow signal by (1 − α)/α frames. None for fewer than 3 frames or a still reference.
+    """
+    q, ref = np.asarray(_numpy(qpos), dtype=np.float64), np.asarray(_numpy(q_reference), dtype=np.float64)
+    if q.shape != ref.shape:
+        raise InvalidInput(f"q_reference: expected shape {q.shape} to match qpos, got {ref.shape}")
+    T = q.shape[0]
+    K = min(max_lag, T - 2)
+    if K < 1 or np.ptp(ref, axis=0).max() == 0:
+        return None
+    shifts = np.arange(-1, K + 1)
+    mse = np.array([
+        ((q[k:] - ref[: T - k]) ** 2).mean() if k >= 0 else ((q[:k] - ref[-k:]) ** 2).mean() for k in shifts
+    ])  # fmt: skip
+    i = 1 + int(np.argmin(mse[1:]))  # the best k ≥ 0
+    if i + 1 >= len(mse):
+        return float(shifts[i])
+    a, b, c = mse[i - 1], mse[i], mse[i + 1]
+    curve = a - 2 * b + c
+    offset = 0.5 * (a - c) / curve if curve > 0 else 0.0
+    return float(max(0.0, shifts[i] + offset))
+
+
+def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos, q_reference=None) -> dict:
     """p_wrist_keypoints: (T, 21, 3) metres, human wrist frame. qpos: (T, N) rad, joint_names order.
-    Either may be numpy, a list or a tensor.
+    Either may be numpy, a list or a tensor. q_reference: (T, N), the same library's unfiltered output;
+    given, the result also holds ``lag_frames`` (see ``lag_frames``).
 
     Returns plain floats and ints (JSON-ready); ``jitter`` is None for fewer than 3 frames and
     ``pinch_preserved.share`` is None when the human never pinches.
@@ -75,7 +105,7 @@ def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos) -> dict:
     lower, upper = r.lower, r.upper
     outside = (q < lower - LIMIT_SLACK) | (q > upper + LIMIT_SLACK)
     jitter = float(np.abs(np.diff(q, n=2, axis=0)).mean()) if q.shape[0] >= 3 else None
-    return {
+    metrics = {
         "frames": int(q.shape[0]),
         "wrist_tip_error_mm": _error_stats(err[:, wrist_tip]),
         "thumb_finger_error_mm": _error_stats(err[:, s1]),
@@ -83,3 +113,6 @@ def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos) -> dict:
         "jitter": jitter,
         "limit_violations": int(outside.sum()),
     }
+    if q_reference is not None:
+        metrics["lag_frames"] = lag_frames(q, q_reference)
+    return metrics

@@ -22,7 +22,12 @@ one set of definitions (``app.quality.quality_metrics``):
 |robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
 a human pinch closing below 3 cm, the project's sigmoid-scaled length, which rewards closing the pinch);
 pinch kept (human tips < 2 cm → robot tips < 2 cm); jitter mean |Δ²q|; joint-limit violations against the
-URDF limits; self-collision frames from the PyBullet check on the reference URDF (its meshes). The length
+URDF limits; self-collision frames from the PyBullet check on the reference URDF (its meshes); lag, the
+delay in frames (``app.quality.lag_frames``: the shift k ≥ 0, refined below a frame, minimising the mean
+squared difference between the output at t and a reference at t − k, all joints together) behind the same
+library's per-frame solve: for ours the stream with neither output filter nor smoothness term, so both
+delays count; for dex-retargeting's ``*_lowpass`` rows its raw run of the same mode (which keeps its own
+``norm_delta`` pull toward the previous answer), so a raw row's lag is 0 by definition. The length
 target's scale is our config's β: 1.6 on the Allegro (dex-retargeting's scaling_factor too), 1.27 on the LEAP
 (dex-retargeting's LEAP configs keep 1.6), and the lengths are ours: the vectors of our config.
 """
@@ -152,8 +157,8 @@ def collision_frames(r: Retargeter, qpos: np.ndarray, reference_urdf: Path) -> i
     return report.summary()["self_collision_frames"]
 
 
-def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, reference_urdf: Path) -> dict:
-    m = quality_metrics(r, keypoints, qpos)
+def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, reference_urdf: Path, q_reference) -> dict:
+    m = quality_metrics(r, keypoints, qpos, q_reference=q_reference)
     return {
         "wrist_tip_mm": (m["wrist_tip_error_mm"]["mean"], m["wrist_tip_error_mm"]["p95"]),
         "thumb_finger_mm": (m["thumb_finger_error_mm"]["mean"], m["thumb_finger_error_mm"]["p95"]),
@@ -161,6 +166,7 @@ def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, reference_ur
         "jitter": m["jitter"],
         "limit_violations": m["limit_violations"],
         "self_collision_frames": collision_frames(r, qpos, reference_urdf),
+        "lag_frames": m["lag_frames"],
     }
 
 
@@ -184,6 +190,8 @@ def main() -> int:
     r = Retargeter(load_config(VectorConfig, name, **on))
     lowpass = FilterParams(kind="lowpass", alpha=DEX_LOW_PASS)
     r_lowpass = Retargeter(load_config(VectorConfig, name, filter=lowpass, **on))
+    alone = r.config.objective.model_copy(update={"smoothness": 0.0}).model_dump()
+    r_alone = Retargeter(load_config(VectorConfig, name, filter=FilterParams(), objective=alone, **on))
     report = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, keypoints in inputs().items():
@@ -196,11 +204,15 @@ def main() -> int:
                         **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp), args.hand, r.joint_names),
                     }  # fmt: skip
                 )
+            last = rounds[-1]
+            q_alone = run_stream(r_alone, keypoints, frame="wrist")[0].qpos
+            reference = {"vector_lowpass": last["vector"]["qpos"], "dexpilot_lowpass": last["dexpilot"]["qpos"]}
             rows = {}
             for lib in rounds[0]:
                 keys = [k for k in ("p50", "p99", "fps", "fps_sequence") if k in rounds[0][lib]]
+                q_ref = reference.get(lib, last[lib]["qpos"] if lib in DEX_MODES else q_alone)
                 rows[lib] = {k: float(np.median([rd[lib][k] for rd in rounds])) for k in keys} | quality(
-                    r, keypoints, rounds[-1][lib]["qpos"], reference_urdf
+                    r, keypoints, last[lib]["qpos"], reference_urdf, q_ref
                 )
             report[name] = rows
     print(format_tables(report))
@@ -227,8 +239,9 @@ def format_tables(report: dict) -> str:
             f"\n{name}: median of rounds; quality of the last round",
             "",
             "| | stream p50 ms | p99 ms | batch frames/s (cold / sequence) | wrist→tip err mm (mean/p95) "
-            "| thumb→finger err mm (mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "| thumb→finger err mm (mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames "
+            "| lag frames |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for lib, v in rows.items():
             pinch = v["pinch"]
@@ -236,7 +249,8 @@ def format_tables(report: dict) -> str:
             out.append(
                 f"| {lib} | {_ms(v, 'p50')} | {_ms(v, 'p99')} | {_fps(v)} | {v['wrist_tip_mm'][0]:.1f} / "
                 f"{v['wrist_tip_mm'][1]:.1f} | {v['thumb_finger_mm'][0]:.1f} / {v['thumb_finger_mm'][1]:.1f} | "
-                f"{kept} | {v['jitter']:.4f} | {v['limit_violations']} | {v['self_collision_frames']} |"
+                f"{kept} | {v['jitter']:.4f} | {v['limit_violations']} | {v['self_collision_frames']} | "
+                f"{v['lag_frames']:.2f} |"
             )
     return "\n".join(out)
 

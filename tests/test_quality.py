@@ -10,7 +10,8 @@ import pytest
 import torch
 
 from app import InvalidInput, Retargeter
-from app.quality import quality_metrics
+from app.quality import lag_frames, quality_metrics
+from app.retarget.filters import FilterParams, JointFilter
 
 ERROR_MM = 5.0
 
@@ -138,3 +139,35 @@ def test_pinch_share_and_error_statistics_on_stated_lengths(retargeter):
 def test_mismatched_shapes_are_rejected(retargeter, keypoints_shape, qpos_shape, field):
     with pytest.raises(InvalidInput, match=field):
         quality_metrics(retargeter, np.zeros(keypoints_shape), np.zeros(qpos_shape))
+
+
+def _slow_joints(T: int) -> np.ndarray:
+    """(T, 3) sinusoids of 200-frame periods in different phases: a motion slow next to every filter tested."""
+    t = np.arange(T)[:, None]
+    return 0.5 * np.sin(2 * np.pi * t / 200 + np.array([0.0, 1.0, 2.0]))
+
+
+@pytest.mark.parametrize("shift", [0, 3, 7])
+def test_lag_of_a_shifted_signal_is_the_shift(shift):
+    ref = _slow_joints(400)
+    q = np.vstack([np.repeat(ref[:1], shift, axis=0), ref[: len(ref) - shift]])  # q[t] = ref[t − shift]
+    assert lag_frames(q, ref) == pytest.approx(shift, abs=0.01)  # the parabola: within a hundredth
+
+
+@pytest.mark.parametrize(("alpha", "delay"), [(0.2, 4.0), (0.5, 1.0)])
+def test_lag_of_an_ema_is_its_group_delay(alpha, delay):
+    """y += α·(x − y) delays a slow signal by (1 − α)/α frames; the sub-frame fit finds it to a tenth."""
+    ref = _slow_joints(600)
+    f = JointFilter(FilterParams(kind="lowpass", alpha=alpha))
+    q = np.stack([f(x) for x in ref])
+    assert lag_frames(q, ref) == pytest.approx(delay, abs=0.1)
+
+
+def test_lag_in_quality_metrics_only_with_a_reference(retargeter):
+    T = 40
+    q = np.tile(_mid_pose(retargeter, 1), (T, 1)) + 0.1 * np.sin(np.arange(T) / 5)[:, None]
+    assert "lag_frames" not in quality_metrics(retargeter, np.zeros((T, 21, 3)), q)
+    lagged = np.vstack([q[:2], q[:-2]])
+    assert quality_metrics(retargeter, np.zeros((T, 21, 3)), lagged, q_reference=q)["lag_frames"] == pytest.approx(
+        2.0, abs=0.01
+    )

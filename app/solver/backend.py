@@ -9,6 +9,7 @@ itself (the Cartesian mappers: exact fingertip positions and directions) hands t
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from abc import ABC, abstractmethod
 from typing import ClassVar, Literal, NamedTuple
@@ -32,9 +33,23 @@ BackendName = Literal["auto", "torch", "compiled"]
 BACKENDS = ("auto", "torch", "compiled")
 
 
+@contextlib.contextmanager
+def _torch_threads_kept():
+    """numba's OpenMP layer sets the process's OpenMP thread count when it first starts its pool, and torch
+    reads the same count: without this, the first batch solve (or thread query) would change
+    ``torch.get_num_threads()``."""
+    threads = torch.get_num_threads()
+    try:
+        yield
+    finally:
+        if torch.get_num_threads() != threads:
+            torch.set_num_threads(threads)
+
+
 def cpu_threads() -> int:
     """The compiled kernels' thread count: how many warm-started runs a recording splits into by default."""
-    return nb.get_num_threads()
+    with _torch_threads_kept():  # asking numba starts its thread pool
+        return nb.get_num_threads()
 
 
 class Solution(NamedTuple):
@@ -176,18 +191,20 @@ class CompiledBackend(Backend):
         return self._targets.build(p_wrist, q_ref)
 
     def _solve_targets(self, targets, q0, max_iters, gamma):
-        return Solution(
-            *solve_compiled(
-                self.kernel_model, targets, q0, self.objective_params, self.solver_params, max_iters, gamma=gamma
+        with _torch_threads_kept():
+            return Solution(
+                *solve_compiled(
+                    self.kernel_model, targets, q0, self.objective_params, self.solver_params, max_iters, gamma=gamma
+                )
             )
-        )
 
     def solve_runs(self, p_wrist, bounds, q_rest):
         """The runs in parallel inside the kernel (which keeps a non-finite frame's start, as ``follow``)."""
         q0 = np.broadcast_to(q_rest, (p_wrist.shape[0], q_rest.shape[-1]))
         targets = self.targets(p_wrist, np.zeros_like(q0))
         p, s = self.objective_params, self.solver_params
-        return Solution(*solve_compiled(self.kernel_model, targets, q0, p, s, s.max_iters_stream, runs=bounds))
+        with _torch_threads_kept():
+            return Solution(*solve_compiled(self.kernel_model, targets, q0, p, s, s.max_iters_stream, runs=bounds))
 
 
 def make_backend(kind: BackendName, objective: VectorObjective, solver: SolverParams) -> Backend:

@@ -63,3 +63,21 @@ def test_streaming_matches_torch(retargeters, keypoints):
     fast.reset()
     diffs = [ref.retarget(k, frame="wrist").qpos - fast.retarget(k, frame="wrist").qpos for k in keypoints]
     assert np.abs(diffs).max() < 1e-6
+
+
+def test_compiled_solves_leave_torch_threads_alone():
+    """numba's OpenMP pool starts on the first parallel solve (or thread query) and sets the process's
+    OpenMP thread count, which torch reads; a fresh process shows whether that leaks."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, torch; torch.set_num_threads(1)\n"
+        "from app.retarget.vector import Retargeter\n"
+        "r = Retargeter.load('allegro_right')\n"
+        "kp = np.load('fixtures/synthetic_sequences.npz')['pinch'][:8]\n"
+        "r.retarget_batch(kp, frame='wrist', sequence=True); r.retarget_batch(kp, frame='wrist')\n"
+        "print(torch.get_num_threads())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "1"

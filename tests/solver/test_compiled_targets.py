@@ -38,3 +38,4 @@ def test_frame_targets_equal_build_targets(load_retargeter, synthetic_sequences,
     want, got = build_targets(batch, vectors, params, q_ref), builder.build(batch, q_ref)
     np.testing.assert_allclose(got.target, want.target, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(got.weight, want.weight, rtol=1e-12, atol=1e-14)
+
