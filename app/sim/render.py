@@ -37,6 +37,28 @@ BACKGROUND_TOP, BACKGROUND_BOTTOM = (246, 247, 250), (216, 222, 232)  # uint8 RG
 LIGHT = {"lightAmbientCoeff": 0.5, "lightDiffuseCoeff": 0.6, "lightSpecularCoeff": 0.08, "lightColor": [1, 1, 1]}
 
 
+def config_R_robot_human(config) -> np.ndarray | None:
+    """(3, 3) a vector config's ``R_robot_human_rpy`` as a matrix; None for configs without one."""
+    rpy = getattr(config, "R_robot_human_rpy", None)
+    return None if rpy is None else rpy_xyz_matrix(rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
+
+
+def human_axes_on_robot(hand: SimHand, wrist_link: str | None, R_robot_human: np.ndarray | None) -> np.ndarray:
+    """(3, 3): the human wrist frame's axes in the robot's base frame, at the hand's current joints — the wrist
+    link's axes (the base's without one) turned by ``R_robot_human`` (identity without one)."""
+    R_base_wrist = np.eye(3)
+    if wrist_link is not None:
+        index = {name: i for i, name in hand.link_names.items()}
+        if wrist_link not in index:
+            raise ConfigError(f"wrist_link: {wrist_link!r} is not in the hand; links: {sorted(index)}")
+        if index[wrist_link] >= 0:
+            state = pb.getLinkState(hand.body, index[wrist_link], computeForwardKinematics=True,
+                                    physicsClientId=hand.client)  # fmt: skip
+            R_base_wrist = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+    R_rh = np.eye(3) if R_robot_human is None else np.asarray(R_robot_human, dtype=float)
+    return R_base_wrist @ R_rh
+
+
 class HandRenderer:
     """Renders joint configurations of one hand to RGB images; one PyBullet client, reused for every frame.
 
@@ -71,18 +93,11 @@ class HandRenderer:
         lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
         self._corners = np.array([[(lo, hi)[(k >> a) & 1][a] for a in range(3)] for k in range(8)])  # base frame
         self._far = 2.0 * float(np.linalg.norm(hi - lo)) / math.tan(math.radians(FOV_DEG) / 2)
-        R_base_wrist = np.eye(3)
-        if wrist_link is not None:
-            index = {name: i for i, name in self.hand.link_names.items()}
-            if wrist_link not in index:
-                self.close()
-                raise ConfigError(f"wrist_link: {wrist_link!r} is not in {urdf}; links: {sorted(index)}")
-            i = index[wrist_link]
-            if i >= 0:
-                q = pb.getLinkState(body, i, computeForwardKinematics=True, physicsClientId=client)[5]
-                R_base_wrist = np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
-        R_rh = np.eye(3) if R_robot_human is None else np.asarray(R_robot_human, dtype=float)
-        self.R_base_human = R_base_wrist @ R_rh  # the human wrist frame's axes, placed on the robot
+        try:
+            self.R_base_human = human_axes_on_robot(self.hand, wrist_link, R_robot_human)
+        except ConfigError:
+            self.close()
+            raise
         self.projection = pb.computeProjectionMatrixFOV(
             FOV_DEG, width / height, 0.01, self._far, physicsClientId=client
         )
@@ -98,11 +113,9 @@ class HandRenderer:
     def from_config(cls, config, width: int = 480, height: int = 480, **options) -> HandRenderer:
         """A renderer for a robot config: its URDF and joints; where it has them (vector configs), its wrist
         link and ``R_robot_human_rpy``, so that ``look_from`` shows the palm the camera sees."""
-        rpy = getattr(config, "R_robot_human_rpy", None)
-        R = None if rpy is None else rpy_xyz_matrix(rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
         return cls(
             config.urdf, config.joint_names, width, height, wrist_link=getattr(config, "wrist_link", None),
-            R_robot_human=R, side=config.hand, **options,
+            R_robot_human=config_R_robot_human(config), side=config.hand, **options,
         )  # fmt: skip
 
     def look_from(self, R_cam_wrist: np.ndarray | None) -> None:

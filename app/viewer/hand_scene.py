@@ -17,9 +17,9 @@ import trimesh
 import viser
 from scipy.spatial.transform import Rotation
 
-from app.robot.urdf import rpy_xyz_matrix
 from app.sim.colours import link_colours
 from app.sim.hand import SimHand
+from app.sim.render import config_R_robot_human, human_axes_on_robot
 
 COLLIDING = (0.90, 0.10, 0.10)
 
@@ -33,19 +33,6 @@ def _rgb255(rgb) -> tuple[int, int, int]:
     return tuple(int(round(255 * c)) for c in rgb)
 
 
-def _R_base_human(hand: SimHand, config) -> np.ndarray:
-    """(3, 3): the human wrist frame's axes in the robot's base frame, at the hand's current joints."""
-    R_base_wrist = np.eye(3)
-    wrist = getattr(config, "wrist_link", None)
-    index = {name: i for i, name in hand.link_names.items()}
-    if wrist in index and index[wrist] >= 0:
-        q = pb.getLinkState(hand.body, index[wrist], computeForwardKinematics=True, physicsClientId=hand.client)[5]
-        R_base_wrist = np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
-    rpy = getattr(config, "R_robot_human_rpy", None)
-    R_robot_human = np.eye(3) if rpy is None else rpy_xyz_matrix(rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
-    return R_base_wrist @ R_robot_human
-
-
 class HandScene:
     """One robot hand under ``root`` in ``server``'s scene. ``show(q)`` poses it; call from one thread."""
 
@@ -54,7 +41,7 @@ class HandScene:
         self.hand = SimHand(config.urdf, config.joint_names)
         hand = self.hand
         hand.reset(np.zeros(len(config.joint_names)))
-        self.R_base_human = _R_base_human(hand, config)
+        self.R_base_human = human_axes_on_robot(hand, getattr(config, "wrist_link", None), config_R_robot_human(config))
         self.links = sorted({v[1] for v in pb.getVisualShapeData(hand.body, physicsClientId=hand.client)})
         colours = link_colours(hand.body, hand.client, hand.joint_index)
         self.colours = {link: _rgb255(colours[link]) for link in self.links}

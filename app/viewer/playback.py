@@ -16,7 +16,7 @@ import numpy as np
 
 from app.errors import InvalidInput
 from app.viewer.human_scene import wrist_keypoints
-from app.viewer.viewer import IMAGE_WIDTH, Viewer, ViewFrame
+from app.viewer.viewer import Viewer, ViewFrame, panel_image
 
 DEFAULT_FPS = 30.0
 
@@ -52,7 +52,7 @@ def read_trajectory(path: str | Path, joint_names) -> dict:
 
 
 def read_video_frames(path: str | Path, count: int) -> list[np.ndarray]:
-    """The first ``count`` frames of a video, (h, IMAGE_WIDTH, 3) uint8 RGB each (held in memory: scrubbing
+    """The first ``count`` frames of a video, each as the panel shows it (``panel_image``) (held in memory: scrubbing
     must not seek in the file)."""
     cap = cv2.VideoCapture(str(path))
     if not Path(path).is_file() or not cap.isOpened():
@@ -63,9 +63,7 @@ def read_video_frames(path: str | Path, count: int) -> list[np.ndarray]:
             ok, bgr = cap.read()
             if not ok:
                 break
-            h, w = bgr.shape[:2]
-            small = cv2.resize(bgr, (IMAGE_WIDTH, max(1, round(h * IMAGE_WIDTH / w))), interpolation=cv2.INTER_AREA)
-            frames.append(cv2.cvtColor(small, cv2.COLOR_BGR2RGB))
+            frames.append(panel_image(bgr))
     finally:
         cap.release()
     return frames

@@ -41,8 +41,11 @@ def decode_jpeg(data: bytes | None) -> np.ndarray | None:
     if not data:
         return None
     bgr = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
-    if bgr is None:
-        return None
+    return None if bgr is None else panel_image(bgr)
+
+
+def panel_image(bgr: np.ndarray) -> np.ndarray:
+    """A BGR frame (H, W, 3) → (h, IMAGE_WIDTH, 3) uint8 RGB, as the panel shows it."""
     h, w = bgr.shape[:2]
     small = cv2.resize(bgr, (IMAGE_WIDTH, max(1, round(h * IMAGE_WIDTH / w))), interpolation=cv2.INTER_AREA)
     return cv2.cvtColor(small, cv2.COLOR_BGR2RGB)
