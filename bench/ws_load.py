@@ -34,11 +34,17 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from app.server.settings import Settings  # noqa: E402  (after the path, so the script runs from any directory)
+from app.vision.mediapipe_hands import DEFAULT_MODEL, MODELS  # noqa: E402
+
 SHARED = REPO / ".." / "shared" / "fixtures"
 RECORDING = SHARED / "human_hand_right_wrist_frame.npz"
 SYNTHETIC = REPO / "fixtures" / "synthetic_sequences.npz"
 VIDEO = SHARED / "human_hand_video.mp4"
 DRAIN_S = 5.0  # after the last send, how long a client waits for outstanding answers
+DECODE_MIN_SIDE = Settings.model_fields["decode_min_side"].default
 
 
 def keypoint_frames() -> tuple[np.ndarray, str]:
@@ -75,11 +81,13 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_server(port: int, log: Path) -> subprocess.Popen:
+def start_server(port: int, log: Path, detector_model: str, decode_min_side: int) -> subprocess.Popen:
     import httpx
 
     cmd = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
-    proc = subprocess.Popen(cmd, cwd=REPO, stdout=log.open("w"), stderr=subprocess.STDOUT)
+    env = {**os.environ, "HANDRETARGET_DETECTOR_MODEL": detector_model,
+           "HANDRETARGET_DECODE_MIN_SIDE": str(decode_min_side)}  # fmt: skip
+    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         if proc.poll() is not None:
@@ -237,11 +245,12 @@ async def load(url: str, args, messages: list, rss: RssWatch) -> dict:
     }
 
 
-async def latency(url: str, jpegs: list[bytes], measure_local: bool) -> dict:
+async def latency(url: str, jpegs: list[bytes], measure_local: bool, detector_model: str = DEFAULT_MODEL,
+                  decode_min_side: int = DECODE_MIN_SIDE) -> dict:  # fmt: skip
     """One client, one frame at a time: each round trip is one frame's whole JPEG → qpos path. With
-    ``measure_local``, each frame is also decoded (by the server's own decode function, at the same reduced
-    scale) and run through a MediaPipe detector of this process just before it is sent, so the timings
-    alternate frame by frame under the same machine load."""
+    ``measure_local``, each frame is also decoded (by the server's own decode function, at the server's reduced
+    scale) and run through a MediaPipe detector of this process (the server's model) just before it is sent,
+    so the timings alternate frame by frame under the same machine load."""
     import websockets
 
     local = None
@@ -249,15 +258,16 @@ async def latency(url: str, jpegs: list[bytes], measure_local: bool) -> dict:
         from app.server.pipeline import read_image
         from app.vision import make_detector
         from app.vision.images import MAX_PIXELS
+        from app.vision.mediapipe_hands import model_complexity
 
-        local = make_detector("mediapipe", static_image_mode=False)
+        local = make_detector("mediapipe", static_image_mode=False, model_complexity=model_complexity(detector_model))
     rtt, srv, decode, detect, hands = [], [], [], [], 0
     try:
         async with websockets.connect(url, max_size=2**24, open_timeout=30, compression=None) as ws:
             for data in jpegs:
                 if local is not None:
                     t0 = time.perf_counter()
-                    rgb, _ = read_image(data, MAX_PIXELS)  # the server's own decode (reduced scale)
+                    rgb, _ = read_image(data, MAX_PIXELS, decode_min_side)  # the server's own decode
                     t1 = time.perf_counter()
                     local.detect(rgb)
                     decode.append((t1 - t0) * 1e3)
@@ -284,26 +294,34 @@ def main() -> int:
     p.add_argument("--jpeg", action="store_true", help="send the shared video's frames as binary JPEG")
     p.add_argument("--latency", action="store_true", help="sequential JPEG round trips next to MediaPipe's time")
     p.add_argument("--frames", type=int, default=None, help="--latency/--jpeg: use the first N video frames")
+    p.add_argument("--detector-model", choices=list(MODELS), default=DEFAULT_MODEL,
+                   help="the server's MediaPipe model, and --latency's own")  # fmt: skip
+    p.add_argument("--decode-min-side", type=int, default=DECODE_MIN_SIDE, metavar="N",
+                   help="the server's JPEG decode size (shorter side, pixels), and --latency's own")  # fmt: skip
     args = p.parse_args()
     if not (1 <= args.clients <= 256 and 0 < args.fps <= 1000 and 0 < args.seconds <= 3600):
         p.error("--clients 1..256, --fps 0..1000, --seconds 0..3600")
-    sys.path.insert(0, str(REPO))
+    if args.decode_min_side < 1:
+        p.error("--decode-min-side: at least 1")
 
     proc, rss = None, RssWatch(None)
     url = args.url
     if url is None:
         port = free_port()
-        proc = start_server(port, Path(os.environ.get("WS_LOAD_LOG", "/tmp/ws_load_server.log")))
+        log = Path(os.environ.get("WS_LOAD_LOG", "/tmp/ws_load_server.log"))
+        proc = start_server(port, log, args.detector_model, args.decode_min_side)
         rss = RssWatch(proc.pid)
         url = f"ws://127.0.0.1:{port}/v1/stream"
     try:
         if args.latency:
             jpegs = video_jpegs(args.frames)
             asyncio.run(latency(url, jpegs[:5], False))  # warm-up: the server builds its detector on the first image
-            run = asyncio.run(latency(url, jpegs, True))
+            run = asyncio.run(latency(url, jpegs, True, args.detector_model, args.decode_min_side))
             mp_p50, rtt_p50 = float(np.median(run["detect"])), float(np.median(run["rtt"]))
             report = {
                 "mode": "latency",
+                "detector_model": args.detector_model,
+                "decode_min_side": args.decode_min_side,
                 "frames": len(jpegs),
                 "frames_with_hand": run["hands"],
                 "ws_rtt_ms_p50": pct(run["rtt"], 50),
@@ -326,6 +344,8 @@ def main() -> int:
             messages = video_jpegs(args.frames) if args.jpeg else [k.tolist() for k in keypoint_frames()[0]]
             if not args.jpeg:
                 print(f"ws_load: keypoints from {keypoint_frames()[1]}", file=sys.stderr)
+            else:  # the server builds its detector on a connection's first image: not part of the load
+                asyncio.run(latency(url, messages[:5], False))
             report = asyncio.run(load(url, args, messages, rss))
     finally:
         if proc is not None:

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from app.cli.options import add_config, positive_int
+from app.cli.options import add_config, add_detector_model, positive_int
 from app.dataset.executors import PoolExecutor, RayExecutor
 from app.dataset.run import run_dataset
 from app.dataset.summary import json_summary, table
@@ -42,6 +42,7 @@ def add_parser(sub) -> None:
                    help="run on a Ray cluster: its address, or auto (a running one, else a new local one)")  # fmt: skip
     p.add_argument("--retries", type=int, default=1, metavar="N", help="retries of a failed video (default 1)")
     p.add_argument("--mirrored", action="store_true", help="the videos are mirrored (selfie) views")
+    add_detector_model(p)
     p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop each video after its first N frames")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
@@ -54,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInput("--workers is for the local pool; a Ray cluster runs as many as it has CPUs")
     load_mapper_config(args.config)  # a wrong config fails here, once, not in every worker
     out = Path(args.output).expanduser().absolute()
-    tasks = make_tasks(args.input, out, args.format, args.config, mirrored=args.mirrored, max_frames=args.max_frames)
+    tasks = make_tasks(args.input, out, args.format, args.config, mirrored=args.mirrored,
+                       detector_model=args.detector_model, max_frames=args.max_frames)  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
 
     def executor():

@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from app.cli.options import add_config, host_port, port_int, positive_int
+from app.cli.options import add_config, add_detector_model, detector_options, host_port, port_int, positive_int
 from app.dataset.recorded import frame_record
 from app.dataset.trajectory import track
 from app.errors import StorageError
@@ -51,6 +51,7 @@ def add_parser(sub) -> None:
     p.add_argument("--task", help="the episode's task text (default: the camera source)")
     p.add_argument("--operator", default="", help="who operated (recorded)")
     p.add_argument("--mirrored", action="store_true", help="the camera gives a mirrored (selfie) view")
+    add_detector_model(p)
     p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after N frames")
     p.add_argument(
         "--view", type=port_int, nargs="?", const=VIEW_PORT, metavar="PORT",
@@ -86,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
               + (f", viewer {viewer.viewer.url}" if viewer else ""), file=sys.stderr, flush=True)  # fmt: skip
         start = last_report = time.perf_counter()
         try:
-            with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
+            with make_detector("mediapipe", static_image_mode=False, **detector_options(args)) as detector:
                 for f in track(camera.frames(args.max_frames), detector, r, fps):
                     counts["frames"] += 1
                     counts["detected"] += f.detection is not None

@@ -1,10 +1,11 @@
-"""Options shared by the subcommands: the robot config and how to read the keypoints."""
+"""Options shared by the subcommands: the robot config, the hand detector's model and how to read the keypoints."""
 
 from __future__ import annotations
 
 import argparse
 
 from app.config import available_configs
+from app.vision.mediapipe_hands import DEFAULT_MODEL, MODELS, model_complexity
 
 
 def positive_int(text: str) -> int:
@@ -25,6 +26,19 @@ def add_config(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config", default="allegro_right", help=f"robot config name ({', '.join(available_configs())}) or YAML path"
     )
+
+
+def add_detector_model(parser: argparse.ArgumentParser, default: str | None = DEFAULT_MODEL) -> None:
+    """``--detector-model``; ``default=None`` leaves it unset, for a command whose settings supply it."""
+    parser.add_argument(
+        "--detector-model", choices=list(MODELS), default=default,
+        help="MediaPipe's landmark model: full (the default) or lite, faster and a few millimetres less accurate",
+    )  # fmt: skip
+
+
+def detector_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of ``make_detector("mediapipe", ...)`` that the command line chose."""
+    return {"mirrored": args.mirrored, "model_complexity": model_complexity(args.detector_model)}
 
 
 def add_keypoint_options(parser: argparse.ArgumentParser, frame_default: str | None = "world") -> None:

@@ -11,11 +11,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import closing
 from pathlib import Path
 
 from tqdm import tqdm
 
-from app.cli.options import add_config, positive_int
+from app.cli.options import add_config, add_detector_model, detector_options, positive_int
 from app.dataset.recorded import frame_record
 from app.dataset.trajectory import track
 from app.errors import InvalidInput, StorageError
@@ -38,6 +39,7 @@ def add_parser(sub) -> None:
     p.add_argument("--task", help="the episode's task text (default: the video's file name)")
     p.add_argument("--operator", default="", help="who operated")
     p.add_argument("--mirrored", action="store_true", help="the video is a mirrored (selfie) view")
+    add_detector_model(p)
     p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after the first N frames")
     p.set_defaults(run=run)
 
@@ -53,9 +55,11 @@ def run(args: argparse.Namespace) -> int:
         try:
             writer.begin_episode(args.task or Path(args.input).name)
             total = min(n_stated, args.max_frames or n_stated) or None
-            frames = tqdm(read_frames(cap, args.max_frames), total=total, unit="frame", desc="record")
-            with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
-                for f in track(frames, detector, r, fps):
+            with (
+                make_detector("mediapipe", static_image_mode=False, **detector_options(args)) as detector,
+                closing(read_frames(cap, args.max_frames)) as source,  # its reader thread ends before cap.release()
+            ):
+                for f in track(tqdm(source, total=total, unit="frame", desc="record"), detector, r, fps):
                     writer.append([frame_record(f, r, fps)])
         except StorageError:
             writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame

@@ -1,6 +1,6 @@
 """``handretarget serve``: run the HTTP/WebSocket service (uvicorn) on 127.0.0.1:8000 by default.
 
-Settings come from ``HANDRETARGET_*`` variables (``app/server/settings.py``); ``--host``/``--port`` win.
+Settings come from ``HANDRETARGET_*`` variables (``app/server/settings.py``); the flags win.
 Binding beyond loopback without ``HANDRETARGET_TOKEN`` is refused (exit 2). ``--viewer-port`` adds the browser
 viewer (``app.viewer``) of every stream's newest frame, on its own port, loopback only.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.options import port_int
+from app.cli.options import add_detector_model, port_int, positive_int
 from app.server.settings import Settings
 
 
@@ -21,13 +21,20 @@ def add_parser(sub) -> None:
         "--viewer-port", type=port_int, metavar="PORT",
         help="also serve the browser viewer of the live streams on http://127.0.0.1:PORT/ (loopback only)",
     )  # fmt: skip
+    add_detector_model(p, default=None)  # unset: HANDRETARGET_DETECTOR_MODEL, else full
+    p.add_argument(
+        "--decode-min-side", type=positive_int, metavar="N",
+        help="decode JPEGs at the smallest 1/2, 1/4 or 1/8 scale keeping N pixels on the shorter side (default "
+        f"{Settings.model_fields['decode_min_side'].default}; lower is faster, less precise)",
+    )  # fmt: skip
     p.add_argument("--log-level", default="info", choices=("critical", "error", "warning", "info", "debug"))
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     # SettingsError → exit 2, before any import
-    settings = Settings.from_env(host=args.host, port=args.port, viewer_port=args.viewer_port)
+    settings = Settings.from_env(host=args.host, port=args.port, viewer_port=args.viewer_port,
+                                 detector_model=args.detector_model, decode_min_side=args.decode_min_side)  # fmt: skip
     import uvicorn
 
     from app.server.app import create_app

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from app.cli.options import add_config, positive_int
+from app.cli.options import add_config, add_detector_model, detector_options, positive_int
 from app.dataset.trajectory import process_frames, stack_rows
 from app.errors import InvalidInput
 from app.retarget.mappers import load_mapper
@@ -36,6 +37,7 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT.npz", help="where to write the arrays")
     add_config(p)
     p.add_argument("--mirrored", action="store_true", help="the video is a mirrored (selfie) view")
+    add_detector_model(p)
     p.add_argument("--keypoints-only", action="store_true", help="detect only; no retargeting, no qpos")
     p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after the first N frames")
     p.add_argument(
@@ -50,14 +52,17 @@ def run(args: argparse.Namespace) -> int:
     try:
         r = None if args.keypoints_only else load_mapper(args.config)
         total = min(n_stated, args.max_frames or n_stated) or None
-        frames = tqdm(read_frames(cap, args.max_frames), total=total, unit="frame", desc="video")
         if args.render and r is None:
             raise InvalidInput("--render needs the joint trajectory: drop --keypoints-only")
         if args.render:
             from app.sim.render import HandRenderer, SideBySideWriter  # pybullet only when asked for
 
             side = SideBySideWriter(args.render, HandRenderer.from_config(r.config), fps)
-        with make_detector("mediapipe", static_image_mode=False, mirrored=args.mirrored) as detector:
+        with (
+            make_detector("mediapipe", static_image_mode=False, **detector_options(args)) as detector,
+            closing(read_frames(cap, args.max_frames)) as source,  # its reader thread ends before cap.release()
+        ):
+            frames = tqdm(source, total=total, unit="frame", desc="video")
             rows = process_frames(frames, detector, r, fps, side)
     finally:
         cap.release()

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from app.errors import InvalidInput
+from app.vision.mediapipe_hands import DEFAULT_MODEL, model_complexity
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv")
 FORMATS = ("npz", "lerobot")
@@ -31,6 +32,7 @@ class VideoTask:
     fmt: str  # npz | lerobot
     config: str  # a config name, or the absolute path of a YAML config
     mirrored: bool = False
+    detector_model: str = DEFAULT_MODEL  # a name in app.vision.mediapipe_hands.MODELS
     max_frames: int | None = None
 
     @property
@@ -72,10 +74,11 @@ def output_name(video: Path, root: Path) -> str:
 
 
 def make_tasks(source: str | Path, out: Path, fmt: str, config: str, *, mirrored: bool = False,
-               max_frames: int | None = None) -> list[VideoTask]:  # fmt: skip
+               detector_model: str = DEFAULT_MODEL, max_frames: int | None = None) -> list[VideoTask]:  # fmt: skip
     """One task per video of ``source``; ``config`` as given (a name, or a path made absolute)."""
     if fmt not in FORMATS:
         raise InvalidInput(f"dataset: format {fmt!r} is not one of {list(FORMATS)}")
+    model_complexity(detector_model)  # a wrong name fails here, once, not in every worker
     source = Path(source).expanduser().absolute()
     root = source if source.is_dir() else source.parent
     out = Path(out).expanduser().absolute()
@@ -86,7 +89,7 @@ def make_tasks(source: str | Path, out: Path, fmt: str, config: str, *, mirrored
         name = output_name(video, root)
         output = out / f"{name}.npz" if fmt == "npz" else out / RECORDINGS_DIR / name
         tasks.append(VideoTask(video=str(video), name=name, output=str(output), fmt=fmt, config=config,
-                               mirrored=mirrored, max_frames=max_frames))  # fmt: skip
+                               mirrored=mirrored, detector_model=detector_model, max_frames=max_frames))  # fmt: skip
     return tasks
 
 

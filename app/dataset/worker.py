@@ -17,6 +17,7 @@ import shutil
 import time
 import traceback
 import uuid
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,9 @@ from app.dataset.trajectory import process_frames, stack_rows, track
 from app.errors import InvalidInput, RetargetError
 from app.record import RecordingMeta, RecordingStore, config_json
 from app.retarget.mappers import Mapper, load_mapper
+from app.vision.detector import HandDetector
 from app.vision.factory import make_detector
+from app.vision.mediapipe_hands import model_complexity
 from app.vision.video_file import open_video, read_frames
 
 log = logging.getLogger(__name__)
@@ -68,8 +71,9 @@ def process_video(task: VideoTask) -> dict:
         try:
             r = mapper_for(task.config)
             start = time.perf_counter()  # the video's own time: the first video of a process builds the mapper
-            frames = read_frames(cap, task.max_frames)
-            counts = _write_npz(task, frames, r, fps) if task.fmt == "npz" else _write_recording(task, frames, r, fps)
+            with closing(read_frames(cap, task.max_frames)) as frames:  # its reader thread ends before release
+                write = _write_npz if task.fmt == "npz" else _write_recording
+                counts = write(task, frames, r, fps)
         finally:
             cap.release()
     except Exception as exc:  # one video's failure is reported, never the end of the run
@@ -91,8 +95,14 @@ def _partial(final: Path) -> Path:
     return final.with_name(f".{final.name}{PARTIAL}{uuid.uuid4().hex[:8]}")
 
 
+def _detector(task: VideoTask) -> HandDetector:
+    """A fresh tracking detector for the task's video."""
+    return make_detector("mediapipe", static_image_mode=False, mirrored=task.mirrored,
+                         model_complexity=model_complexity(task.detector_model))  # fmt: skip
+
+
 def _write_npz(task: VideoTask, frames, r: Mapper, fps: float) -> dict:
-    with make_detector("mediapipe", static_image_mode=False, mirrored=task.mirrored) as detector:
+    with _detector(task) as detector:
         rows = process_frames(frames, detector, r, fps)
     if not rows["detected"]:
         raise InvalidInput(f"{task.video}: no frames could be read")
@@ -125,7 +135,7 @@ def _write_recording(task: VideoTask, frames, r: Mapper, fps: float) -> dict:
         try:
             writer.begin_episode(Path(task.video).name)
             batch = []
-            with make_detector("mediapipe", static_image_mode=False, mirrored=task.mirrored) as detector:
+            with _detector(task) as detector:
                 for f in track(frames, detector, r, fps):
                     batch.append(frame_record(f, r, fps))
                     counts["frames"] += 1

@@ -48,13 +48,16 @@ PROTECTED_ROUTERS = (
 DEFAULT = object()  # "build the default": MediaPipe when app.vision has it
 
 
-def default_detector_factory() -> tuple[DetectorFactory | None, str]:
-    """MediaPipe through ``app.vision.make_detector``, or None and why (imported here: it loads slowly)."""
+def default_detector_factory(model: str | None = None) -> tuple[DetectorFactory | None, str]:
+    """MediaPipe's landmark ``model`` (full, lite; None: the default) through ``app.vision.make_detector``, or
+    None and why (imported here: it loads slowly)."""
     try:
         from app.vision import make_detector
+        from app.vision.mediapipe_hands import DEFAULT_MODEL, model_complexity
     except ImportError as exc:
         return None, f"the hand detector is not installed ({exc})"
-    return functools.partial(make_detector, "mediapipe"), ""
+    complexity = model_complexity(model or DEFAULT_MODEL)
+    return functools.partial(make_detector, "mediapipe", model_complexity=complexity), ""
 
 
 def create_app(
@@ -71,7 +74,10 @@ def create_app(
         registry = robots or RobotRegistry()
         for name in settings.preload:
             await anyio.to_thread.run_sync(registry.warm_up, name)
-        factory, reason = default_detector_factory() if detector_factory is DEFAULT else (detector_factory, "")
+        if detector_factory is DEFAULT:
+            factory, reason = default_detector_factory(settings.detector_model)
+        else:
+            factory, reason = detector_factory, ""
         detectors = Detectors(factory, reason=reason)
         viewer = None if settings.viewer_port is None else await anyio.to_thread.run_sync(_viewer, settings, registry)
         store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s,

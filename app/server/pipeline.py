@@ -121,13 +121,12 @@ def solve_on_stream(
     return res
 
 
-# JPEGs are decoded at the smallest 1/2^k scale keeping this many pixels on the shorter side (decode_image).
-DECODE_MIN_SIDE = 360
+def read_image(data: bytes, max_pixels: int, min_side: int) -> tuple[np.ndarray, tuple[int, int]]:
+    """Encoded bytes → ((H', W', 3) uint8 RGB, maybe at reduced scale; the image's own (W, H)), or InvalidImage.
 
-
-def read_image(data: bytes, max_pixels: int) -> tuple[np.ndarray, tuple[int, int]]:
-    """Encoded bytes → ((H', W', 3) uint8 RGB, maybe at reduced scale; the image's own (W, H)), or InvalidImage."""
-    rgb = decode_image(data, max_pixels, min_side=DECODE_MIN_SIDE)
+    A JPEG is decoded at the smallest 1/2^k scale keeping ``min_side`` pixels on its shorter side
+    (``Settings.decode_min_side``, ``decode_image``)."""
+    rgb = decode_image(data, max_pixels, min_side=min_side)
     return rgb, declared_size(data) or (rgb.shape[1], rgb.shape[0])
 
 
@@ -168,13 +167,14 @@ def process_frame(
     stream: StreamState | None,
     robot: str,
     max_pixels: int,
+    decode_min_side: int,
     mirrored: bool = False,
     t: float | None = None,
     seq: int | None = None,
 ) -> FrameResult:
     """One encoded image → the hand in it and the robot's joints; no hand is an answer, not an error. On a
     stream with a recording the frame, image included, is written before this returns."""
-    rgb, size = read_image(data, max_pixels)
+    rgb, size = read_image(data, max_pixels, decode_min_side)
 
     def detect(detector):  # report the image's own size, not the reduced decode's
         found = detector.detect(rgb)

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, f
 from app.config import available_configs
 from app.errors import RetargetError
 from app.network import is_loopback
+from app.vision.mediapipe_hands import DEFAULT_MODEL, MODELS
 
 ENV_PREFIX = "HANDRETARGET_"
 MIN_TOKEN_CHARS = 16
@@ -33,6 +34,14 @@ class Settings(BaseModel):
     token: SecretStr | None = Field(None, description="Bearer token; when set every route but /health needs it.")
     max_body_bytes: int = Field(8 * 2**20, ge=1024, description="Largest HTTP body or WebSocket message.")
     max_image_pixels: int = Field(3840 * 2160, ge=1, description="Largest image, width × height.")
+    decode_min_side: int = Field(
+        360, ge=1,  # a 1280×720 camera's frames at half scale; what lower values cost: docs/benchmarks.md
+        description="A JPEG is decoded at the smallest 1/2, 1/4 or 1/8 scale keeping this many pixels on its "
+        "shorter side: lower decodes faster, the landmarks less precise.",
+    )  # fmt: skip
+    detector_model: str = Field(
+        DEFAULT_MODEL, description="MediaPipe's landmark model: full, or lite (faster, a few millimetres less precise)."
+    )
     max_batch_frames: int = Field(4096, ge=1, description="Most hands in one POST /v1/retarget.")
     max_sessions: int = Field(64, ge=1, description="Most live sessions; creating one more answers 429.")
     session_idle_s: float = Field(300.0, gt=0, allow_inf_nan=False, description="A session unused this long ends.")
@@ -78,6 +87,13 @@ class Settings(BaseModel):
         from app.human.glove import GloveCalibration  # reads the file: a bad name fails at start-up, not per session
 
         GloveCalibration.load(value)
+        return value
+
+    @field_validator("detector_model")
+    @classmethod
+    def _model_known(cls, value: str) -> str:
+        if value not in MODELS:
+            raise ValueError(f"{value!r} is not one of {list(MODELS)}")
         return value
 
     @field_validator("preload")

@@ -19,6 +19,11 @@ import numpy as np
 from app.errors import InvalidImage, InvalidInput
 from app.vision.detector import Detection, HandDetector
 
+# The landmark models by name → MediaPipe's ``model_complexity``: lite is faster and less accurate
+# (docs/benchmarks.md, "Camera and keypoint latency").
+MODELS = {"full": 1, "lite": 0}
+DEFAULT_MODEL = "full"
+
 _SWAP = {"Left": "right", "Right": "left"}
 _KEEP = {"Left": "left", "Right": "right"}
 
@@ -26,6 +31,13 @@ _KEEP = {"Left": "left", "Right": "right"}
 def _landmarks(landmark_list) -> np.ndarray:
     """A MediaPipe landmark list → (21, 3) float64."""
     return np.array([(lm.x, lm.y, lm.z) for lm in landmark_list.landmark], dtype=np.float64)
+
+
+def model_complexity(model: str) -> int:
+    """A landmark model's name (``MODELS``) → the ``model_complexity`` option of ``MediaPipeHands``."""
+    if model not in MODELS:
+        raise InvalidInput(f"detector model: {model!r} is not one of {list(MODELS)}")
+    return MODELS[model]
 
 
 def check_image(image_rgb) -> np.ndarray:
@@ -59,8 +71,8 @@ class MediaPipeHands(HandDetector):
         min_tracking_confidence: float = 0.5,
     ):
         super().__init__(mirrored=mirrored)
-        if model_complexity not in (0, 1):
-            raise InvalidInput(f"model_complexity: {model_complexity!r} is not one of [0, 1]")
+        if model_complexity not in MODELS.values():
+            raise InvalidInput(f"model_complexity: {model_complexity!r} is not one of {sorted(MODELS.values())}")
         for name, value in (
             ("min_detection_confidence", min_detection_confidence),
             ("min_tracking_confidence", min_tracking_confidence),

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import socket
 import threading
@@ -12,19 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.cli.main import main
 from app.record import RecordingStore
 from app.teleop.udp import decode_binary
+from tests.cli.running import run_main
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 N_FRAMES = 40
-
-
-def _run(*args) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(a) for a in args])
-    return code, out.getvalue(), err.getvalue()
 
 
 class _Receiver:
@@ -63,7 +54,7 @@ def live(tmp_path_factory) -> tuple[Path, dict, list[bytes]]:
     root = tmp_path_factory.mktemp("live")
     receiver = _Receiver()
     try:
-        code, out, err = _run("live", "--camera", VIDEO, "--config", "allegro_right", "--udp",
+        code, out, err = run_main("live", "--camera", VIDEO, "--config", "allegro_right", "--udp",
                               f"127.0.0.1:{receiver.port}", "--udp-format", "binary", "--udp-rate", "100",
                               "--record", root, "--task", "wave", "--max-frames", N_FRAMES, "--view", 0)  # fmt: skip
     finally:
@@ -113,12 +104,12 @@ def test_udp_packets_carry_the_recorded_commands(live):
 
 
 def test_a_camera_that_cannot_be_opened_exits_2(tmp_path):
-    code, out, err = _run("live", "--camera", tmp_path / "missing.mp4", "--record", tmp_path / "rec")
+    code, out, err = run_main("live", "--camera", tmp_path / "missing.mp4", "--record", tmp_path / "rec")
     assert code == 2 and out == ""
     assert err.startswith("handretarget: error: camera") and "no such file" in err
     assert not (tmp_path / "rec").exists()
     (tmp_path / "bad.mp4").write_bytes(b"not a video")
-    code, _, err = _run("live", "--camera", tmp_path / "bad.mp4")
+    code, _, err = run_main("live", "--camera", tmp_path / "bad.mp4")
     assert code == 2 and "cannot be opened" in err
 
 
@@ -128,7 +119,7 @@ def test_json_packets_decode_as_documented(tmp_path):
         pytest.skip(f"shared video absent: {VIDEO}")
     receiver = _Receiver()
     try:
-        code, out, err = _run("live", "--camera", VIDEO, "--udp", f"127.0.0.1:{receiver.port}", "--max-frames", 5)
+        code, out, err = run_main("live", "--camera", VIDEO, "--udp", f"127.0.0.1:{receiver.port}", "--max-frames", 5)
     finally:
         packets = receiver.close()
     assert code == 0, err
@@ -155,7 +146,7 @@ def test_ctrl_c_closes_the_episode_at_the_last_frame(tmp_path, monkeypatch):
             yield rgb
 
     monkeypatch.setattr(Camera, "frames", interrupted)
-    code, out, err = _run("live", "--camera", VIDEO, "--record", tmp_path)
+    code, out, err = run_main("live", "--camera", VIDEO, "--record", tmp_path)
     assert code == 0, err
     summary = json.loads(out)
     assert (summary["frames"], summary["stopped_by"], summary["udp_packets"]) == (6, "interrupt", None)

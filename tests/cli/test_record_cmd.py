@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
@@ -11,18 +9,11 @@ import cv2
 import numpy as np
 import pytest
 
-from app.cli.main import main
 from app.record import RecordingStore
+from tests.cli.running import run_main
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 N_FRAMES = 12
-
-
-def _run(*args) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(a) for a in args])
-    return code, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +21,9 @@ def recorded(tmp_path_factory) -> tuple[Path, dict]:
     if not VIDEO.is_file():
         pytest.skip(f"shared video absent: {VIDEO}")
     root = tmp_path_factory.mktemp("recordings")
-    code, out, err = _run("record", VIDEO, "-o", root, "--max-frames", N_FRAMES, "--task", "wave", "--operator", "ada")
+    code, out, err = run_main(
+        "record", VIDEO, "-o", root, "--max-frames", N_FRAMES, "--task", "wave", "--operator", "ada"
+    )
     assert code == 0, err
     assert f"{N_FRAMES} frames recorded" in err
     return root, json.loads(out)
@@ -63,14 +56,14 @@ def test_a_video_becomes_one_closed_episode_of_every_frame(recorded, right_retar
 
 def test_recordings_lists_what_record_wrote(recorded):
     root, info = recorded
-    code, out, _ = _run("recordings", root)
+    code, out, _ = run_main("recordings", root)
     assert code == 0
     (listed,) = json.loads(out)["recordings"]
     assert listed == info
 
 
 def test_unreadable_inputs_exit_2(tmp_path):
-    code, _, err = _run("record", tmp_path / "missing.mp4", "-o", tmp_path / "rec")
+    code, _, err = run_main("record", tmp_path / "missing.mp4", "-o", tmp_path / "rec")
     assert code == 2 and "no such file" in err and not (tmp_path / "rec").exists()
-    code, _, err = _run("recordings", tmp_path / "nowhere")
+    code, _, err = run_main("recordings", tmp_path / "nowhere")
     assert code == 2 and "no such directory" in err

@@ -78,3 +78,13 @@ def test_an_unknown_format_is_refused(tmp_path):
     _touch(tmp_path / "a.mp4")
     with pytest.raises(InvalidInput, match="'csv' is not one of"):
         make_tasks(tmp_path, tmp_path / "out", "csv", "allegro_right")
+
+
+def test_the_detector_model_travels_with_each_task_and_a_wrong_one_is_refused(tmp_path):
+    _touch(tmp_path / "a.mp4")
+    _touch(tmp_path / "b.mp4")
+    assert {t.detector_model for t in make_tasks(tmp_path, tmp_path / "out", "npz", "allegro_right")} == {"full"}
+    tasks = make_tasks(tmp_path, tmp_path / "out", "npz", "allegro_right", detector_model="lite")
+    assert [t.detector_model for t in tasks] == ["lite", "lite"]
+    with pytest.raises(InvalidInput, match=r"detector model: 'heavy' is not one of \['full', 'lite'\]"):
+        make_tasks(tmp_path, tmp_path / "out", "npz", "allegro_right", detector_model="heavy")

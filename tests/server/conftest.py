@@ -29,9 +29,11 @@ class FakeDetector(HandDetector):
         super().__init__(mirrored=mirrored)
         self.static_image_mode, self.delay = static_image_mode, delay
         self.calls, self.closed = 0, False
+        self.shapes: list[tuple[int, ...]] = []  # of every image it was given
 
     def detect(self, image_rgb: np.ndarray) -> Detection | None:
         self.calls += 1
+        self.shapes.append(image_rgb.shape)
         if self.delay:
             time.sleep(self.delay)
         if image_rgb.mean() < 128:

@@ -47,11 +47,71 @@ def test_environment_then_overrides(token):
         ({"HANDRETARGET_GLOVE": "nope"}, "HANDRETARGET_GLOVE: unknown glove calibration 'nope'"),
         ({"HANDRETARGET_UDP_PORT": "70000"}, "HANDRETARGET_UDP_PORT"),
         ({"HANDRETARGET_UDP_FORMAT": "xml"}, "HANDRETARGET_UDP_FORMAT"),
+        ({"HANDRETARGET_DETECTOR_MODEL": "x"}, "HANDRETARGET_DETECTOR_MODEL: 'x' is not one of ['full', 'lite']"),
+        (
+            {"HANDRETARGET_DECODE_MIN_SIDE": "0"},
+            "HANDRETARGET_DECODE_MIN_SIDE: Input should be greater than or equal to 1",
+        ),
+        ({"HANDRETARGET_DECODE_MIN_SIDE": "half"}, "HANDRETARGET_DECODE_MIN_SIDE: Input should be a valid integer"),
     ],
 )
 def test_bad_settings_are_refused_with_the_variable_named(env, message):
     with pytest.raises(SettingsError, match=re.escape(message)):
         Settings.from_env(env)
+
+
+def test_detector_model_and_decode_size_from_the_environment_then_flags():
+    assert (Settings().detector_model, Settings().decode_min_side) == ("full", 360)
+    env = {"HANDRETARGET_DETECTOR_MODEL": "lite", "HANDRETARGET_DECODE_MIN_SIDE": "180"}
+    assert (Settings.from_env(env).detector_model, Settings.from_env(env).decode_min_side) == ("lite", 180)
+    s = Settings.from_env(env, detector_model="full", decode_min_side=720)
+    assert (s.detector_model, s.decode_min_side) == ("full", 720)
+
+
+@pytest.fixture
+def served(monkeypatch) -> list:
+    """The settings ``handretarget serve`` would start uvicorn with (uvicorn itself is not started)."""
+    import uvicorn
+
+    import app.server.app
+
+    seen = []
+    monkeypatch.setattr(app.server.app, "create_app", lambda settings: seen.append(settings) or settings)
+
+    class Server:
+        started = True
+
+        def __init__(self, config):
+            pass
+
+        def run(self):
+            pass
+
+    monkeypatch.setattr(uvicorn, "Config", lambda app, **options: app)
+    monkeypatch.setattr(uvicorn, "Server", Server)
+    for name in ("DETECTOR_MODEL", "DECODE_MIN_SIDE"):
+        monkeypatch.delenv(f"HANDRETARGET_{name}", raising=False)
+    return seen
+
+
+def test_serve_flags_win_over_the_environment(served, monkeypatch):
+    monkeypatch.setenv("HANDRETARGET_DETECTOR_MODEL", "full")
+    monkeypatch.setenv("HANDRETARGET_DECODE_MIN_SIDE", "360")
+    assert main(["serve", "--detector-model", "lite", "--decode-min-side", "180"]) == 0
+    assert main(["serve"]) == 0
+    assert [(s.detector_model, s.decode_min_side) for s in served] == [("lite", 180), ("full", 360)]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--detector-model", "heavy"], "argument --detector-model: invalid choice: 'heavy'"),
+        (["--decode-min-side", "0"], "argument --decode-min-side: must be at least 1, got 0"),
+    ],
+)
+def test_serve_refuses_bad_detector_flags_naming_them(served, capsys, args, message):
+    assert main(["serve", *args]) == 2
+    assert message in capsys.readouterr().err and served == []
 
 
 def test_loopback_addresses():

@@ -13,7 +13,7 @@ from app.errors import InvalidImage, InvalidInput
 from app.human.keypoints import MIDDLE_MCP, WRIST
 from app.human.wrist_frame import to_wrist_frame
 from app.vision import make_detector
-from app.vision.mediapipe_hands import MediaPipeHands
+from app.vision.mediapipe_hands import MODELS, MediaPipeHands, model_complexity
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 N_FRAMES = 60
@@ -92,6 +92,22 @@ def test_factory_names_the_known_kinds_and_options():
         make_detector(max_hands=2)
     with pytest.raises(InvalidInput, match="model_complexity: 2 is not one of"):
         make_detector(model_complexity=2)
+
+
+def test_models_by_name():
+    assert {name: model_complexity(name) for name in MODELS} == {"full": 1, "lite": 0}
+    with pytest.raises(InvalidInput, match=r"detector model: 'heavy' is not one of \['full', 'lite'\]"):
+        model_complexity("heavy")
+
+
+def test_the_lite_model_finds_the_right_hand_near_the_full_models(frames, plain):
+    with make_detector(static_image_mode=True, model_complexity=model_complexity("lite")) as detector:
+        found = detector.detect(frames[0])
+    assert found is not None and found.handedness == "right" and found.image_size == (1280, 720)
+    palm = np.linalg.norm(found.p_world[MIDDLE_MCP] - found.p_world[WRIST])
+    assert 0.06 < palm < 0.12  # metres: an adult palm
+    # a different model, not a worse copy: its landmarks 8.2 mm from the full model's on this frame (measured)
+    assert np.linalg.norm(found.p_world - plain[0].p_world, axis=-1).mean() < 0.015
 
 
 def test_closed_detector_refuses_to_run():

@@ -86,6 +86,7 @@ async def post_frame(
         stream=stream,
         robot=robot_name,
         max_pixels=settings.max_image_pixels,
+        decode_min_side=settings.decode_min_side,
         mirrored=mirrored,
         t=t,
         seq=seq,

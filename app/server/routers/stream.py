@@ -90,6 +90,7 @@ async def stream(
                 stream=state,
                 robot=name,
                 max_pixels=settings.max_image_pixels,
+                decode_min_side=settings.decode_min_side,
                 t=message.t,
                 seq=message.seq,
             )
