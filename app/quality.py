@@ -13,13 +13,12 @@ import numpy as np
 import torch
 
 from app.errors import InvalidInput
-from app.human.keypoints import INDEX_TIP, LITTLE_TIP, MIDDLE_TIP, RING_TIP, THUMB_TIP, as_keypoints
+from app.human.keypoints import FINGERTIPS, as_keypoints
 
 if TYPE_CHECKING:
     from app.retarget.vector import Retargeter
 
 PINCH_DISTANCE_M = 0.02  # a human pair closer than this is a pinch; the robot pair must close below it too
-FINGERTIPS = (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, RING_TIP, LITTLE_TIP)
 LIMIT_SLACK = 1e-9  # rad: the solver's projection may land a rounding error outside a limit
 MAX_LAG_FRAMES = 30  # 1 s at 30 fps: a filter that lags more than that is not a streaming filter
 
@@ -68,7 +67,9 @@ def lag_frames(qpos, q_reference, max_lag: int = MAX_LAG_FRAMES) -> float | None
 def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos, q_reference=None) -> dict:
     """p_wrist_keypoints: (T, 21, 3) metres, human wrist frame. qpos: (T, N) rad, joint_names order.
     Either may be numpy, a list or a tensor. q_reference: (T, N), the same library's unfiltered output;
-    given, the result also holds ``lag_frames`` (see ``lag_frames``).
+    given, the result also holds ``lag_frames`` (see ``lag_frames``). ``motion_lag_frames`` is the delay
+    against the human motion itself: ``lag_frames`` of the robot's wrist→tip vectors (T, 3·tips) against
+    their targets (β × the human's), a reference that is the same for any library or filter.
 
     Returns plain floats and ints (JSON-ready); ``jitter`` is None for fewer than 3 frames and
     ``pinch_preserved.share`` is None when the human never pinches.
@@ -92,6 +93,7 @@ def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos, q_reference
         len_target = torch.linalg.vector_norm(torch.as_tensor(targets.target), dim=-1).double().cpu()
         d_human = torch.as_tensor(targets.human_distance).double().cpu()
     err = (len_robot - len_target).abs()
+    tips_robot, tips_target = r_robot.double().cpu(), torch.as_tensor(targets.target).double().cpu()
 
     vectors = r.config.vectors
     wrist_tip = [i for i, v in enumerate(vectors) if v.links[0] == r.config.wrist_link and v.human[1] in FINGERTIPS]
@@ -112,6 +114,9 @@ def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos, q_reference
         "pinch_preserved": {"share": share, "human_pinch_pairs": n_pinch},
         "jitter": jitter,
         "limit_violations": int(outside.sum()),
+        "motion_lag_frames": lag_frames(
+            tips_robot[:, wrist_tip].flatten(1).numpy(), tips_target[:, wrist_tip].flatten(1).numpy()
+        ),
     }
     if q_reference is not None:
         metrics["lag_frames"] = lag_frames(q, q_reference)

@@ -2,21 +2,26 @@
 
     .venv/bin/python bench/default_sweep.py [--collisions] [--json OUT.json]
 
-For each objective setting (wrist→tip vector weight, wrist→PIP/DIP weight, smoothness) our stream is solved
-once per input with the filter off (the filter acts on the output only, so every filter of the grid is that
-raw stream filtered afterwards, as ``retarget`` would, at its assumed 30 Hz). Each filtered output is scored
-with ``app.quality.quality_metrics`` against the same length targets (the shipped config's β 1.6, also
-dex-retargeting's scaling), its lag measured against the same weights' stream with neither filter nor
-smoothness term (frames solved alone, warm-started), so the smoothness term's own delay counts too;
-dex-retargeting's default output (its packaged Allegro config, low-pass 0.2, bench/dex_side.py) against its
-own raw run.
+For each objective setting (wrist→tip and finger→finger factors, wrist→PIP/DIP weight, pinch weight,
+smoothness) our stream is solved once per input with the filter off (the filter acts on the output only, so
+every filter of the grid is that raw stream filtered afterwards, as ``retarget`` would, at its assumed 30 Hz).
+Each filtered output is scored with ``app.quality.quality_metrics`` against the same length targets (the
+shipped config's β 1.6, also dex-retargeting's scaling), its lag measured against the same weights' stream
+with neither filter nor smoothness term (frames solved alone, warm-started), so the smoothness term's own
+delay counts too; dex-retargeting's default output (its packaged Allegro config, low-pass 0.2,
+bench/dex_side.py) against its own raw run, which keeps its ``norm_delta`` pull. That lag ("lag") is strict on
+ours and is reported; the one a row must not exceed ("mlag", ``motion_lag_frames``) is measured against the
+human motion itself (the wrist→tip targets), the same reference for both libraries.
 
 Inputs: the shared recording (right hand), its mirror image as a left hand (y negated in the wrist frame,
-``allegro_left``) and the generated sequences. dex-retargeting runs only on the right-hand inputs: it maps a
-left hand into the same MANO frame before retargeting, so the mirror image's dex figures are the original's.
+``allegro_left``), the generated sequences, and with ``--video OUT.npz`` a recording made here with
+``handretarget video`` (its MediaPipe world landmarks read into the wrist frame by our estimator, not the
+shared recording's). dex-retargeting runs only on the right-hand inputs: it maps a left hand into the same
+MANO frame before retargeting, so the mirror image's dex figures are the original's.
 A row "wins" when on every input it is at least as good as dex on every metric: wrist→tip mean and p95,
-thumb→finger mean and p95, pinch share, jitter, limit violations, lag and (with ``--collisions``, the slow
-PyBullet check on the reference URDFs, for every row: keep the grid small) self-collision frames.
+thumb→finger mean and p95, pinch share, jitter, limit violations, lag behind the human motion and (with
+``--collisions``, the slow PyBullet check on the reference URDFs, for every row: keep the grid small)
+self-collision frames.
 
     .venv/bin/python bench/default_sweep.py --tip 16 --pair 0.25 --smoothness 0.03 --filters "1€ 0.5/0.3"
         --collisions        # one row; --filters takes "lowpass A", "2× lowpass A", "1€ MIN_CUTOFF/BETA[/D]"
@@ -41,6 +46,8 @@ sys.path.insert(0, str(REPO / "bench"))
 from side_by_side import RECORDING, SHARED, SYNTHETIC, collision_frames, dex  # noqa: E402
 
 from app.config import load_config  # noqa: E402
+from app.human.keypoints import FINGERTIPS, WRIST  # noqa: E402
+from app.human.wrist_frame import read_hand_state  # noqa: E402
 from app.quality import lag_frames, quality_metrics  # noqa: E402
 from app.retarget.filters import FilterParams, JointFilter  # noqa: E402
 from app.retarget.vector import Retargeter  # noqa: E402
@@ -83,39 +90,44 @@ def _as_tuple(f: FilterParams | tuple[FilterParams, ...]) -> tuple[FilterParams,
     return f if isinstance(f, tuple) else (f,)
 
 
-def inputs() -> dict[str, tuple[str, np.ndarray]]:
-    """name → (config, keypoints (T, 21, 3) wrist frame)."""
+def inputs(video: Path | None = None) -> dict[str, tuple[str, np.ndarray]]:
+    """name → (config, keypoints (T, 21, 3) wrist frame). ``video``: a ``handretarget video --keypoints-only``
+    output (a right hand), read into the wrist frame as the streaming path reads world landmarks."""
     with np.load(SYNTHETIC) as d:
         synthetic = np.concatenate([d[k] for k in ("open_close", "pinch", "wave")])
     with np.load(RECORDING) as d:
         rec = d["keypoints"]
-    return {"recording": ("allegro_right", rec), "mirrored (left)": ("allegro_left", rec * MIRROR_Y),
-            "synthetic": ("allegro_right", synthetic)}  # fmt: skip
+    out = {"recording": ("allegro_right", rec), "mirrored (left)": ("allegro_left", rec * MIRROR_Y),
+           "synthetic": ("allegro_right", synthetic)}  # fmt: skip
+    if video is not None:
+        with np.load(video) as d:
+            world = d["keypoints_world"][d["detected"]]
+        out["own video"] = ("allegro_right", read_hand_state(world, "right").p_wrist_keypoints)
+    return out
 
 
 def weighted(
     name: str, tip: float, joint: float, smoothness: float, pair: float = 1.0, w_s1: float | None = None
 ) -> Retargeter:
-    """``name``'s config with its wrist→tip, other wrist→joint and finger→finger (s1, s2) weights scaled, and
-    (``w_s1``) the pinch weights w_s1 and w_s2 set, w_s2 = 2·w_s1 as in the code defaults."""
+    """``name``'s config with the objective's ``tip_weight`` (wrist→tip vectors) and ``pair_weight`` (s1, s2)
+    set to ``tip`` and ``pair``, the other wrist→joint vectors' weights to ``joint``, its smoothness set, and
+    (``w_s1``) the pinch weights w_s1 and w_s2 set, w_s2 = 2·w_s1 as in the code defaults (None: the config's)."""
     base = load_config(VectorConfig, name)
     wrist = base.wrist_link
     vectors = []
     for v in base.vectors:
-        w = v.weight
-        if v.links[0] == wrist:
-            w *= tip if v.links[1].endswith("_tip") else joint
-        elif v.group in ("s1", "s2"):
-            w *= pair
+        tip_vector = v.human[0] == WRIST and v.human[1] in FINGERTIPS
+        w = joint if v.links[0] == wrist and not tip_vector else v.weight
         vectors.append(v.model_dump() | {"weight": w})
-    update = {"smoothness": smoothness} | ({} if w_s1 is None else {"w_s1": w_s1, "w_s2": 2 * w_s1})
+    update = {"smoothness": smoothness, "tip_weight": tip, "pair_weight": pair}
+    update |= {} if w_s1 is None else {"w_s1": w_s1, "w_s2": 2 * w_s1}
     objective = base.objective.model_copy(update=update)
     return Retargeter(load_config(VectorConfig, name, vectors=vectors, objective=objective.model_dump()))
 
 
 def raw_stream(r: Retargeter, keypoints: np.ndarray) -> np.ndarray:
     r.reset()
-    return np.stack([r.retarget(p, frame="wrist").qpos for p in keypoints]).astype(np.float64)
+    return np.stack([r.retarget(p, frame="wrist").qpos_raw for p in keypoints]).astype(np.float64)
 
 
 def filtered(q_raw: np.ndarray, params: FilterParams | tuple[FilterParams, ...]) -> np.ndarray:
@@ -132,11 +144,11 @@ def score(r_eval: Retargeter, keypoints, q, q_raw) -> dict:
         "wt": m["wrist_tip_error_mm"]["mean"], "wt95": m["wrist_tip_error_mm"]["p95"],
         "tf": m["thumb_finger_error_mm"]["mean"], "tf95": m["thumb_finger_error_mm"]["p95"],
         "pinch": m["pinch_preserved"]["share"] or 0.0, "jitter": m["jitter"], "limits": m["limit_violations"],
-        "lag": m["lag_frames"] or 0.0,
+        "lag": m["lag_frames"] or 0.0, "mlag": m["motion_lag_frames"] or 0.0,
     }  # fmt: skip
 
 
-LOWER_IS_BETTER = ("wt", "wt95", "tf", "tf95", "jitter", "limits", "lag", "coll")
+LOWER_IS_BETTER = ("wt", "wt95", "tf", "tf95", "jitter", "limits", "mlag", "coll")
 
 
 def beats(ours: dict, theirs: dict) -> list[str]:
@@ -148,21 +160,23 @@ def beats(ours: dict, theirs: dict) -> list[str]:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--collisions", action="store_true", help="PyBullet self-collision frames too (slow: small grids)")
-    p.add_argument("--tip", type=float, nargs="*", default=TIP_WEIGHTS)
+    p.add_argument("--tip", type=float, nargs="*", default=TIP_WEIGHTS, help="tip_weight: factor on wrist→tip")
     p.add_argument("--joint", type=float, nargs="*", default=JOINT_WEIGHTS)
     p.add_argument("--smoothness", type=float, nargs="*", default=SMOOTHNESS)
-    p.add_argument("--pair", type=float, nargs="*", default=(1.0,), help="factor on the s1 / s2 weights")
-    p.add_argument("--w-s1", type=float, nargs="*", default=(None,), help="pinch weight w_s1 (w_s2 = 2·w_s1)")
+    p.add_argument("--pair", type=float, nargs="*", default=(1.0,), help="pair_weight: factor on the s1 / s2 vectors")
+    p.add_argument("--w-s1", type=float, nargs="*", default=(None,),
+                   help="pinch weight w_s1 (w_s2 = 2·w_s1; default: the config's)")  # fmt: skip
     p.add_argument("--filters", nargs="*", help="names of FILTERS to try (default: all)")
+    p.add_argument("--video", type=Path, help="a `handretarget video --keypoints-only` output: one more input")
     p.add_argument("--json", type=Path)
     args = p.parse_args()
     torch.set_num_threads(2)
-    data = inputs()
+    data = inputs(args.video)
     evaluators = {n: Retargeter.load(n) for n in ("allegro_right", "allegro_left")}
     urdfs = {n: REFERENCE / f"{n.replace('allegro', 'allegro_hand')}.urdf" for n in evaluators}
     theirs = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for name in ("recording", "synthetic"):
+        for name in [n for n in data if n != "mirrored (left)"]:
             config, kp = data[name]
             r_eval = evaluators[config]
             runs = dex(kp, Path(tmp), "allegro", r_eval.joint_names)
@@ -204,7 +218,7 @@ def main() -> int:
 def _fmt(sc: dict) -> str:
     coll = f" coll {sc['coll']}" if "coll" in sc else ""
     return (f"wt {sc['wt']:.1f}/{sc['wt95']:.1f} tf {sc['tf']:.1f}/{sc['tf95']:.1f} pinch {sc['pinch']:.2f} "
-            f"jit {sc['jitter']:.5f} lim {sc['limits']} lag {sc['lag']:.2f}{coll}")  # fmt: skip
+            f"jit {sc['jitter']:.5f} lim {sc['limits']} lag {sc['lag']:.2f} mlag {sc['mlag']:.2f}{coll}")  # fmt: skip
 
 
 def format_row(row: dict) -> str:

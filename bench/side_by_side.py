@@ -27,7 +27,9 @@ delay in frames (``app.quality.lag_frames``: the shift k ≥ 0, refined below a 
 squared difference between the output at t and a reference at t − k, all joints together) behind the same
 library's per-frame solve: for ours the stream with neither output filter nor smoothness term, so both
 delays count; for dex-retargeting's ``*_lowpass`` rows its raw run of the same mode (which keeps its own
-``norm_delta`` pull toward the previous answer), so a raw row's lag is 0 by definition. The length
+``norm_delta`` pull toward the previous answer), so a raw row's lag is 0 by definition; motion lag, the
+same shift of the robot's wrist→tip vectors behind their targets (β × the human's): one reference for every
+row (``motion_lag_frames``). The length
 target's scale is our config's β: 1.6 on the Allegro (dex-retargeting's scaling_factor too), 1.27 on the LEAP
 (dex-retargeting's LEAP configs keep 1.6), and the lengths are ours: the vectors of our config.
 """
@@ -167,6 +169,7 @@ def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, reference_ur
         "limit_violations": m["limit_violations"],
         "self_collision_frames": collision_frames(r, qpos, reference_urdf),
         "lag_frames": m["lag_frames"],
+        "motion_lag_frames": m["motion_lag_frames"],
     }
 
 
@@ -240,8 +243,8 @@ def format_tables(report: dict) -> str:
             "",
             "| | stream p50 ms | p99 ms | batch frames/s (cold / sequence) | wrist→tip err mm (mean/p95) "
             "| thumb→finger err mm (mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames "
-            "| lag frames |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
+            "| lag frames | motion lag frames |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for lib, v in rows.items():
             pinch = v["pinch"]
@@ -250,7 +253,7 @@ def format_tables(report: dict) -> str:
                 f"| {lib} | {_ms(v, 'p50')} | {_ms(v, 'p99')} | {_fps(v)} | {v['wrist_tip_mm'][0]:.1f} / "
                 f"{v['wrist_tip_mm'][1]:.1f} | {v['thumb_finger_mm'][0]:.1f} / {v['thumb_finger_mm'][1]:.1f} | "
                 f"{kept} | {v['jitter']:.4f} | {v['limit_violations']} | {v['self_collision_frames']} | "
-                f"{v['lag_frames']:.2f} |"
+                f"{v['lag_frames']:.2f} | {v['motion_lag_frames']:.2f} |"
             )
     return "\n".join(out)
 

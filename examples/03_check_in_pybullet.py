@@ -4,7 +4,8 @@ position control lags the commands at the recording's frame rate.
 
     .venv/bin/python examples/03_check_in_pybullet.py [--motion pinch|open_close|wave] [--frames 120]
 
-On ``pinch`` the thumb tip meets the index tip (frames 59-60 of the fixture), so the check reports that
+On ``pinch`` the thumb tip meets the index tip (around frames 59-60 of the fixture) with the pinch-first
+config this example takes by default (``allegro_right_pinch``, docs/configs.md), so the check reports that
 pair around those frames: a contact the grasp wants, shown here to read the report by. The same check is
 ``handretarget check qpos.npz`` and ``POST /v1/check``.
 """
@@ -37,7 +38,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--motion", default="pinch", choices=("open_close", "pinch", "wave"))
     parser.add_argument("--frames", type=int, default=120, help="the motion's first N frames")
-    parser.add_argument("--config", default="allegro_right")
+    parser.add_argument("--config", default="allegro_right_pinch")
     args = parser.parse_args()
 
     with np.load(FIXTURE) as data:

@@ -171,3 +171,15 @@ def test_lag_in_quality_metrics_only_with_a_reference(retargeter):
     assert quality_metrics(retargeter, np.zeros((T, 21, 3)), lagged, q_reference=q)["lag_frames"] == pytest.approx(
         2.0, abs=0.01
     )
+
+
+def test_motion_lag_is_the_delay_behind_the_human_tips(retargeter):
+    """The human hand moves as the robot does at q[t]; the robot delivered 3 frames late lags 3 behind it."""
+    r = retargeter
+    T, shift = 200, 3
+    mid, half = (r.lower + r.upper) / 2, (r.upper - r.lower) / 4
+    q = mid + half * np.sin(2 * np.pi * np.arange(T)[:, None] / 80 + np.arange(len(mid)))
+    human = _hand_matching(r, q, 0.0)
+    assert quality_metrics(r, human, q)["motion_lag_frames"] == pytest.approx(0.0, abs=0.01)
+    late = np.vstack([np.repeat(q[:1], shift, axis=0), q[:-shift]])
+    assert quality_metrics(r, human, late)["motion_lag_frames"] == pytest.approx(shift, abs=0.05)

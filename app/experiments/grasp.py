@@ -117,7 +117,7 @@ class GraspSuite:
     """Runs trials on one retargeter (a right-hand config on the project's Allegro)."""
 
     @classmethod
-    def load(cls, config: str = "allegro_right", urdf: str | Path | None = None) -> GraspSuite:
+    def load(cls, config: str = "allegro_right_pinch", urdf: str | Path | None = None) -> GraspSuite:
         """A suite on ``config`` with the teleoperation filter (a low-pass on the joints, ``TELEOP_FILTER``):
         unfiltered, keypoint noise makes the fingers tremble (with 2 mm of it every object was shaken loose).
         ``urdf``: another description of the same hand (same joint and link names) in place of the config's,

@@ -14,6 +14,7 @@ N_KEYPOINTS = 21
 WRIST, THUMB_TIP, INDEX_MCP, INDEX_TIP, MIDDLE_MCP, MIDDLE_TIP, RING_TIP, LITTLE_MCP, LITTLE_TIP = (
     0, 4, 5, 8, 9, 12, 16, 17, 20,
 )
+FINGERTIPS = (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, RING_TIP, LITTLE_TIP)
 # Keypoint names, MediaPipe order; configs may name a keypoint by these, by MediaPipe's own names
 # (INDEX_FINGER_PIP, PINKY_TIP, ..., any case) or by its index.
 KEYPOINT_NAMES: tuple[str, ...] = (

@@ -36,6 +36,14 @@ class ObjectiveParams(BaseModel):
         1e-5, ge=0, description="Regularisation (m²/rad²): only breaks ties between equally good postures."
     )
     w_default: float = Field(1.0, gt=0, description="Weight of every vector outside an active pinch.")
+    tip_weight: float = Field(
+        1.0, gt=0, description="Factor on the weights of the wrist→fingertip vectors (their human side: the wrist "
+        "to a fingertip), with each vector's own `weight`. 1: the paper's objective, every vector alike.",
+    )
+    pair_weight: float = Field(
+        1.0, gt=0, description="Factor on the weights of the finger→thumb (s1) and finger→finger (s2) vectors, in "
+        "a pinch and out of it, with each vector's own `weight`. 1: the paper's objective.",
+    )
     w_s1: float = Field(200.0, gt=0, description="Weight of a pinching finger→thumb vector (S1, d ≤ ε).")
     w_s2: float = Field(400.0, gt=0, description="Weight of a finger→finger vector whose fingers both pinch (S2).")
     smoothness: float = Field(

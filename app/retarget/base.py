@@ -22,7 +22,7 @@ from app.errors import InvalidInput
 from app.human.derive import complete
 from app.human.state import HandState, Part
 from app.human.wrist_frame import read_hand_state
-from app.retarget.filters import JointFilter
+from app.retarget.filters import FilterParams, JointFilter
 
 Frame = Literal["world", "wrist"]
 Landmarks = Literal["world", "image"]
@@ -65,7 +65,7 @@ class Mapper(Protocol):
     @property
     def joint_names(self) -> list[str]: ...
 
-    def new_session(self) -> Session: ...
+    def new_session(self, filter: FilterParams | None = None) -> Session: ...
 
     def retarget(self, hand, **kwargs) -> RetargetResult: ...
 
@@ -76,11 +76,11 @@ class Mapper(Protocol):
 
 class Session:
     """Streaming state of one stream: the mapper's warm start (whatever its ``step`` carries) and the output
-    filter. ``reset`` forgets both."""
+    filter (the config's, or ``filter``). ``reset`` forgets both."""
 
-    def __init__(self, mapper: MapperBase):
+    def __init__(self, mapper: MapperBase, filter: FilterParams | None = None):
         self._mapper = mapper
-        self._filter = JointFilter(mapper.config.filter)
+        self._filter = JointFilter(mapper.config.filter if filter is None else filter)
         self.reset()
 
     def reset(self) -> None:
@@ -189,8 +189,9 @@ class MapperBase(ABC):
         state = self.read(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
         return state.p_wrist_keypoints, state.single
 
-    def new_session(self) -> Session:
-        return Session(self)
+    def new_session(self, filter: FilterParams | None = None) -> Session:
+        """A stream of its own: warm start and output filter (the config's unless ``filter`` is given)."""
+        return Session(self, filter)
 
     def reset(self) -> None:
         """Forget the default session's warm start and filter state."""

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from app.errors import InvalidInput
+from app.human.keypoints import FINGERTIPS, WRIST
 from app.human.state import HandState
 from app.objective.cost import VectorObjective
 from app.objective.targets import Targets, VectorSet, build_targets
@@ -67,11 +68,19 @@ def _vector_set(config: VectorConfig, link_names: list[str], model: KinematicMod
         is_s1=torch.tensor([v.group == "s1" for v in config.vectors] + plain),
         is_s2=torch.tensor([v.group == "s2" for v in config.vectors] + plain),
         s2_fingers=s2_fingers,
-        factor=f64([v.weight for v in config.vectors] + [0.0] * len(config.keep_apart)),
+        factor=f64([v.weight * _role_weight(v, config) for v in config.vectors] + [0.0] * len(config.keep_apart)),
         floor=f64([0.0] * n + [k.distance for k in config.keep_apart]),
         floor_weight=f64([0.0] * n + [k.weight for k in config.keep_apart]),
         apart_by=torch.tensor(apart_by, dtype=torch.long),
     )
+
+
+def _role_weight(v, config: VectorConfig) -> float:
+    """The objective's factor for a vector's role: ``tip_weight`` (wrist → a fingertip), ``pair_weight`` (s1, s2)."""
+    p = config.objective
+    if v.group in ("s1", "s2"):
+        return p.pair_weight
+    return p.tip_weight if v.human[0] == WRIST and v.human[1] in FINGERTIPS else 1.0
 
 
 class Retargeter(MapperBase):

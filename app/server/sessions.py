@@ -38,7 +38,7 @@ class RobotStream:
 
     def __init__(self, retargeter: Mapper, filter_params: FilterParams | None, warm_start: bool):
         self.retargeter = retargeter
-        self._session = retargeter.new_session()
+        self._session = retargeter.new_session(filter=FilterParams())  # unfiltered: this stream filters
         self._filter = JointFilter(filter_params or retargeter.config.filter)
         self._warm_start = warm_start
 

@@ -182,6 +182,7 @@ def test_bench_prints_one_json_object(capsys, small_npz):
             "pinch_preserved",
             "jitter",
             "limit_violations",
+            "motion_lag_frames",
         }
 
 

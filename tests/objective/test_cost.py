@@ -41,11 +41,17 @@ def make_problem(retargeter, synthetic_sequences, batch: int, seed: int, **overr
 
 
 @pytest.fixture(scope="module")
-def pinch_problem(right_retargeter, synthetic_sequences):
+def paper_retargeter(load_retargeter):
+    """The paper's objective (every weight the code default): its pinch closes, its in-pinch weight is 200."""
+    return load_retargeter("allegro_right_pinch")
+
+
+@pytest.fixture(scope="module")
+def pinch_problem(paper_retargeter, synthetic_sequences):
     """Every frame of the batch holds an active s1 vector, so its weight-200 term is exercised."""
-    objective, q, _ = make_problem(right_retargeter, synthetic_sequences, 3, seed=11)
+    objective, q, _ = make_problem(paper_retargeter, synthetic_sequences, 3, seed=11)
     p_wrist_kp = torch.tensor(synthetic_sequences["pinch"][[56, 58, 61]])
-    targets = build_targets(p_wrist_kp, right_retargeter.vectors, objective.params, torch.zeros_like(q))
+    targets = build_targets(p_wrist_kp, paper_retargeter.vectors, objective.params, torch.zeros_like(q))
     assert targets.s1_active.any(-1).all()
     return objective, q, targets
 
@@ -100,10 +106,10 @@ def test_hessian_matches_autograd(right_retargeter, synthetic_sequences, batch: 
 
 
 @pytest.mark.parametrize("where", ["random_q", "solution", "solution_angle_on_pinch"])
-def test_hessian_with_active_pinch(right_retargeter, synthetic_sequences, pinch_problem, where: str) -> None:
+def test_hessian_with_active_pinch(paper_retargeter, synthetic_sequences, pinch_problem, where: str) -> None:
     objective, q, targets = pinch_problem
     if where != "random_q":  # the robot's pinch vectors are ~1 mm long here
-        q = torch.tensor(right_retargeter.retarget_batch(synthetic_sequences["pinch"][[56, 58, 61]]).qpos)
+        q = torch.tensor(paper_retargeter.retarget_batch(synthetic_sequences["pinch"][[56, 58, 61]]).qpos)
     if where == "solution_angle_on_pinch":  # keep λ on the pinch: the angle's curvature λ/‖r‖² is then extreme
         targets = replace(targets, angle_weight=torch.full_like(targets.weight, objective.params.lam))
     _, _, H, _ = objective.derivatives(q, targets)
@@ -158,7 +164,8 @@ def test_cost_formula_by_hand(right_retargeter, synthetic_sequences, delta: floa
     theta_s = np.sqrt(theta**2 + delta**2) - delta
     floor = objective.vectors.floor.numpy()
     apart = floor > 0  # keep-apart rows: w·max(0, floor − ‖r‖)², no target, no angle
-    lam = np.where((targets.s1_active | targets.s2_active).numpy() | apart, 0.0, p.lam)  # none on an active pinch
+    factor = objective.vectors.factor.numpy()  # the config's per-vector weight, on distance and angle alike
+    lam = np.where((targets.s1_active | targets.s2_active).numpy() | apart, 0.0, p.lam * factor)  # none on a pinch
     dq = q.numpy() - targets.q_ref.numpy()
     distance = (np.where(apart, 0.0, w) * ((r - t) ** 2).sum(-1)).sum(-1)
     keep_apart = (np.where(apart, w, 0.0) * np.maximum(floor - np.linalg.norm(r, axis=-1), 0.0) ** 2).sum(-1)

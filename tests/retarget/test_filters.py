@@ -61,3 +61,15 @@ def test_one_euro_uses_timestamps() -> None:
     assert np.abs(np.array(c) - np.array(a)).max() > 1e-3
 
 
+
+
+def test_shipped_allegro_filters_and_a_session_may_choose_another(right_retargeter, synthetic_sequences) -> None:
+    """allegro_right's streams go through its One-Euro filter; ``new_session(filter=...)`` replaces it."""
+    hands = synthetic_sequences["wave"][:20]
+    assert right_retargeter.config.filter.kind == "one_euro"
+    shipped, plain = right_retargeter.new_session(), right_retargeter.new_session(filter=FilterParams())
+    a = [shipped.retarget(p, frame="wrist") for p in hands]
+    b = [plain.retarget(p, frame="wrist") for p in hands]
+    np.testing.assert_array_equal([x.qpos_raw for x in a], [x.qpos_raw for x in b])  # the same solves
+    assert all(np.array_equal(x.qpos, x.qpos_raw) for x in b)
+    assert max(np.abs(x.qpos - x.qpos_raw).max() for x in a) > 1e-3  # the filter moved the output

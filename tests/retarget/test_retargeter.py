@@ -152,7 +152,7 @@ def pinch_hand(gap: float) -> np.ndarray:
 def test_pinch_closes_robot_pinch(load_retargeter, side: str, gap: float, backend: str) -> None:
     seq = pinch_hand(gap)
     assert np.linalg.norm(seq[-1, 4] - seq[-1, 8]) == pytest.approx(gap, abs=1e-15)
-    r = load_retargeter(f"allegro_{side}", backend)
+    r = load_retargeter(f"allegro_{side}_pinch", backend)
     if side == "right":
         frame = "wrist"
         assert pinch_links(r) == ("link_3.0_tip", "link_15.0_tip")
@@ -162,7 +162,8 @@ def test_pinch_closes_robot_pinch(load_retargeter, side: str, gap: float, backen
     batch = r.retarget_batch(seq[-1:], frame=frame)
     r.reset()
     cold = r.retarget(seq[-1], frame=frame)
-    approach = stream(r.new_session(), seq, frame=frame)[-1]
+    held = np.concatenate([seq, np.repeat(seq[-1:], 10, axis=0)])  # the pinch held a third of a second
+    approach = stream(r.new_session(), held, frame=frame)[-1]
     distances = {
         "batch": link_distance(r, batch.qpos, finger, thumb)[0],
         "stream cold": link_distance(r, cold.qpos, finger, thumb)[0],

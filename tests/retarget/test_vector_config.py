@@ -8,8 +8,11 @@ import yaml
 
 from app.config import MODELS_DIR, load_config
 from app.errors import ConfigError
+from app.objective.params import ObjectiveParams
+from app.retarget.filters import FilterParams
 from app.retarget.vector import Retargeter
 from app.retarget.vector_config import KeepApartGroups, VectorConfig
+from app.solver.params import SolverParams
 
 # The Allegro configs as they were written out by hand (88 explicit keep-apart pairs each, keypoint indices):
 # the group form and the names must expand to exactly this, in this order (the objective's rows follow it).
@@ -32,12 +35,16 @@ def test_allegro_configs_expand_to_the_explicit_lists(side: str) -> None:
 
 
 def test_allegro_configs_are_short() -> None:
-    """A config says only what differs from the defaults: no restated blocks."""
-    for name, most in (("allegro_right", 45), ("allegro_left", 10)):
+    """A config says only what differs from the defaults: no restated blocks, no restated default values."""
+    defaults = {"objective": ObjectiveParams(), "solver": SolverParams(), "filter": FilterParams()}
+    for name, most in (("allegro_right", 45), ("allegro_left", 10), ("allegro_right_pinch", 10)):
         lines = (MODELS_DIR / f"{name}.yaml").read_text().splitlines()
         assert len(lines) <= most, (name, len(lines))
         raw = yaml.safe_load("\n".join(lines))
-        assert not {"objective", "solver", "filter", "R_robot_human_rpy"} & set(raw), name
+        assert "R_robot_human_rpy" not in raw, name
+        for block, default in defaults.items():
+            restated = {k for k, v in raw.get(block, {}).items() if getattr(default, k) == v}
+            assert not restated, (name, block, restated)
 
 
 def _write(tmp_path: Path, **changes) -> Path:

@@ -40,7 +40,9 @@ def test_frames_in_joint_angles_and_robot_joints_out(make_client, arcs, operator
             reply = ws.receive_json()
             assert reply["type"] == "human_joints" and reply["seq"] == i and reply["robot"] == "allegro_right"
             np.testing.assert_allclose(reply["joint_angles"], expected[i], atol=1e-12)
-            np.testing.assert_allclose(reply["qpos"], session.retarget(rec.state(frame)).qpos, atol=1e-9)
+            np.testing.assert_allclose(
+                reply["qpos"], session.retarget(rec.state(frame), timestamp=i / 100).qpos, atol=1e-9
+            )
         ws.send_json({"type": "exo", "poses": np.zeros((3, 4, 4)).tolist(), "seq": 99})
         bad = ws.receive_json()
         ws.send_json({"type": "keypoints", "keypoints": [[0.0] * 3] * 21})

@@ -35,9 +35,9 @@ def test_robots_lists_configs_with_limits(client, robots):
     body = client.get("/v1/robots").json()
     assert body["default"] == "allegro_right"
     assert [r["name"] for r in body["robots"]] == [
-        "allegro_left", "allegro_left_cartesian", "allegro_left_hybrid", "allegro_left_joint", "allegro_right",
-        "allegro_right_cartesian", "allegro_right_coupled", "allegro_right_hybrid", "allegro_right_joint",
-        "leap_left", "leap_right", "three_finger",
+        "allegro_left", "allegro_left_cartesian", "allegro_left_hybrid", "allegro_left_joint", "allegro_left_pinch",
+        "allegro_right", "allegro_right_cartesian", "allegro_right_coupled", "allegro_right_hybrid",
+        "allegro_right_joint", "allegro_right_pinch", "leap_left", "leap_right", "three_finger",
     ]
     right = next(r for r in body["robots"] if r["name"] == "allegro_right")
     r = robots.get("allegro_right")
@@ -90,12 +90,13 @@ def test_session_warm_start_and_filter(client, synthetic_sequences):
     assert np.asarray(batch["qpos"]).shape == (10, 16)
 
 
-def test_session_create_options_and_delete(client):
+def test_session_create_options_and_delete(client, robots):
     r = client.post("/v1/sessions", json={"robot": "allegro_left", "warm_start": False, "mirrored": True})
     assert r.status_code == 201
     body = r.json()
     assert body["robot"] == "allegro_left" and body["warm_start"] is False and body["mirrored"] is True
-    assert body["filter"]["kind"] == "none" and body["idle_timeout_s"] == 300.0
+    assert body["filter"] == robots.get("allegro_left").config.filter.model_dump()  # the config's filter
+    assert body["filter"]["kind"] == "one_euro" and body["idle_timeout_s"] == 300.0
     d = client.delete(f"/v1/sessions/{body['session']}")
     assert d.status_code == 200 and d.json() == {"session": body["session"], "deleted": True}
     again = client.delete(f"/v1/sessions/{body['session']}")

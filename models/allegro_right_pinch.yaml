@@ -1,0 +1,8 @@
+# The Allegro Hand (right) with the paper's objective (every weight the code default, no output filter): a
+# human pinch (thumb–finger under 3 cm) pulls the robot's pinch closed. allegro_right, tuned against
+# dex-retargeting's default output, leaves a pinch open; this one costs wrist→tip error and jitter
+# (docs/configs.md). Take it for pinch grasps.
+extends: allegro_right
+name: allegro_right_pinch
+objective: {}
+filter: {}
