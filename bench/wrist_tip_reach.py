@@ -65,8 +65,9 @@ def main() -> int:
         print(f"{n} | {1e3 * lo[j]:.0f}–{1e3 * hi[j]:.0f} | {1e3 * at_zero[j]:.0f} | {1e3 * target[:, j].mean():.0f} | "
               f"{100 * (1 - reachable[:, j].mean()):.0f} %")  # fmt: skip
 
-    s = r.config.objective.smoothness
-    outputs = {f"ours, wrist→tip ×{w:g}": raw_stream(weighted("allegro_right", w, 1.0, s), kp) for w in args.tip}
+    # the paper's objective (pair weight 1, w_s1 200, smoothness 0.03) with the wrist→tip vectors weighted w
+    outputs = {f"ours, wrist→tip ×{w:g}": raw_stream(weighted("allegro_right", w, 1.0, 0.03, 1.0, 200.0), kp)
+               for w in args.tip}  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         runs = dex(kp, Path(tmp), "allegro", r.joint_names)
     outputs |= {"dex vector": runs["vector"]["qpos"], "dex vector_lowpass": runs["vector_lowpass"]["qpos"]}
