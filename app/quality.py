@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from app.errors import InvalidInput
-from app.human.keypoints import FINGERTIPS, as_keypoints
+from app.human.keypoints import as_keypoints
 
 if TYPE_CHECKING:
     from app.retarget.vector import Retargeter
@@ -89,14 +89,14 @@ def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos, q_reference
         q_t = torch.as_tensor(q, dtype=r.dtype, device=r.device)
         targets = r.targets(torch.as_tensor(p, dtype=r.dtype, device=r.device), torch.zeros_like(q_t))
         r_robot = torch.as_tensor(r.objective.robot_vectors(q_t))  # (T, V, 3); as_tensor: numpy is fine too
+        r_target = torch.as_tensor(targets.target)
         len_robot = torch.linalg.vector_norm(r_robot, dim=-1).double().cpu()  # (T, V)
-        len_target = torch.linalg.vector_norm(torch.as_tensor(targets.target), dim=-1).double().cpu()
+        len_target = torch.linalg.vector_norm(r_target, dim=-1).double().cpu()
         d_human = torch.as_tensor(targets.human_distance).double().cpu()
     err = (len_robot - len_target).abs()
-    tips_robot, tips_target = r_robot.double().cpu(), torch.as_tensor(targets.target).double().cpu()
 
     vectors = r.config.vectors
-    wrist_tip = [i for i, v in enumerate(vectors) if v.links[0] == r.config.wrist_link and v.human[1] in FINGERTIPS]
+    wrist_tip = [i for i, v in enumerate(vectors) if v.wrist_to_fingertip]
     s1 = [i for i, v in enumerate(vectors) if v.group == "s1"]
 
     human_pinch = d_human[:, s1] < PINCH_DISTANCE_M
@@ -115,7 +115,8 @@ def quality_metrics(retargeter: Retargeter, p_wrist_keypoints, qpos, q_reference
         "jitter": jitter,
         "limit_violations": int(outside.sum()),
         "motion_lag_frames": lag_frames(
-            tips_robot[:, wrist_tip].flatten(1).numpy(), tips_target[:, wrist_tip].flatten(1).numpy()
+            r_robot[:, wrist_tip].flatten(1).double().cpu().numpy(),
+            r_target[:, wrist_tip].flatten(1).double().cpu().numpy(),
         ),
     }
     if q_reference is not None:

@@ -46,7 +46,6 @@ sys.path.insert(0, str(REPO / "bench"))
 from side_by_side import RECORDING, SHARED, SYNTHETIC, collision_frames, dex  # noqa: E402
 
 from app.config import load_config  # noqa: E402
-from app.human.keypoints import FINGERTIPS, WRIST  # noqa: E402
 from app.human.wrist_frame import read_hand_state  # noqa: E402
 from app.quality import lag_frames, quality_metrics  # noqa: E402
 from app.retarget.filters import FilterParams, JointFilter  # noqa: E402
@@ -116,8 +115,7 @@ def weighted(
     wrist = base.wrist_link
     vectors = []
     for v in base.vectors:
-        tip_vector = v.human[0] == WRIST and v.human[1] in FINGERTIPS
-        w = joint if v.links[0] == wrist and not tip_vector else v.weight
+        w = joint if v.links[0] == wrist and not v.wrist_to_fingertip else v.weight
         vectors.append(v.model_dump() | {"weight": w})
     update = {"smoothness": smoothness, "tip_weight": tip, "pair_weight": pair}
     update |= {} if w_s1 is None else {"w_s1": w_s1, "w_s2": 2 * w_s1}

@@ -28,7 +28,6 @@ sys.path.insert(0, str(REPO / "bench"))
 from default_sweep import raw_stream, weighted  # noqa: E402
 from side_by_side import RECORDING, dex  # noqa: E402
 
-from app.human.keypoints import FINGERTIPS  # noqa: E402
 from app.retarget.vector import Retargeter  # noqa: E402
 
 
@@ -45,7 +44,7 @@ def main() -> int:
     torch.set_num_threads(2)
     r = Retargeter.load("allegro_right")
     vectors = r.config.vectors
-    idx = [i for i, v in enumerate(vectors) if v.links[0] == r.config.wrist_link and v.human[1] in FINGERTIPS]
+    idx = [i for i, v in enumerate(vectors) if v.wrist_to_fingertip]
     names = [vectors[i].name for i in idx]
     rng = np.random.default_rng(0)
     q_rand = rng.uniform(r.lower, r.upper, size=(20000, len(r.joint_names)))

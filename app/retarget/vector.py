@@ -14,7 +14,6 @@ import numpy as np
 import torch
 
 from app.errors import InvalidInput
-from app.human.keypoints import FINGERTIPS, WRIST
 from app.human.state import HandState
 from app.objective.cost import VectorObjective
 from app.objective.targets import Targets, VectorSet, build_targets
@@ -80,7 +79,7 @@ def _role_weight(v, config: VectorConfig) -> float:
     p = config.objective
     if v.group in ("s1", "s2"):
         return p.pair_weight
-    return p.tip_weight if v.human[0] == WRIST and v.human[1] in FINGERTIPS else 1.0
+    return p.tip_weight if v.wrist_to_fingertip else 1.0
 
 
 class Retargeter(MapperBase):

@@ -12,7 +12,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from app.config import MapperConfig
-from app.human.keypoints import keypoint_index
+from app.human.keypoints import FINGERTIPS, WRIST, keypoint_index
 from app.objective.params import ObjectiveParams
 from app.solver.params import SolverParams
 
@@ -37,6 +37,11 @@ class VectorSpec(BaseModel):
         if isinstance(value, (list, tuple)):
             return tuple(keypoint_index(v) for v in value)
         return value
+
+    @property
+    def wrist_to_fingertip(self) -> bool:
+        """Its human side runs from the wrist to a fingertip (``objective.tip_weight``; the quality's wrist→tip)."""
+        return self.human[0] == WRIST and self.human[1] in FINGERTIPS
 
     @model_validator(mode="after")
     def _check(self) -> VectorSpec:
