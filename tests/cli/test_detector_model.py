@@ -11,18 +11,10 @@ import numpy as np
 import pytest
 
 from app.cli import dataset_cmd, live_cmd, record_cmd, video_cmd
-from app.vision.detector import Detection, HandDetector
 from tests.cli.running import run_main
+from tests.fakes import NoHand
 
 N_FRAMES = 4
-
-
-class NoHand(HandDetector):
-    def detect(self, image_rgb: np.ndarray) -> Detection | None:
-        return None
-
-    def close(self) -> None:
-        pass
 
 
 @pytest.fixture(scope="module")

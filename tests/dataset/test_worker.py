@@ -11,17 +11,9 @@ import pytest
 
 from app.dataset import worker
 from app.dataset.tasks import make_tasks
-from app.vision.detector import Detection, HandDetector
+from tests.fakes import NoHand
 
 N_FRAMES = 5
-
-
-class NoHand(HandDetector):
-    def detect(self, image_rgb: np.ndarray) -> Detection | None:
-        return None
-
-    def close(self) -> None:
-        pass
 
 
 @pytest.mark.parametrize(("model", "complexity"), [("full", 1), ("lite", 0)])
