@@ -19,9 +19,10 @@ serve: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/handretarget demo
 
+# Two pytest workers (pytest-xdist): the suite is CPU-bound and CI has two cores; `pytest` alone runs serially.
 test: $(STAMP)
 	$(PY) -m ruff check app tests urdf fixtures bench examples
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2
 
 lint: $(STAMP)
 	$(PY) -m ruff check app tests urdf fixtures bench examples

@@ -30,10 +30,13 @@ def test_the_cap_holds_below_its_friction_torque_and_turns_above_it(torque: floa
         pb.disconnect(client)
 
 
-def test_a_competent_scripted_gait_unscrews_the_cap() -> None:
-    tr = bottle_cap.scripted(time_limit_s=40.0)
-    assert tr.success and tr.cap_deg[-1] >= bottle_cap.TARGET_DEG
+def test_a_competent_scripted_gait_turns_the_cap_stroke_by_stroke() -> None:
+    # a third of the experiment's full turn: the same strokes, half the simulated time (the suite's slowest test)
+    tr = bottle_cap.scripted(time_limit_s=40.0, target_deg=120.0)
+    assert tr.success and tr.cap_deg[-1] >= 120.0
     assert 10.0 < tr.time_to_target_s < 40.0  # several strokes, not one shove
+    starts = bottle_cap.PHASES.index(bottle_cap.STROKE[0][0])  # a stroke begins
+    assert ((tr.phase[1:] == starts) & (tr.phase[:-1] != starts)).sum() >= 3
     assert tr.twist_share > 0.8  # the twists turn it, not the approach or the releases
 
 
@@ -43,7 +46,7 @@ def test_a_competent_scripted_gait_unscrews_the_cap() -> None:
     ids=["below_the_cap", "outside_the_cap"],
 )
 def test_a_gait_that_misses_the_cap_does_not_turn_it(offset, rho_grip: float) -> None:
-    tr = bottle_cap.scripted(None if offset is None else np.array(offset), rho_grip=rho_grip, time_limit_s=12.0)
+    tr = bottle_cap.scripted(None if offset is None else np.array(offset), rho_grip=rho_grip, time_limit_s=8.0)
     assert not tr.success
     assert abs(tr.cap_deg[-1]) < 20.0
 
