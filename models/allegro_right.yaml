@@ -39,5 +39,5 @@ keep_apart:
     ring: [link_10.0, "link_10.0@0,0,0.019", link_11.0, "link_11.0@0,0,0.019", link_11.0_tip]
   pairs: [[thumb, middle], [thumb, ring], [index, middle], [middle, ring]]
   skip: [[link_15.0_tip, link_7.0_tip], [link_15.0_tip, link_11.0_tip]]
-objective: {tip_weight: 16.0, pair_weight: 0.25, w_s1: 20.0, w_s2: 40.0, smoothness: 0.05}
-filter: {kind: one_euro, min_cutoff: 0.3}  # beta: the default 0.3
+objective: {tip_weight: 16.0, pair_weight: 0.25, w_s1: 20.0, w_s2: 40.0, smoothness: 0.1}
+filter: {kind: one_euro, min_cutoff: 0.3, beta: 0.45}

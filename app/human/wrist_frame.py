@@ -1,8 +1,10 @@
 """Estimate the human wrist frame from keypoints, so the result ignores where the whole hand is.
 
-Wrist frame (both hands): origin at the wrist keypoint; z toward the middle MCP; x the palm normal, pointing
-out of the palm (the side the fingers curl toward); y = z × x. For a right hand y points to the index side,
-for a left hand to the little-finger side (a mirror image cannot be rotated onto a right hand).
+Wrist frame (both hands): origin at the wrist keypoint; z toward the middle MCP; x the normal of the plane
+through the wrist, index and middle MCPs, pointing out of the palm (the side the fingers curl toward); y = z × x.
+That plane is dex-retargeting's, so a hand read here is in the frame of the shared recording the Allegro configs
+were tuned on (the recording read again comes back unrotated; docs/benchmarks.md). For a right hand y points to
+the index side, for a left hand to the little-finger side (a mirror image cannot be rotated onto a right hand).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from typing import Literal
 import numpy as np
 
 from app.errors import InvalidInput
-from app.human.keypoints import INDEX_MCP, LITTLE_MCP, MIDDLE_MCP, WRIST, as_keypoints, image_to_metric
+from app.human.keypoints import INDEX_MCP, MIDDLE_MCP, WRIST, as_keypoints, image_to_metric
 from app.human.state import HandState
 
 
@@ -30,7 +32,7 @@ def _norm(v: np.ndarray) -> np.ndarray:
 def estimate_R_world_wrist(p_world: np.ndarray, hand: Literal["right", "left"]) -> np.ndarray:
     """p_world: (T, 21, 3) any right-handed frame → R_world_wrist (T, 3, 3), columns = wrist axes."""
     z = p_world[:, MIDDLE_MCP] - p_world[:, WRIST]
-    across = p_world[:, INDEX_MCP] - p_world[:, LITTLE_MCP]  # little → index
+    across = p_world[:, INDEX_MCP] - p_world[:, MIDDLE_MCP]  # middle → index
     x = _cross(across, z)
     if hand == "left":
         x = -x
@@ -38,7 +40,7 @@ def estimate_R_world_wrist(p_world: np.ndarray, hand: Literal["right", "left"]) 
     bad = (nz < 1e-9) | (na < 1e-9) | (nx < 1e-6 * na * nz)  # sin(angle) < 1e-6: no plane
     if bad.any():
         raise InvalidInput(
-            f"keypoints: frame {int(np.argmax(bad))} is degenerate: wrist and the index/middle/little MCPs "
+            f"keypoints: frame {int(np.argmax(bad))} is degenerate: wrist and the index and middle MCPs "
             "do not span a palm plane"
         )
     z = z / nz[:, None]

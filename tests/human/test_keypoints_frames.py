@@ -129,6 +129,17 @@ def test_wrist_frame_axes_convention(side: str) -> None:
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
 
 
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_the_palm_plane_is_the_wrist_index_and_middle_mcps(side: str) -> None:
+    """dex-retargeting's plane (the shared recording's frame): the ring and little MCPs do not tilt it."""
+    p_wrist = hand_poses(side, 10, seed=9)
+    p_wrist[:, [13, 17], 0] += 0.01  # ring and little MCPs 1 cm out of the wrist–index–middle plane
+    p_world, _ = rigid_motion(p_wrist, seed=10)
+    p = to_wrist_frame(p_world, side)
+    np.testing.assert_allclose(p[:, [5, 9], 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(p[:, [13, 17], 0], 0.01, atol=1e-9)
+
+
 def test_mirrored_right_hand_is_a_left_hand() -> None:
     """Negating x of a right hand's world points gives a left hand: its frame returns the left hand model."""
     right, left = hand_poses("right", 10, seed=6), hand_poses("left", 10, seed=6)  # the same joint angles
