@@ -1,6 +1,7 @@
 """Where a keypoint message's server time goes, piece by piece, in one process: decoding the JSON message
 (``Decoder.decode``: parse and schema), the solve on a stream with its reply (``pipeline.retarget_keypoints``,
-the ``result`` message's JSON) and the hop to the solver's worker thread; p50 and p99 over 1000 messages.
+the ``result`` message's JSON), the compiled solve inside it alone (``solve_compiled``, the stream's own
+1000 calls replayed) and the hop to the solver's worker thread; p50 and p99 over 1000 messages.
 
     .venv/bin/python bench/keypoint_path.py
 """
@@ -19,6 +20,7 @@ from app.server.detectors import Detectors
 from app.server.registry import RobotRegistry
 from app.server.sessions import StreamState
 from app.server.transport import Decoder, _in_worker
+from app.solver import backend
 
 N = 1000
 ROBOT = "allegro_right"
@@ -64,11 +66,19 @@ def main() -> None:
         return messages.ResultMessage(robot=ROBOT, joint_names=j.joint_names, qpos=j.qpos, cost=j.cost,
                                       converged=j.converged, iterations=j.iterations).to_json()  # fmt: skip
 
-    out = {
-        "decode": timed(lambda k: decoder.decode({"text": texts[k]})),
-        "solve_and_reply": timed(solve),
-        "worker_hop": asyncio.run(_hops()),
-    }
+    calls = []  # the stream's solve_compiled arguments, recorded while solve_and_reply is timed
+
+    def recorded(*args, **kw):
+        calls.append((args, kw))
+        return compiled(*args, **kw)
+
+    compiled, backend.solve_compiled = backend.solve_compiled, recorded
+    try:
+        out = {"decode": timed(lambda k: decoder.decode({"text": texts[k]})), "solve_and_reply": timed(solve)}
+    finally:
+        backend.solve_compiled = compiled
+    out["kernel"] = timed(lambda k: compiled(*calls[k][0], **calls[k][1]))
+    out["worker_hop"] = asyncio.run(_hops())
     print(json.dumps(out))
 
 
