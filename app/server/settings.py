@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, f
 from app.config import available_configs
 from app.errors import RetargetError
 from app.network import is_loopback
-from app.vision.mediapipe_hands import DEFAULT_MODEL, MODELS
+from app.vision.mediapipe_hands import DEFAULT_MODEL, unknown_model
 
 ENV_PREFIX = "HANDRETARGET_"
 MIN_TOKEN_CHARS = 16
@@ -92,8 +92,8 @@ class Settings(BaseModel):
     @field_validator("detector_model")
     @classmethod
     def _model_known(cls, value: str) -> str:
-        if value not in MODELS:
-            raise ValueError(f"{value!r} is not one of {list(MODELS)}")
+        if why := unknown_model(value):
+            raise ValueError(why)
         return value
 
     @field_validator("preload")

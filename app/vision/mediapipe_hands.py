@@ -33,10 +33,15 @@ def _landmarks(landmark_list) -> np.ndarray:
     return np.array([(lm.x, lm.y, lm.z) for lm in landmark_list.landmark], dtype=np.float64)
 
 
+def unknown_model(model: str) -> str | None:
+    """Why ``model`` is not a landmark model's name (``MODELS``), or None when it is one."""
+    return None if model in MODELS else f"{model!r} is not one of {list(MODELS)}"
+
+
 def model_complexity(model: str) -> int:
     """A landmark model's name (``MODELS``) → the ``model_complexity`` option of ``MediaPipeHands``."""
-    if model not in MODELS:
-        raise InvalidInput(f"detector model: {model!r} is not one of {list(MODELS)}")
+    if why := unknown_model(model):
+        raise InvalidInput(f"detector model: {why}")
     return MODELS[model]
 
 
