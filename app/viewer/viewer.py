@@ -121,10 +121,10 @@ class Viewer:
 
     def show(self, config, frame: ViewFrame) -> None:
         scene = self.use(config)
-        colliding = scene.colliding
+        colliding, q = scene.colliding, self.q_shown
         if frame.qpos is not None and np.isfinite(frame.qpos).all():
             colliding = scene.show(frame.qpos)
-            self.q_shown = np.asarray(frame.qpos, dtype=np.float64)
+            q = np.asarray(frame.qpos, dtype=np.float64)
         self.human.show(frame.p_wrist)
         with self.server.atomic():
             self._caption.content = frame.caption or " "
@@ -133,7 +133,8 @@ class Viewer:
                 self._image.visible = True
             names = ", ".join(f"`{n}`" for n in colliding)
             self._collisions.content = f"**self-collision:** {names}" if colliding else "no self-collision"
-            self._joints.content = _joint_table(config.joint_names, self.q_shown)
+            self._joints.content = _joint_table(config.joint_names, q)
+        self.q_shown = q  # last: whoever sees this frame's command shown sees its caption and table too
 
     def close(self) -> None:
         if self._closed:
