@@ -33,6 +33,16 @@ def shared_path(*parts: str) -> Path:
 SHARED_TRAJECTORY = shared_path("fixtures", "human_hand_right_wrist_frame.npz")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def handretarget_cache_dir(tmp_path_factory):
+    """The run's own HANDRETARGET_CACHE_DIR (URDF copies, converted meshes), so no test writes into the home;
+    subprocesses a test starts inherit it."""
+    path = tmp_path_factory.mktemp("cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("HANDRETARGET_CACHE_DIR", str(path))
+        yield path
+
+
 @pytest.fixture(scope="session")
 def synthetic_sequences() -> dict[str, np.ndarray]:
     """{kind: (120, 21, 3)} right hand, metres, wrist frame, 0.5 mm keypoint noise (fixtures/README.md)."""

@@ -92,7 +92,8 @@ def server():
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
-    env = {k: v for k, v in os.environ.items() if not k.startswith("HANDRETARGET_")}  # no token, default preload
+    # no token, default preload; the run's own cache
+    env = {k: v for k, v in os.environ.items() if not k.startswith("HANDRETARGET_") or k == "HANDRETARGET_CACHE_DIR"}
     command = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
     with open(os.devnull, "wb") as quiet:
         proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=quiet, stderr=subprocess.PIPE)

@@ -93,7 +93,10 @@ def _sim_check(r: Retargeter, qpos: np.ndarray) -> dict:
     """The PyBullet check's totals (self-collision frames, limits, tracking) for one output trajectory."""
     from app.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
 
-    summary = check_trajectory(r.config.urdf, r.joint_names, qpos, r.lower, r.upper, r.config.sim).summary()
+    config = r.config
+    summary = check_trajectory(
+        config.urdf, r.joint_names, qpos, r.lower, r.upper, config.sim, held=config.held
+    ).summary()
     summary.pop("colliding_pairs_max_depth_mm")
     return summary
 

@@ -55,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     qpos = read_trajectory_for(args.input, config)
     lower, upper = read_urdf_limits(config.urdf, config.joint_names)
     objects = [_object(text) for text in args.object]
-    report = check_trajectory(config.urdf, config.joint_names, qpos, lower, upper, config.sim, objects)
+    report = check_trajectory(
+        config.urdf, config.joint_names, qpos, lower, upper, config.sim, objects, held=config.held
+    )
     collisions = [
         {"frame": i, "pairs": [[c.link_a, c.link_b, round(c.depth * 1e3, 2)] for c in f.collisions]}
         for i, f in enumerate(report.frames)

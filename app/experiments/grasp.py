@@ -137,7 +137,7 @@ class GraspSuite:
         self._urdf = retargeter.config.urdf
         self._tips = {v.name: v.links[1] for v in retargeter.config.vectors}
         wrist = retargeter.config.wrist_link
-        with SimHand(self._urdf, retargeter.joint_names) as kin:  # base at the origin
+        with SimHand.from_config(retargeter.config) as kin:  # base at the origin
             self.p_base_wrist = kin.link_position(wrist)
         self._closings: dict[str, Closing] = {}
 
@@ -152,7 +152,7 @@ class GraspSuite:
             q = self.r.retarget_batch(model.keypoints(synergy(grasp, model, c)), frame="wrist").qpos
             links = [self._tips[f"wrist_{f}"] for f in ("thumb", *_WORKING[grasp])]
             centres = []
-            with SimHand(self._urdf, self.r.joint_names) as kin:
+            with SimHand.from_config(self.r.config) as kin:
                 pads = [kin.pad(link) for link in links]
                 for qk in q:
                     kin.reset(qk)
@@ -227,7 +227,7 @@ class GraspSuite:
         session = self.r.new_session()
         steps = max(1, round(1.0 / (demo.fps * self.r.config.sim.timestep)))
         lifts, hold_contacts, hold_force = [], 0, 0.0
-        with SimHand(self._urdf, self.r.joint_names, self.r.config.sim, T_world_base=T_world_base) as hand:
+        with SimHand.from_config(self.r.config, T_world_base=T_world_base) as hand:
             pads = {self._tips[f"wrist_{f}"] for f in ("thumb", "index", "middle", "ring")}
             for link in (i for i, name in hand.link_names.items() if name in pads):
                 pb.changeDynamics(hand.body, link, spinningFriction=PAD_SPINNING_FRICTION_M,

@@ -333,11 +333,16 @@ def _mesh_candidates(urdf: Path, filename: str) -> list[Path]:
     return [Path(filename) if Path(filename).is_absolute() else urdf.parent / filename]
 
 
+def resolve_mesh(urdf: str | Path, filename: str) -> Path | None:
+    """The file a mesh reference of ``urdf`` names (the first of ``_mesh_candidates`` that exists), or None."""
+    return next((c for c in _mesh_candidates(Path(urdf), filename) if c.is_file()), None)
+
+
 def missing_meshes(urdf: str | Path) -> list[str]:
     """The mesh references of a URDF that resolve to no file (``_mesh_candidates``), in order, once each."""
     path = Path(urdf)
     names = dict.fromkeys(e.attrib.get("filename", "") for e in ET.parse(path).getroot().iter("mesh"))
-    return [n for n in names if not any(c.is_file() for c in _mesh_candidates(path, n))]
+    return [n for n in names if resolve_mesh(path, n) is None]
 
 
 def links_without_inertial(urdf: str | Path) -> list[str]:

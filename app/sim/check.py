@@ -73,9 +73,12 @@ def check_trajectory(
     upper: np.ndarray,
     params: SimParams | None = None,
     objects: Sequence[tuple[ObjectSpec, np.ndarray]] = (),
+    *,
+    held: Sequence[str] = (),
 ) -> CheckReport:
     """qpos (T, N) rad in ``joint_names`` order → one FrameCheck per frame. ``objects``: (spec, p_base (3,))
-    pairs, each object fixed with its footprint centre there (its own z up = the base's z)."""
+    pairs, each object fixed with its footprint centre there (its own z up = the base's z). ``held``: the
+    config's held joints, fixed at 0 in both copies."""
     params = params or SimParams()
     q = np.asarray(qpos, dtype=np.float64)
     if q.ndim != 2 or q.shape[1] != len(joint_names) or q.shape[0] == 0:
@@ -84,7 +87,7 @@ def check_trajectory(
         raise InvalidInput(f"qpos: {int((~np.isfinite(q)).any(1).sum())} frame(s) hold NaN or inf")
     steps = max(1, round(1.0 / (params.frame_rate * params.timestep)))
     report = CheckReport(joint_names=list(joint_names))
-    with SimHand(urdf, joint_names, params) as pose, SimHand(urdf, joint_names, params) as driven:
+    with SimHand(urdf, joint_names, params, held=held) as pose, SimHand(urdf, joint_names, params, held=held) as driven:
         driven.reset(np.clip(q[0], lower, upper))
         bodies = {}
         for spec, p_base in objects:

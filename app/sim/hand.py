@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
+import difflib
 import logging
-import os
-import sys
 from collections.abc import Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,24 +13,12 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError
-from app.robot.urdf import links_without_inertial, mimic_couplings, missing_meshes, read_urdf
+from app.robot.urdf import links_without_inertial, mimic_couplings, read_urdf
+from app.sim.loadable_urdf import loadable_urdf
 from app.sim.params import SimParams
+from app.sim.pybullet_output import c_output_to_stderr, pybullet_cause
 
 log = logging.getLogger(__name__)
-
-
-@contextmanager
-def _c_stdout_to_stderr():
-    """PyBullet's C code prints its URDF and mesh warnings to the process's stdout, where the CLI's JSON goes:
-    send file descriptor 1 to stderr while it loads."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def _quaternion(R: np.ndarray) -> list[float]:
@@ -69,6 +55,7 @@ class SimHand:
     Without ``T_world_base`` the base is fixed at the origin and there is no gravity (a check of joint
     commands). With it, the hand is a free body held by a stiff fixed constraint at that pose, under
     gravity, and ``move_base`` drags it: a simple moving base for grasping, whose contacts push back.
+    PyBullet loads the URDF as ``loadable_urdf`` writes it: meshes it can read, ``held`` joints fixed at 0.
     """
 
     def __init__(
@@ -80,6 +67,11 @@ class SimHand:
         held: Sequence[str] = (),
     ):
         self.params = params = params or SimParams()
+        self.client = None
+        both = [j for j in held if j in joint_names]
+        if both:
+            raise ConfigError(f"held: {both} are also in joint_names; a joint is either driven or held")
+        loadable = loadable_urdf(urdf, held)
         self.client = pb.connect(pb.DIRECT)
         pb.setTimeStep(params.timestep, physicsClientId=self.client)
         flags = pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
@@ -89,21 +81,19 @@ class SimHand:
             pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
             self._q_world_base = _quaternion(T_world_base[:3, :3])
             pose = {"basePosition": T_world_base[:3, 3].tolist(), "baseOrientation": self._q_world_base}
-        missing = missing_meshes(urdf)
-        if missing:
-            self.close()
-            raise ConfigError(
-                f"urdf {str(urdf)!r}: {len(missing)} mesh file(s) not found, e.g. {missing[:3]} (resolved against "
-                f"{Path(urdf).parent}; package://PKG/… also under a PKG folder beside or above it)"
-            )
+        printed: list[str] = []
         try:
-            with _c_stdout_to_stderr():
+            with c_output_to_stderr(printed):
                 self.body = pb.loadURDF(
-                    str(urdf), useFixedBase=T_world_base is None, flags=flags, physicsClientId=self.client, **pose
-                )
+                    str(loadable.path), useFixedBase=T_world_base is None, flags=flags, physicsClientId=self.client,
+                    **pose,
+                )  # fmt: skip
         except pb.error as exc:
             self.close()
-            raise ConfigError(f"urdf {str(urdf)!r}: PyBullet could not load it ({exc})") from exc
+            raise ConfigError(
+                f"urdf {str(urdf)!r}: PyBullet could not load it: {pybullet_cause(''.join(printed))} (it read "
+                f"{loadable.path}, the copy written for it)"
+            ) from exc
         n = pb.getNumJoints(self.body, physicsClientId=self.client)
         infos = [pb.getJointInfo(self.body, j, physicsClientId=self.client) for j in range(n)]
         by_name = {info[1].decode(): info[0] for info in infos}
@@ -124,13 +114,16 @@ class SimHand:
         self._link_index_of = {name: i for i, name in self.link_names.items()}
         parent = {info[0]: info[16] for info in infos}
         has_shape = [j for j in [-1, *range(n)] if pb.getCollisionShapeData(self.body, j, physicsClientId=self.client)]
-        # pairs joined by a joint touch by construction; every other pair of bodies is a candidate
+        ignored = self._ignored_pairs(urdf, params.ignore_collisions)
+        # pairs joined by a joint touch by construction, the ignored ones are said to; every other is a candidate
         self.pairs = [
             (a, b)
             for i, a in enumerate(has_shape)
             for b in has_shape[i + 1 :]
-            if parent.get(b) != a and parent.get(a) != b
+            if parent.get(b) != a and parent.get(a) != b and frozenset((a, b)) not in ignored
         ]
+        for a, b in ignored:  # nor do they push each other apart in the physics
+            pb.setCollisionFilterPair(self.body, self.body, a, b, 0, physicsClientId=self.client)
         light = links_without_inertial(urdf)
         if light:
             names = ", ".join(light[:4]) + (" …" if len(light) > 4 else "")
@@ -150,6 +143,26 @@ class SimHand:
                 self.body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pose["basePosition"],
                 childFrameOrientation=self._q_world_base, physicsClientId=self.client,
             )  # fmt: skip
+
+    @classmethod
+    def from_config(cls, config, **kwargs) -> SimHand:
+        """The hand of a robot config: its URDF, joints, held joints and ``sim:`` settings (``params=``
+        replaces those); other ``kwargs`` as ``SimHand``'s (``T_world_base``)."""
+        kwargs.setdefault("params", config.sim)
+        return cls(config.urdf, config.joint_names, held=config.held, **kwargs)
+
+    def _ignored_pairs(self, urdf, pairs: Sequence[tuple[str, str]]) -> set[frozenset[int]]:
+        """``sim.ignore_collisions`` as pairs of link indices; ConfigError naming links the hand lacks."""
+        unknown = list(dict.fromkeys(name for pair in pairs for name in pair if name not in self._link_index_of))
+        if unknown:
+            self.close()
+            close = {name: difflib.get_close_matches(name, list(self._link_index_of), n=3) for name in unknown}
+            hints = "; ".join(f"{name!r}: close are {near}" for name, near in close.items() if near)
+            raise ConfigError(
+                f"sim.ignore_collisions: links {unknown} are not in {urdf}" + (f" ({hints})" if hints else "")
+                + f"; its links: {sorted(self._link_index_of)}"
+            )  # fmt: skip
+        return {frozenset((self._link_index_of[a], self._link_index_of[b])) for a, b in pairs}
 
     def move_base(self, p_world_base: np.ndarray) -> None:
         """Where the moving base pulls the hand to (orientation kept), from the next step on."""

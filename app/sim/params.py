@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 
 class SimParams(BaseModel):
@@ -25,6 +25,19 @@ class SimParams(BaseModel):
         0.03, gt=0, description="Mass (kg) given to a link the URDF gives no <inertial> (PyBullet would give it 1 "
         "kg, which the joints' torque limit cannot hold up); its inertia that of a 2 cm solid sphere of it.",
     )
+    ignore_collisions: tuple[tuple[str, str], ...] = Field(
+        (), description="Link pairs (either order) that are always in contact, e.g. links that overlap at rest "
+        "(MoveIt's disable_collisions): never reported as self-colliding, and free to overlap in the physics. "
+        "Links joined by a joint are never checked anyway.",
+    )
+
+    @field_validator("ignore_collisions")
+    @classmethod
+    def _two_links(cls, pairs: tuple[tuple[str, str], ...]) -> tuple[tuple[str, str], ...]:
+        twice = [a for a, b in pairs if a == b]
+        if twice:
+            raise ValueError(f"ignore_collisions: {twice} paired with itself; each pair names two different links")
+        return pairs
 
 
 class GraspCheckParams(BaseModel):

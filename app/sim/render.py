@@ -25,6 +25,7 @@ from app.human.wrist_frame import estimate_R_world_wrist
 from app.robot.urdf import rpy_xyz_matrix
 from app.sim.colours import COLOUR_MODES, link_colours
 from app.sim.hand import SimHand
+from app.sim.params import SimParams
 
 FOV_DEG = 35.0
 MARGIN = 1.08  # the hand's box at q = 0 fills 1/MARGIN of the picture's height or width
@@ -66,7 +67,7 @@ class HandRenderer:
     link, identity; ``from_config`` takes a vector config's); ``side`` is the human hand's. ``colours``:
     "auto" keeps the URDF's colours where they tell links apart, else paints fingers; "urdf", "fingers".
     ``supersample`` renders that many times larger and averages down, smoothing the edges (2: five times the
-    time a frame takes)."""
+    time a frame takes). ``held`` and ``params`` as ``SimHand``'s (``from_config`` passes the config's)."""
 
     def __init__(
         self,
@@ -80,10 +81,12 @@ class HandRenderer:
         side: Literal["right", "left"] = "right",
         colours: Literal["auto", "urdf", "fingers"] = "auto",
         supersample: int = 1,
+        held: Sequence[str] = (),
+        params: SimParams | None = None,
     ):
         if colours not in COLOUR_MODES:
             raise InvalidInput(f"colours: {colours!r} is not one of {list(COLOUR_MODES)}")
-        self.hand = SimHand(urdf, joint_names)
+        self.hand = SimHand(urdf, joint_names, params, held=held)
         self.width, self.height, self.side = width, height, side
         self.supersample = max(1, int(supersample))
         client, body = self.hand.client, self.hand.body
@@ -115,7 +118,8 @@ class HandRenderer:
         link and ``R_robot_human_rpy``, so that ``look_from`` shows the palm the camera sees."""
         return cls(
             config.urdf, config.joint_names, width, height, wrist_link=getattr(config, "wrist_link", None),
-            R_robot_human=config_R_robot_human(config), side=config.hand, **options,
+            R_robot_human=config_R_robot_human(config), side=config.hand, held=config.held, params=config.sim,
+            **options,
         )  # fmt: skip
 
     def look_from(self, R_cam_wrist: np.ndarray | None) -> None:

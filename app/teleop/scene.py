@@ -7,6 +7,7 @@ joints, the object's lift, the contacts by finger, and the grasp check (``app.si
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,7 +52,8 @@ class SceneState:
 
 class TeleopScene:
     """Hand (``urdf``, ``joint_names``) with its palm at ``p_world_base``, the object's footprint centre at
-    ``object_xy`` on a table at z = 0. ``finger_of_link`` names the robot finger each hand link belongs to."""
+    ``object_xy`` on a table at z = 0. ``finger_of_link`` names the robot finger each hand link belongs to;
+    ``held``: the config's held joints, fixed in the physics."""
 
     def __init__(
         self,
@@ -63,10 +65,11 @@ class TeleopScene:
         p_world_base: np.ndarray,
         grasp: GraspCheckParams,
         finger_of_link: dict[str, int],
+        held: Sequence[str] = (),
     ):
         T_world_base = np.eye(4)
         T_world_base[:3, :3], T_world_base[:3, 3] = R_WORLD_PALM, p_world_base
-        self.hand = SimHand(urdf, joint_names, sim, T_world_base=T_world_base)
+        self.hand = SimHand(urdf, joint_names, sim, T_world_base=T_world_base, held=held)
         client = self.hand.client
         pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client), physicsClientId=client)
         self.spec, self.grasp_params, self.finger_of_link = spec, grasp, finger_of_link
@@ -115,5 +118,5 @@ def workspace(mapper, object_xy: tuple[float, float] = (0.0, 0.0)) -> TeleopScen
     """The three-finger hand palm down at ``PALM_HEIGHT_M`` over the ball at ``object_xy``."""
     return TeleopScene(
         mapper.config.urdf, mapper.joint_names, mapper.config.sim, BALL, object_xy,
-        np.array([0.0, 0.0, PALM_HEIGHT_M]), mapper.config.grasp, finger_links(),
+        np.array([0.0, 0.0, PALM_HEIGHT_M]), mapper.config.grasp, finger_links(), mapper.config.held,
     )  # fmt: skip

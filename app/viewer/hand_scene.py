@@ -38,7 +38,7 @@ class HandScene:
 
     def __init__(self, server: viser.ViserServer, config, root: str = "/robot"):
         self.server, self.config, self.root = server, config, root
-        self.hand = SimHand(config.urdf, config.joint_names)
+        self.hand = SimHand.from_config(config)
         hand = self.hand
         hand.reset(np.zeros(len(config.joint_names)))
         self.R_base_human = human_axes_on_robot(hand, getattr(config, "wrist_link", None), config_R_robot_human(config))

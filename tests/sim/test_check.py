@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pybullet as pb
 import pytest
 
 from app import Retargeter
@@ -114,3 +115,66 @@ def test_contacts_with_an_object_and_their_normal_forces(robot):
             robot.config.urdf, robot.joint_names, qpos[:3], lower, upper, robot.config.sim
         ).summary()
     )
+
+
+@pytest.fixture
+def wrist_hand(urdf_writer):
+    """A forearm, a palm on a wrist joint, a thumb on two joints whose link overlaps the palm at rest: the
+    contact pushes on the palm all the time, as the Shadow hand's thproximal pushes on its palm."""
+    w = urdf_writer
+    return w.write(
+        w.link("forearm", collision=w.box((0.04, 0.04, 0.04))),
+        w.link("palm", collision=w.box((0.08, 0.02, 0.06), xyz=(0.0, 0.0, 0.05)), mass=0.3),
+        w.link("thumb_base", mass=0.01),
+        w.link("thumb", collision=w.box((0.015, 0.015, 0.04))),
+        w.joint("wrist", "forearm", "palm", xyz=(0.0, 0.0, 0.03), axis=(1, 0, 0)),
+        w.joint("cmc", "palm", "thumb_base", xyz=(0.035, 0.0, 0.05)),
+        w.joint("mcp", "thumb_base", "thumb", axis=(1, 0, 0)),
+    )
+
+
+P_FOREARM_PALM_TOP = np.array([0.0, 0.0, 0.11])  # the palm's top at rest, forearm frame
+
+
+def _palm_top(hand: SimHand) -> np.ndarray:
+    """(3,) the top of the palm in the forearm's (base) frame: where the wrist joint puts it."""
+    p_world_base, q_world_base = pb.getBasePositionAndOrientation(hand.body, physicsClientId=hand.client)
+    R_world_base = np.array(pb.getMatrixFromQuaternion(q_world_base)).reshape(3, 3)
+    return R_world_base.T @ (hand.link_position("palm", [0.0, 0.0, 0.08]) - p_world_base)
+
+
+def _thumb_motion(frames: int = 90) -> np.ndarray:
+    s = (1 - np.cos(np.linspace(0, 2 * np.pi, frames))) / 2
+    return np.stack([0.3 * s, -0.6 * s], axis=1)  # (T, 2): cmc, mcp
+
+
+def test_a_held_wrist_stays_at_zero_through_the_check(wrist_hand, monkeypatch):
+    """Without gravity (the check's driven copy): the thumb's push on the palm does not turn the held wrist."""
+    seen = []
+
+    class Watched(SimHand):
+        def drive(self, q_cmd, steps):
+            reached = super().drive(q_cmd, steps)
+            seen.append(_palm_top(self))
+            return reached
+
+    monkeypatch.setattr("app.sim.check.SimHand", Watched)
+    q = _thumb_motion()
+    report = check_trajectory(wrist_hand, ["cmc", "mcp"], q, np.full(2, -1.5), np.full(2, 1.5), held=["wrist"])
+    assert len(report.frames) == len(seen) == len(q)
+    assert np.abs(np.array(seen) - P_FOREARM_PALM_TOP).max() < 1e-9
+    assert report.frames[0].collisions[0].link_b == "thumb"  # the push is there: the palm and thumb overlap
+
+
+def test_a_held_wrist_holds_the_hand_up_under_gravity(wrist_hand):
+    """The forearm level, gravity pulling the palm down about the wrist's axis, the thumb moving."""
+    T_world_base = np.eye(4)
+    T_world_base[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # the forearm's z horizontal
+    T_world_base[2, 3] = 0.5
+    with SimHand(wrist_hand, ["cmc", "mcp"], T_world_base=T_world_base, held=["wrist"]) as hand:
+        hand.reset(np.zeros(2))
+        moved = []
+        for q in _thumb_motion():
+            hand.drive(q, 8)
+            moved.append(np.abs(_palm_top(hand) - P_FOREARM_PALM_TOP).max())
+    assert max(moved) < 1e-6  # float noise of the free base; a wrist that gives way moves it by millimetres

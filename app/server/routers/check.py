@@ -33,8 +33,9 @@ async def check(body: CheckRequest, robots: RobotsDep) -> CheckResponse:
     qpos = np.asarray(body.qpos, dtype=np.float64)
     objects = [(object_spec(o.name), np.array(o.position)) for o in body.objects]
     report = await run_in_threadpool(
-        check_trajectory, r.config.urdf, r.joint_names, qpos, r.lower, r.upper, r.config.sim, objects
-    )
+        check_trajectory, r.config.urdf, r.joint_names, qpos, r.lower, r.upper, r.config.sim, objects,
+        held=r.config.held,
+    )  # fmt: skip
     summary = report.summary()
     return CheckResponse(
         robot=name,

@@ -1,0 +1,53 @@
+"""What PyBullet's C code prints: kept off stdout, and read for the reason it gives when it refuses a URDF.
+
+PyBullet prints its URDF and mesh warnings and errors from C, on the process's stdout (where the CLI's JSON
+goes), and raises only "Cannot load URDF file." whatever the cause: the cause is in what it printed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import sys
+import tempfile
+import threading
+from collections.abc import Iterator
+
+_MARKER = re.compile(r"b3(?:Error|Warning|Printf)\[[^\]]*\]:\s*")  # "b3Error[file.cpp,121]:" before each piece
+_CAUSE = re.compile(r"error|invalid|cannot|could not|failed|not found|missing|unknown|unsupported", re.IGNORECASE)
+_REDIRECT = threading.Lock()  # file descriptors are the process's: two threads redirecting at once would mix them
+
+
+@contextlib.contextmanager
+def c_output_to_stderr(captured: list[str]) -> Iterator[None]:
+    """While it runs, what is written to file descriptors 1 and 2 goes to a temporary file; then it is passed on
+    to stderr and appended to ``captured`` (one string)."""
+    with _REDIRECT, tempfile.TemporaryFile() as tmp:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = os.dup(1), os.dup(2)
+        try:
+            os.dup2(tmp.fileno(), 1)
+            os.dup2(tmp.fileno(), 2)
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+            tmp.seek(0)
+            text = tmp.read()
+            view = memoryview(text)
+            while view:  # os.write may write less than it is given
+                view = view[os.write(2, view) :]
+            captured.append(text.decode(errors="replace"))
+
+
+def pybullet_cause(output: str, last: int = 4, most: int = 8) -> str:
+    """The lines of PyBullet's printed ``output`` that say what went wrong (errors, invalid or missing things);
+    its ``last`` lines where none does. One line, pieces joined by '; '."""
+    lines = [line.strip() for line in _MARKER.sub(" ", output).splitlines()]
+    lines = [line for line in lines if line and not line.startswith("pybullet build time")]
+    relevant = [line for line in lines if _CAUSE.search(line)] or lines[-last:]
+    return "; ".join(list(dict.fromkeys(relevant))[:most]) or "it printed no reason"
