@@ -1,20 +1,29 @@
-"""The dex-retargeting 0.5.0 half of the side-by-side benchmark: retarget a keypoint sequence to the Allegro
-or the LEAP right hand with its vector and DexPilot optimizers, timing every call, and save what it produced.
+"""The dex-retargeting 0.5.0 half of the side-by-side benchmark: retarget a keypoint sequence to a right robot
+hand with its vector and DexPilot optimizers, timing every call, and save what it produced.
 
     bash bench/dex_setup.sh                      # once: builds bench/.venv-dex
-    bench/.venv-dex/bin/python bench/dex_side.py --out out/dex_side.npz [--hand allegro|leap] [--frames N]
+    bench/.venv-dex/bin/python bench/dex_side.py --out out/dex_side.npz
+        [--hand allegro|leap|inspire|ability|schunk_svh|shadow] [--urdf-dir DIR] [--frames N]
         [--keypoints PATH.npz]
 
 Runs in its own environment (dex-retargeting needs numpy >= 2, the project pins numpy < 2), so it imports
 nothing from app/. The robot is ../shared/reference/allegro_hand/allegro_hand_right.urdf (``--hand allegro``,
-the default) or ../shared/reference/leap_hand/leap_hand_right.urdf (``--hand leap``); the settings are
-dex-retargeting's own packaged teleop configs (allegro_hand_right.yml, allegro_hand_right_dexpilot.yml;
-leap_hand_right.yml, leap_hand_right_dexpilot.yml) with only urdf_path and low_pass_alpha overridden. Each
-mode runs twice on a freshly built retargeter: raw (low-pass filter off) and `*_lowpass` (the config's
+the default) or ../shared/reference/leap_hand/leap_hand_right.urdf (``--hand leap``); the Inspire, Ability,
+Schunk SVH (dex-retargeting's ``svh``) and Shadow hands come from the public dex-urdf collection, laid out as
+its robots/hands (``DIR/inspire_hand/inspire_hand_right.urdf``, …): ``--urdf-dir DIR``, default the
+environment's HANDRETARGET_URDF_DIR. The settings are dex-retargeting's own packaged teleop configs of the
+hand (``<hand>_right.yml``, ``<hand>_right_dexpilot.yml``) with only urdf_path and low_pass_alpha overridden.
+Each mode runs twice on a freshly built retargeter: raw (low-pass filter off) and `*_lowpass` (the config's
 alpha). Timing covers `SeqRetargeting.retarget` alone, streaming and warm-started from the previous answer, as
 dex-retargeting does by default. The filter acts on retarget()'s output only (the warm start stays
 unfiltered), so `*_lowpass_qpos` is exactly the raw run's qpos low-passed, and its timings differ from the raw
 run's by noise.
+
+Joints: dex-retargeting's Pinocchio model lists every movable joint of the URDF as a degree of freedom, mimic
+joints included; its optimizer drives the config's target_joint_names (every one of them when the config
+gives none, as the Shadow's do: the wrist joints WRJ1, WRJ2 too), and retarget() fills each mimic joint in
+from the joint it follows (its MimicJointKinematicAdaptor, the URDF's multiplier and offset). The saved qpos
+holds every degree of freedom, mimic joints included; ``driven_joint_names`` says which the optimizer drives.
 
 Input frame: dex-retargeting's example (example/vector_retargeting/single_hand_detector.py,
 SingleHandDetector.detect) turns MediaPipe world landmarks into its MANO-convention operator frame with
@@ -23,10 +32,13 @@ SingleHandDetector.detect) turns MediaPipe world landmarks into its MANO-convent
 idempotent, and the shared fixture is already in that frame, so there it rotates by ~0° (reported).
 
 npz keys (R = vector, vector_lowpass, dexpilot, dexpilot_lowpass):
-    R_qpos (T, 16) float64, rad, columns in joint_names order (the Allegro's joint_0.0 .. joint_15.0; the
-        LEAP's "0" .. "15", which is not Pinocchio's order: the LEAP's chains list "1" before "0")
+    R_qpos (T, J) float64, rad, columns in joint_names order (the Allegro's joint_0.0 .. joint_15.0; the
+        LEAP's "0" .. "15", which is not Pinocchio's order: the LEAP's chains list "1" before "0"; the other
+        hands' Pinocchio order)
     R_ms (T,) float64, wall time of each retarget call
-    joint_names (16,) str;  lowpass_alpha ( ) float;  summary_json ( ) str, the JSON printed to stdout
+    R_scaling ( ) float, the config's scaling_factor (β, human → robot)
+    joint_names (J,) str;  driven_joint_names (D,) str;  lowpass_alpha ( ) float;
+    summary_json ( ) str, the JSON printed to stdout
 """
 
 import argparse
@@ -34,6 +46,7 @@ import contextlib
 import importlib.metadata
 import io
 import json
+import os
 import resource
 import sys
 import time
@@ -45,38 +58,71 @@ from dex_retargeting.constants import OPERATOR2MANO_RIGHT, HandType, Retargeting
 from dex_retargeting.retargeting_config import RetargetingConfig
 
 REPO = Path(__file__).resolve().parent.parent
-REFERENCE = REPO.parent / "shared" / "reference"
+REFERENCE = REPO.parent / "shared" / "reference"  # laid out as dex-urdf's robots/hands
 FIXTURE = REPO.parent / "shared" / "fixtures" / "human_hand_right_wrist_frame.npz"
 MODES = {"vector": RetargetingType.vector, "dexpilot": RetargetingType.dexpilot}
+FINGERS = ("thumb", "index", "middle", "ring", "little")
+
+
+def _tips(*links: str) -> dict[str, tuple[str, int]]:
+    """Tip links in FINGERS order (four: no little finger) → finger → (link, MediaPipe tip index)."""
+    return {finger: (link, 4 + 4 * i) for i, (finger, link) in enumerate(zip(FINGERS, links, strict=False))}
 
 
 @dataclass(frozen=True)
 class Hand:
     robot: RobotName
-    urdf: Path
-    joint_names: list[str]  # the order of the saved qpos columns
+    urdf: str  # under --urdf-dir, or under ../shared/reference where `reference`
     wrist: str  # the origin link of dex-retargeting's vectors
     tips: dict[str, tuple[str, int]]  # fingertip check: robot tip link ↔ MediaPipe tip index, as in the vector config
+    joint_names: tuple[str, ...] | None = None  # the order of the saved qpos columns; None: Pinocchio's
+    reference: bool = False
 
 
 HANDS = {
     "allegro": Hand(
-        RobotName.allegro,
-        REFERENCE / "allegro_hand" / "allegro_hand_right.urdf",
-        [f"joint_{i}.0" for i in range(16)],
-        "wrist",
-        {"thumb": ("link_15.0_tip", 4), "index": ("link_3.0_tip", 8), "middle": ("link_7.0_tip", 12),
-         "ring": ("link_11.0_tip", 16)},
+        RobotName.allegro, "allegro_hand/allegro_hand_right.urdf", "wrist",
+        _tips("link_15.0_tip", "link_3.0_tip", "link_7.0_tip", "link_11.0_tip"),
+        tuple(f"joint_{i}.0" for i in range(16)), reference=True,
     ),
     "leap": Hand(
-        RobotName.leap,
-        REFERENCE / "leap_hand" / "leap_hand_right.urdf",
-        [str(i) for i in range(16)],
-        "base",
-        {"thumb": ("thumb_tip_head", 4), "index": ("index_tip_head", 8), "middle": ("middle_tip_head", 12),
-         "ring": ("ring_tip_head", 16)},
+        RobotName.leap, "leap_hand/leap_hand_right.urdf", "base",
+        _tips("thumb_tip_head", "index_tip_head", "middle_tip_head", "ring_tip_head"),
+        tuple(str(i) for i in range(16)), reference=True,
+    ),
+    "inspire": Hand(
+        RobotName.inspire, "inspire_hand/inspire_hand_right.urdf", "base",
+        _tips("thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"),
+    ),
+    "ability": Hand(
+        RobotName.ability, "ability_hand/ability_hand_right.urdf", "base_link",
+        _tips("thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"),
+    ),
+    "schunk_svh": Hand(
+        RobotName.svh, "schunk_hand/schunk_svh_hand_right.urdf", "right_hand_base_link",
+        _tips("thtip", "fftip", "mftip", "rftip", "lftip"),
+    ),
+    "shadow": Hand(
+        RobotName.shadow, "shadow_hand/shadow_hand_right.urdf", "palm",
+        _tips("thtip", "fftip", "mftip", "rftip", "lftip"),
     ),
 }  # fmt: skip
+
+
+def urdf_path(hand: Hand, urdf_dir: Path | None) -> Path:
+    """The hand's URDF; exits naming the file expected where it is absent."""
+    if hand.reference:
+        path = REFERENCE / hand.urdf
+        if not path.is_file():
+            sys.exit(f"dex_side: {path} not found; the benchmark needs the shared reference URDF")
+        return path
+    if urdf_dir is None:
+        sys.exit(f"dex_side: --urdf-dir (or HANDRETARGET_URDF_DIR) is needed: the folder holding {hand.urdf}, laid "
+                 "out as dex-urdf's robots/hands")  # fmt: skip
+    path = urdf_dir / hand.urdf
+    if not path.is_file():
+        sys.exit(f"dex_side: {path} not found; --urdf-dir must hold {hand.urdf} (dex-urdf's robots/hands layout)")
+    return path
 
 
 def to_operator_frame(p_in: np.ndarray) -> tuple[np.ndarray, float]:
@@ -103,11 +149,11 @@ def to_operator_frame(p_in: np.ndarray) -> tuple[np.ndarray, float]:
     return p @ R_in_op, float(np.degrees(np.arccos(cos)).max())
 
 
-def build(mode: str, hand: Hand, lowpass: bool):
-    """A fresh SeqRetargeting from dex-retargeting's packaged right-hand config of `hand` for `mode`."""
+def build(mode: str, hand: Hand, urdf: Path, lowpass: bool):
+    """A fresh SeqRetargeting from dex-retargeting's packaged right-hand config of `hand` for `mode`, on `urdf`."""
     config_path = get_default_config_path(hand.robot, MODES[mode], HandType.right)
     # build() makes a filter only for 0 <= alpha <= 1, so -1 turns it off.
-    override = {"urdf_path": str(hand.urdf)}
+    override = {"urdf_path": str(urdf)}
     if not lowpass:
         override["low_pass_alpha"] = -1.0
     config = RetargetingConfig.load_from_file(config_path, override=override)
@@ -160,6 +206,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True, help="npz to write")
     parser.add_argument("--hand", choices=sorted(HANDS), default="allegro", help="robot hand (default: allegro)")
+    parser.add_argument(
+        "--urdf-dir",
+        type=Path,
+        default=os.environ.get("HANDRETARGET_URDF_DIR"),
+        help="dex-urdf's robots/hands (or a folder laid out as it), for the hands not under ../shared/reference "
+        "(default: env HANDRETARGET_URDF_DIR)",
+    )
     parser.add_argument("--frames", type=int, default=None, help="use only the first N frames")
     parser.add_argument(
         "--keypoints",
@@ -172,8 +225,7 @@ def main() -> None:
     if args.frames is not None and args.frames < 1:
         sys.exit(f"dex_side: --frames must be >= 1, got {args.frames}")
     hand = HANDS[args.hand]
-    if not hand.urdf.is_file():
-        sys.exit(f"dex_side: {hand.urdf} not found; the benchmark needs the shared {args.hand} reference URDF")
+    urdf = urdf_path(hand, args.urdf_dir)  # argparse applies `type` to a string default too
     if not args.keypoints.is_file():
         sys.exit(f"dex_side: --keypoints {args.keypoints} not found")
     p_in = np.load(args.keypoints)["keypoints"][: args.frames].astype(np.float64)
@@ -182,19 +234,25 @@ def main() -> None:
     p_op, reframe_deg = to_operator_frame(p_in)
 
     # torch's one-off start-up (first autograd call) is not charged to the first timed run.
-    run(build("vector", hand, lowpass=False)[1], p_op[:1])
+    first = build("vector", hand, urdf, lowpass=False)[1]
+    run(first, p_op[:1])
+    joint_names = list(hand.joint_names or first.optimizer.robot.dof_joint_names)
 
-    out, runs = {"joint_names": np.array(hand.joint_names)}, {}
+    out, runs = {"joint_names": np.array(joint_names)}, {}
     for mode in MODES:
         for lowpass in (False, True):
             name = f"{mode}_lowpass" if lowpass else mode
-            config, retargeting = build(mode, hand, lowpass)
+            config, retargeting = build(mode, hand, urdf, lowpass)
             robot = retargeting.optimizer.robot
             qpos_pin, ms, failures = run(retargeting, p_op)
-            to_urdf = [robot.dof_joint_names.index(j) for j in hand.joint_names]
-            limits = robot.joint_limits[to_urdf]  # (16, 2) rad, from the URDF via pinocchio
+            to_urdf = [robot.dof_joint_names.index(j) for j in joint_names]
+            limits = robot.joint_limits[to_urdf]  # (J, 2) rad, from the URDF via pinocchio
             qpos = qpos_pin[:, to_urdf]
             out[f"{name}_qpos"], out[f"{name}_ms"] = qpos, ms
+            out[f"{name}_scaling"] = np.float64(config.scaling_factor)
+            driven = out.setdefault("driven_joint_names", np.array(retargeting.optimizer.target_joint_names))
+            if sorted(driven) != sorted(retargeting.optimizer.target_joint_names):
+                sys.exit(f"dex_side: {mode} drives {retargeting.optimizer.target_joint_names}, vector {list(driven)}")
             if lowpass:
                 out["lowpass_alpha"] = np.float64(config.low_pass_alpha)
             runs[name] = {
@@ -212,6 +270,7 @@ def main() -> None:
     versions = {pkg: importlib.metadata.version(pkg) for pkg in ("dex-retargeting", "torch", "numpy", "pin", "nlopt")}
     summary = {
         "hand": args.hand,
+        "urdf": str(urdf),
         "keypoints": str(args.keypoints),
         "frames": len(p_op),
         "input_reframe_max_deg": round(reframe_deg, 6),

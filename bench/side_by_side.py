@@ -1,12 +1,25 @@
 """handretarget next to dex-retargeting 0.5.0 on the same keypoints, in the same run: speed and quality.
 
     bash bench/dex_setup.sh                              # once: dex-retargeting in bench/.venv-dex
-    .venv/bin/python bench/side_by_side.py [--hand allegro|leap] [--rounds 3] [--json OUT.json]
+    .venv/bin/python bench/side_by_side.py [--hand allegro|leap|inspire|ability|schunk_svh|shadow]
+        [--urdf-dir DIR] [--config NAME_OR_PATH] [--rounds 3] [--json OUT.json]
 
 ``--hand allegro`` (the default): ours is models/allegro_right.yaml, dex-retargeting's its packaged Allegro
 configs. ``--hand leap``: ours is models/leap_right.yaml with its ``urdf:`` pointed at the reference LEAP URDF,
-dex-retargeting's its packaged ``leap_hand_right`` configs on that file; dex's joint columns are matched to
-ours by name (its Pinocchio order lists each LEAP finger's "1" before its "0").
+dex-retargeting's its packaged ``leap_hand_right`` configs on that file. ``--hand inspire|ability|schunk_svh|
+shadow``: the right hands of the public dex-urdf collection, which the project does not ship: ``--urdf-dir``
+(default: env HANDRETARGET_URDF_DIR) is a folder laid out as its robots/hands (e.g.
+``DIR/schunk_hand/schunk_svh_hand_right.urdf``); ours is the shipped config (``inspire_right``, …) with its
+``urdf:`` pointed there, dex-retargeting's its packaged teleop configs (``schunk_svh_hand_right.yml`` and
+``…_dexpilot.yml``, …) on the same file. ``--config`` replaces our config (its ``urdf:`` pointed at the same
+file, except on the Allegro, which runs on the project's URDF).
+
+Joints: dex's columns are matched to ours by name (its Pinocchio order lists each LEAP finger's "1" before its
+"0"). Its mimic joints (Inspire, Ability, Schunk SVH) are in its output, filled in from the joint they follow;
+ours are not columns but follow theirs in our kinematics, by the same URDF multipliers. Every quality figure
+is over the joints both libraries drive: ours' joint_names that dex's config drives (all of them on these
+hands); a joint dex drives and ours holds (the Shadow's WRJ1, WRJ2) is left out, i.e. at 0 in the one
+forward kinematics both outputs go through.
 
 Inputs: ../shared/fixtures/human_hand_right_wrist_frame.npz (621 real frames, wrist frame) and the generated
 sequences of fixtures/synthetic_sequences.npz (open/close, pinch, wave; wrist frame). Each round runs ours,
@@ -16,34 +29,41 @@ spells of this shared machine hit both; the table gives the median over rounds o
 Ours: ``Retargeter.retarget`` streaming (warm-started, torch threads set to 2) and ``retarget_batch``
 (frames/s, one call over the whole input, median of three: independent cold frames, and ``sequence=True``),
 the same stream through dex-retargeting's low-pass (α 0.2, the ``ours lowpass`` row), and the offline
-``retarget_batch(trajectory=True)`` (a smoothness term coupling neighbouring frames).
+``retarget_batch(trajectory=True)`` (a smoothness term coupling neighbouring frames); the caption gives the
+share of their frames whose solve converged.
 dex-retargeting has no batch call: its frames/s is 1000 / mean streaming ms. Quality, for every output with
-one set of definitions (``app.quality.quality_metrics``):
-|robot − target| of wrist→tip and thumb→finger lengths, where the target is 1.6 × the human length (and, for
+one set of definitions and one forward kinematics (``app.quality.quality_metrics`` with our config):
+|robot − target| of wrist→tip and thumb→finger lengths, where the target is β × the human length (and, for
 a human pinch closing below 3 cm, the project's sigmoid-scaled length, which rewards closing the pinch);
 pinch kept (human tips < 2 cm → robot tips < 2 cm); jitter mean |Δ²q|; joint-limit violations against the
-URDF limits; self-collision frames from the PyBullet check on the reference URDF (its meshes); lag, the
+URDF limits (ours narrows a joint's where a mimic joint following it would leave its own; dex's NLopt widens
+its bounds by 1e-3 rad, so its output may sit that far outside); self-collision frames from the PyBullet
+check on the hand's URDF with its meshes (the reference URDF on the Allegro too; the config's ``sim``
+settings, so its always-touching pairs are left out for both); lag, the
 delay in frames (``app.quality.lag_frames``: the shift k ≥ 0, refined below a frame, minimising the mean
 squared difference between the output at t and a reference at t − k, all joints together) behind the same
 library's per-frame solve: for ours the stream with neither output filter nor smoothness term, so both
 delays count; for dex-retargeting's ``*_lowpass`` rows its raw run of the same mode (which keeps its own
 ``norm_delta`` pull toward the previous answer), so a raw row's lag is 0 by definition; motion lag, the
 same shift of the robot's wrist→tip vectors behind their targets (β × the human's): one reference for every
-row (``motion_lag_frames``). The length
-target's scale is our config's β: 1.6 on the Allegro (dex-retargeting's scaling_factor too), 1.27 on the LEAP
-(dex-retargeting's LEAP configs keep 1.6), and the lengths are ours: the vectors of our config.
+row (``motion_lag_frames``). The length target's scale β is our config's for every row (1.6 on the Allegro,
+dex-retargeting's scaling_factor too; 1.27 on the LEAP, where dex's configs keep 1.6; ours estimated from the
+hand's size elsewhere); the caption prints dex-retargeting's beside it, and the lengths are ours: the
+vectors of our config.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import inspect
 import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -54,18 +74,31 @@ sys.path.insert(0, str(REPO))
 
 from app.cli.runs import run_stream  # noqa: E402
 from app.config import load_config  # noqa: E402
-from app.quality import quality_metrics  # noqa: E402
+from app.quality import LIMIT_SLACK, lag_frames, quality_metrics  # noqa: E402
 from app.retarget.filters import FilterParams  # noqa: E402
 from app.retarget.vector import Retargeter  # noqa: E402
 from app.retarget.vector_config import VectorConfig  # noqa: E402
 
 SHARED = REPO / ".." / "shared"
 RECORDING = SHARED / "fixtures" / "human_hand_right_wrist_frame.npz"
-REFERENCE_URDFS = {
-    "allegro": SHARED / "reference" / "allegro_hand" / "allegro_hand_right.urdf",
-    "leap": SHARED / "reference" / "leap_hand" / "leap_hand_right.urdf",
+
+
+@dataclass(frozen=True)
+class Hand:
+    config: str  # ours: models/<config>.yaml
+    urdf: str  # under --urdf-dir (dex-urdf's robots/hands layout), or under ../shared/reference where `reference`
+    reference: bool = False
+    ours_on_urdf: bool = True  # False: ours on its config's own URDF (the project's), the file for the check only
+
+
+HANDS = {
+    "allegro": Hand("allegro_right", "allegro_hand/allegro_hand_right.urdf", reference=True, ours_on_urdf=False),
+    "leap": Hand("leap_right", "leap_hand/leap_hand_right.urdf", reference=True),
+    "inspire": Hand("inspire_right", "inspire_hand/inspire_hand_right.urdf"),
+    "ability": Hand("ability_right", "ability_hand/ability_hand_right.urdf"),
+    "schunk_svh": Hand("schunk_svh_right", "schunk_hand/schunk_svh_hand_right.urdf"),
+    "shadow": Hand("shadow_right", "shadow_hand/shadow_hand_right.urdf"),
 }
-CONFIGS = {"allegro": "allegro_right", "leap": "leap_right"}
 SYNTHETIC = REPO / "fixtures" / "synthetic_sequences.npz"
 DEX_PYTHON = REPO / "bench" / ".venv-dex" / "bin" / "python"
 DEX_MODES = ("vector", "vector_lowpass", "dexpilot", "dexpilot_lowpass")
@@ -96,7 +129,7 @@ def ours(r: Retargeter, keypoints: np.ndarray) -> dict:
     ms = seconds * 1e3
     return {
         "qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99), "fps": fps(),
-        "fps_sequence": fps(sequence=True),
+        "fps_sequence": fps(sequence=True), "converged": stream.converged.mean(),
     }  # fmt: skip
 
 
@@ -104,7 +137,12 @@ def ours_lowpass(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
     """Our stream through the same low-pass as dex-retargeting's ``*_lowpass`` rows (quality only)."""
     stream, seconds = run_stream(r, keypoints, frame="wrist")
     ms = seconds * 1e3
-    return {"ours lowpass": {"qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99)}}
+    return {
+        "ours lowpass": {
+            "qpos": stream.qpos, "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99),
+            "converged": stream.converged.mean(),
+        }
+    }  # fmt: skip
 
 
 def ours_trajectory(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
@@ -112,26 +150,48 @@ def ours_trajectory(r: Retargeter, keypoints: np.ndarray) -> dict[str, dict]:
     r.retarget_batch(keypoints[:4], frame="wrist", trajectory=True)
     start = time.perf_counter()
     out = r.retarget_batch(keypoints, frame="wrist", trajectory=True)
-    return {"ours trajectory": {"qpos": out.qpos, "fps": len(keypoints) / (time.perf_counter() - start)}}
+    fps = len(keypoints) / (time.perf_counter() - start)
+    return {"ours trajectory": {"qpos": out.qpos, "fps": fps, "converged": out.converged.mean()}}
 
 
-def dex(keypoints: np.ndarray, workdir: Path, hand: str, joint_names: list[str]) -> dict[str, dict]:
-    """dex-retargeting's runs, qpos columns in ``joint_names`` order (matched by name)."""
+def hand_urdf(hand: Hand, urdf_dir: Path | None) -> Path:
+    """The hand's URDF; exits naming the file expected where it is absent."""
+    if hand.reference:
+        path = SHARED / "reference" / hand.urdf
+        how = "the reference URDF"
+    elif urdf_dir is None:
+        sys.exit(f"side_by_side: --urdf-dir (or HANDRETARGET_URDF_DIR) is needed: the folder holding {hand.urdf}, "
+                 "laid out as dex-urdf's robots/hands")  # fmt: skip
+    else:
+        path, how = urdf_dir / hand.urdf, f"--urdf-dir's {hand.urdf} (dex-urdf's robots/hands layout)"
+    if not path.is_file():
+        sys.exit(f"side_by_side: {how} is missing: {path}")
+    return path
+
+
+def dex(
+    keypoints: np.ndarray, workdir: Path, hand: str, joint_names: list[str], urdf_dir: Path | None = None
+) -> dict[str, dict]:
+    """dex-retargeting's runs, qpos columns in ``joint_names`` order (matched by name); ``driven``: the joints
+    its optimizer drives (the others of its output are mimic joints, or held)."""
     src, out = workdir / "keypoints.npz", workdir / "dex.npz"
     np.savez(src, keypoints=keypoints)
     cmd = [str(DEX_PYTHON), str(REPO / "bench" / "dex_side.py"), "--out", str(out), "--keypoints", str(src)]
-    subprocess.run([*cmd, "--hand", hand], check=True, stdout=subprocess.DEVNULL)
+    on = [] if urdf_dir is None else ["--urdf-dir", str(urdf_dir)]
+    subprocess.run([*cmd, "--hand", hand, *on], check=True, stdout=subprocess.DEVNULL)
     with np.load(out) as d:
         dex_names = [str(n) for n in d["joint_names"]]
-        if sorted(dex_names) != sorted(joint_names):
-            sys.exit(f"side_by_side: dex-retargeting's joints {dex_names} are not ours {joint_names}")
+        missing = [n for n in joint_names if n not in dex_names]
+        if missing:
+            sys.exit(f"side_by_side: our joints {missing} are not among dex-retargeting's {dex_names}")
         columns = [dex_names.index(name) for name in joint_names]
         runs = {}
         for mode in DEX_MODES:
             ms = d[f"{mode}_ms"]
             runs[mode] = {
                 "qpos": d[f"{mode}_qpos"][:, columns], "p50": np.percentile(ms, 50), "p99": np.percentile(ms, 99),
-                "fps": 1e3 / ms.mean(),
+                "fps": 1e3 / ms.mean(), "beta": float(d[f"{mode}_scaling"]),
+                "driven": [str(n) for n in d["driven_joint_names"]],
             }  # fmt: skip
         return runs
 
@@ -150,46 +210,54 @@ def _quiet_stdout():
             os.close(saved)
 
 
-def collision_frames(r: Retargeter, qpos: np.ndarray, reference_urdf: Path) -> int:
+def collision_frames(r: Retargeter, qpos: np.ndarray, urdf: Path) -> int:
     from app.sim.check import check_trajectory
 
     lower = np.full(qpos.shape[1], -np.inf)  # limits are counted separately; here only the collisions matter
+    held = {"held": r.config.held} if "held" in inspect.signature(check_trajectory).parameters else {}
     with _quiet_stdout():
-        report = check_trajectory(reference_urdf, r.joint_names, qpos, lower, -lower, r.config.sim)
+        report = check_trajectory(urdf, r.joint_names, qpos, lower, -lower, r.config.sim, **held)
     return report.summary()["self_collision_frames"]
 
 
-def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, reference_urdf: Path, q_reference) -> dict:
-    m = quality_metrics(r, keypoints, qpos, q_reference=q_reference)
+def quality(r: Retargeter, keypoints: np.ndarray, qpos: np.ndarray, urdf: Path, q_reference, both: list) -> dict:
+    """The figures of one output (T, N), in ``r.joint_names`` order; the joint-space ones over the columns
+    ``both`` (the joints both libraries drive)."""
+    m = quality_metrics(r, keypoints, qpos)
+    q, lower, upper = qpos[:, both], np.asarray(r.lower)[both], np.asarray(r.upper)[both]
     return {
         "wrist_tip_mm": (m["wrist_tip_error_mm"]["mean"], m["wrist_tip_error_mm"]["p95"]),
         "thumb_finger_mm": (m["thumb_finger_error_mm"]["mean"], m["thumb_finger_error_mm"]["p95"]),
         "pinch": m["pinch_preserved"],
-        "jitter": m["jitter"],
-        "limit_violations": m["limit_violations"],
-        "self_collision_frames": collision_frames(r, qpos, reference_urdf),
-        "lag_frames": m["lag_frames"],
+        "jitter": float(np.abs(np.diff(q, n=2, axis=0)).mean()),  # as quality_metrics, over `both`
+        "limit_violations": int(((q < lower - LIMIT_SLACK) | (q > upper + LIMIT_SLACK)).sum()),
+        "self_collision_frames": collision_frames(r, qpos, urdf),
+        "lag_frames": lag_frames(q, q_reference[:, both]),
         "motion_lag_frames": m["motion_lag_frames"],
     }
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--hand", choices=sorted(CONFIGS), default="allegro", help="robot hand (default: allegro)")
+    p.add_argument("--hand", choices=sorted(HANDS), default="allegro", help="robot hand (default: allegro)")
+    p.add_argument(
+        "--urdf-dir", type=Path, default=os.environ.get("HANDRETARGET_URDF_DIR"),
+        help="dex-urdf's robots/hands, or a folder laid out as it: the URDF of every hand but the Allegro and the "
+        "LEAP (default: env HANDRETARGET_URDF_DIR)",
+    )  # fmt: skip
+    p.add_argument("--config", help="our config, a name in models/ or a YAML path (default: the hand's shipped one)")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--json", type=Path, help="also write every figure here")
     args = p.parse_args()
-    reference_urdf = REFERENCE_URDFS[args.hand]
-    for need, how in ((RECORDING, "the shared recording"), (reference_urdf, "the reference URDF")):
-        if not need.is_file():
-            sys.exit(f"side_by_side: {how} is missing: {need}")
+    hand = HANDS[args.hand]
+    urdf = hand_urdf(hand, args.urdf_dir)  # argparse applies `type` to a string default too
+    if not RECORDING.is_file():
+        sys.exit(f"side_by_side: the shared recording is missing: {RECORDING}")
     if not DEX_PYTHON.is_file():
         sys.exit(f"side_by_side: {DEX_PYTHON} is missing; run: bash bench/dex_setup.sh")
     torch.set_num_threads(2)
-    name = CONFIGS[args.hand]
-    # The Allegro runs on the project's URDF (the reference serves the collision check); the LEAP config on
-    # the reference itself, the same kinematics as urdf/leap_hand_right.urdf.
-    on = {"urdf": reference_urdf} if args.hand == "leap" else {}
+    name = args.config or hand.config
+    on = {"urdf": urdf} if hand.ours_on_urdf else {}
     r = Retargeter(load_config(VectorConfig, name, **on))
     lowpass = FilterParams(kind="lowpass", alpha=DEX_LOW_PASS)
     r_lowpass = Retargeter(load_config(VectorConfig, name, filter=lowpass, **on))
@@ -201,23 +269,21 @@ def main() -> int:
             rounds = []
             for i in range(args.rounds):
                 print(f"side_by_side: {name}, round {i + 1}/{args.rounds}", file=sys.stderr, flush=True)
-                rounds.append(
-                    {
-                        "ours": ours(r, keypoints), **ours_lowpass(r_lowpass, keypoints),
-                        **ours_trajectory(r, keypoints), **dex(keypoints, Path(tmp), args.hand, r.joint_names),
-                    }  # fmt: skip
-                )
+                row = {"ours": ours(r, keypoints), **ours_lowpass(r_lowpass, keypoints)}
+                row |= ours_trajectory(r, keypoints)
+                rounds.append(row | dex(keypoints, Path(tmp), args.hand, r.joint_names, args.urdf_dir))
+            both = [i for i, joint in enumerate(r.joint_names) if joint in rounds[0]["vector"]["driven"]]
             last = rounds[-1]
             q_alone = run_stream(r_alone, keypoints, frame="wrist")[0].qpos
             reference = {"vector_lowpass": last["vector"]["qpos"], "dexpilot_lowpass": last["dexpilot"]["qpos"]}
             rows = {}
             for lib in rounds[0]:
-                keys = [k for k in ("p50", "p99", "fps", "fps_sequence") if k in rounds[0][lib]]
+                keys = [k for k in ("p50", "p99", "fps", "fps_sequence", "converged", "beta") if k in rounds[0][lib]]
                 q_ref = reference.get(lib, last[lib]["qpos"] if lib in DEX_MODES else q_alone)
                 rows[lib] = {k: float(np.median([rd[lib][k] for rd in rounds])) for k in keys} | quality(
-                    r, keypoints, last[lib]["qpos"], reference_urdf, q_ref
+                    r, keypoints, last[lib]["qpos"], urdf, q_ref, both
                 )
-            report[name] = rows
+            report[name] = {"beta_ours": r.config.objective.beta, "joints_compared": len(both), "rows": rows}
     print(format_tables(report))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))
@@ -235,11 +301,22 @@ def _fps(v: dict) -> str:
     return f"{v['fps']:,.0f}" + (f" / {v['fps_sequence']:,.0f}" if "fps_sequence" in v else "")
 
 
+def _caption(part: dict) -> str:
+    """β of both libraries (the length target is ours), our converged shares, the joints compared."""
+    rows = part["rows"]
+    dex_beta = "/".join(sorted({f"{rows[m]['beta']:g}" for m in DEX_MODES}))
+    converged = ", ".join(f"{lib} {100 * v['converged']:.1f} %" for lib, v in rows.items() if "converged" in v)
+    return (f"β (human → robot): ours {part['beta_ours']:g}, dex-retargeting {dex_beta}; converged: {converged}; "
+            f"{part['joints_compared']} joints compared")  # fmt: skip
+
+
 def format_tables(report: dict) -> str:
     out = []
-    for name, rows in report.items():
+    for name, part in report.items():
+        rows = part["rows"]
         out += [
             f"\n{name}: median of rounds; quality of the last round",
+            _caption(part),
             "",
             "| | stream p50 ms | p99 ms | batch frames/s (cold / sequence) | wrist→tip err mm (mean/p95) "
             "| thumb→finger err mm (mean/p95) | pinch kept | jitter rad | limit viol. | self-coll. frames "
