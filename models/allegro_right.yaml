@@ -5,9 +5,9 @@ hand: right
 wrist_link: wrist
 joint_names: [joint_0.0, joint_1.0, joint_2.0, joint_3.0, joint_4.0, joint_5.0, joint_6.0, joint_7.0, joint_8.0, joint_9.0, joint_10.0, joint_11.0, joint_12.0, joint_13.0, joint_14.0, joint_15.0]
 # wrist→tip, →PIP and →DIP fix each finger's posture (a tip alone leaves a redundant joint per finger, tip + PIP
-# two mirror solutions of the last two joints); s1: finger→thumb, s2: finger→finger. The objective's weights and
-# the filter at the end were chosen by bench/default_sweep.py against dex-retargeting's default output
-# (docs/configs.md); allegro_right_pinch is the paper's objective, which closes a human pinch.
+# two mirror solutions of the last two joints); s1: finger→thumb, s2: finger→finger. The smoothness and filter
+# at the end are this hand's own (bench/default_sweep.py: ahead of dex-retargeting's default output on every
+# metric of four inputs, docs/configs.md); allegro_right_pinch is the paper's objective, which closes a pinch.
 vectors:
   - {name: wrist_thumb, links: [wrist, link_15.0_tip], human: [wrist, thumb_tip]}
   - {name: wrist_index, links: [wrist, link_3.0_tip], human: [wrist, index_tip]}
@@ -39,5 +39,5 @@ keep_apart:
     ring: [link_10.0, "link_10.0@0,0,0.019", link_11.0, "link_11.0@0,0,0.019", link_11.0_tip]
   pairs: [[thumb, middle], [thumb, ring], [index, middle], [middle, ring]]
   skip: [[link_15.0_tip, link_7.0_tip], [link_15.0_tip, link_11.0_tip]]
-objective: {tip_weight: 16.0, pair_weight: 0.25, w_s1: 20.0, w_s2: 40.0, smoothness: 0.1}
-filter: {kind: one_euro, min_cutoff: 0.3, beta: 0.45}
+objective: {smoothness: 0.1}
+filter: {beta: 0.45}

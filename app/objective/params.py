@@ -37,22 +37,28 @@ class ObjectiveParams(BaseModel):
     )
     w_default: float = Field(1.0, gt=0, description="Weight of every vector outside an active pinch.")
     tip_weight: float = Field(
-        1.0, gt=0, description="Factor on the weights of the wrist→fingertip vectors (their human side: the wrist "
-        "to a fingertip), with each vector's own `weight`. 1: the paper's objective, every vector alike.",
+        16.0, gt=0, description="Factor on the weights of the wrist→fingertip vectors (their human side: the wrist "
+        "to a fingertip), with each vector's own `weight`. 16: where the fingertips are matters most; 1 is the "
+        "paper's objective, every vector alike.",
     )
     pair_weight: float = Field(
-        1.0, gt=0, description="Factor on the weights of the finger→thumb (s1) and finger→finger (s2) vectors, in "
+        0.25, gt=0, description="Factor on the weights of the finger→thumb (s1) and finger→finger (s2) vectors, in "
         "a pinch and out of it, with each vector's own `weight`. 1: the paper's objective.",
     )
-    w_s1: float = Field(200.0, gt=0, description="Weight of a pinching finger→thumb vector (S1, d ≤ ε).")
-    w_s2: float = Field(400.0, gt=0, description="Weight of a finger→finger vector whose fingers both pinch (S2).")
+    w_s1: float = Field(
+        20.0, gt=0, description="Weight of a pinching finger→thumb vector (S1, d ≤ ε); the paper's 200 closes a "
+        "human pinch on the robot at the cost of wrist→tip error and jitter elsewhere.",
+    )
+    w_s2: float = Field(40.0, gt=0, description="Weight of a finger→finger vector whose fingers both pinch (S2).")
     smoothness: float = Field(
-        3e-2, ge=0, description="Weight s (m²/rad²) of the smoothness term: streaming (and "
+        0.15, ge=0, description="Weight s (m²/rad²) of the smoothness term: streaming (and "
         "retarget_batch(sequence=True), whose runs stream) adds s·‖q_t − q_{t−1}‖² toward the previous answer; "
         "retarget_batch(trajectory=True) minimises s·Σ‖q_{t+1} − q_t‖² over the whole sequence; independent "
-        "batch frames have no neighbours. 3e-2: 0.1 rad between frames costs as much as 17 mm of error on one "
-        "vector. 0: frames solved alone.",
+        "batch frames have no neighbours. 0.15: 0.1 rad between frames costs as much as 39 mm of error on one "
+        "vector. 0: frames solved alone. The paper's is 0.03.",
     )
+    # The five weights above, with the vector mapper's default One-Euro filter, were chosen on six hands against
+    # dex-retargeting's default output for each (bench/hand_defaults.py, docs/benchmarks.md).
 
     @model_validator(mode="after")
     def _sigmoid_range(self) -> ObjectiveParams:

@@ -27,6 +27,7 @@ from app.human.hand_model import FINGERS, TIP_KEYPOINTS, HandShape, HumanHandMod
 from app.human.keypoints import KEYPOINT_NAMES
 from app.retarget.vector import FRAME_WARN_DEG, Retargeter
 from app.retarget.vector_config import VectorConfig
+from app.robot.hand_structure import HUMAN_FINGERS, HUMAN_HAND_LENGTH_M, HandStructure, read_hand
 from app.robot.kinematics import KinematicModel, forward_points
 from app.robot.urdf import (
     check_movable_joints,
@@ -37,9 +38,9 @@ from app.robot.urdf import (
     read_urdf,
     rpy_xyz_matrix,
 )
+from app.sim.loadable_urdf import mesh_problems
 
 TIP_SLACK_M = 0.005  # a fingertip point this much nearer the wrist than its chain's end is not at the tip
-HUMAN_HAND_LENGTH_M = 0.18  # the parametric hand's wrist → middle tip, straight (init-config's β rule)
 FIST_FRAMES = 8  # open hand → fist, streamed as a session would
 
 
@@ -77,10 +78,12 @@ class ConfigReport:
     findings: list[Finding] = field(default_factory=list)
     frames: dict = field(default_factory=dict)
     joints: dict = field(default_factory=dict)
+    fingers: dict = field(default_factory=dict)
     tips: dict = field(default_factory=dict)
     beta: dict = field(default_factory=dict)
     links_without_inertial: list[str] = field(default_factory=list)
     missing_meshes: list[str] = field(default_factory=list)
+    unreadable_meshes: list[str] = field(default_factory=list)
     load_error: str | None = None  # what the ordinary loader says of this config; None: it loads
 
     def summary(self) -> dict:
@@ -93,10 +96,12 @@ class ConfigReport:
             "warnings": [vars(f) for f in self.findings],
             "frames": self.frames,
             "joints": self.joints,
+            "fingers": self.fingers,
             "tips": self.tips,
             "beta": self.beta,
             "links_without_inertial": self.links_without_inertial,
             "missing_meshes": self.missing_meshes,
+            "unreadable_meshes": self.unreadable_meshes,
         }
 
 
@@ -280,6 +285,95 @@ def _tips(report: ConfigReport, joints: list, P: dict[str, np.ndarray]) -> None:
         ))  # fmt: skip
 
 
+def _finger_links(hand: HandStructure, joints: list) -> dict[str, str]:
+    """{link: the tip of the robot finger it belongs to}: the links below each finger's first own joint."""
+    first = {f.tip: f.joints[0] for f in hand.fingers}
+    child = {j.name: j.child for j in joints}
+    owner = {}
+    for tip, joint in first.items():
+        _, below = _chain(child[joint], joints)
+        for link in (child[joint], *below):
+            owner[link] = tip
+    return owner
+
+
+def _fingers(report: ConfigReport, joints: list, P: dict[str, np.ndarray]) -> None:
+    """The config's fingers against the hand's (``app.robot.hand_structure``): a robot finger in no vector, a
+    human finger that drives none while the robot has one for it, two robot fingers following one human
+    finger, a human finger driving the robot finger that the geometry names otherwise, and a PIP or DIP point
+    away from the knuckle that stands for it."""
+    config = report.config
+    try:
+        hand = read_hand(config.urdf, config.hand)
+    except ConfigError as exc:
+        report.findings.append(Finding("fingers", f"the hand's fingers could not be read from the URDF: {exc}",
+                                       "check the URDF's tree: a palm with two or more fingers"))  # fmt: skip
+        return
+    owner = _finger_links(hand, joints)
+    by_tip = {f.tip: f for f in hand.fingers}
+    named = [x.partition("@")[0] for spec in (*config.vectors, *config.keep_apart) for x in spec.links]
+    used = {owner[x] for x in named if x in owner}
+    followed: dict[str, set[str]] = {}
+    for v in config.vectors:
+        if v.wrist_to_fingertip and v.links[1].partition("@")[0] in owner:
+            human = KEYPOINT_NAMES[v.human[1]].removesuffix("_tip")
+            followed.setdefault(human, set()).add(owner[v.links[1].partition("@")[0]])
+    report.fingers = {f.tip: {"human": f.human, "joints": list(f.joints), "in_vectors": f.tip in used}
+                      for f in hand.fingers}  # fmt: skip
+    for f in hand.fingers:
+        if f.tip not in used:
+            report.findings.append(Finding(
+                "fingers", f"the robot finger ending at {f.tip!r} (joints {list(f.joints)}) is in no vector or "
+                "keep-apart point: nothing moves it", f"add wrist→tip, →PIP and →DIP vectors for it (handretarget "
+                f"init-config writes them; its place across the palm makes it the {f.human or 'finger beyond five'})",
+            ))  # fmt: skip
+    for human, tips in followed.items():
+        if len(tips) > 1:
+            report.findings.append(Finding(
+                "fingers", f"the human {human} drives {len(tips)} robot fingers ({sorted(tips)})",
+                "follow each human finger with one robot finger: remove or rename the other vectors",
+            ))  # fmt: skip
+        elif (tip := next(iter(tips))) in by_tip and by_tip[tip].human not in (None, human):
+            report.findings.append(Finding(
+                "fingers", f"the human {human} drives the robot finger ending at {tip!r}, which by its place across "
+                f"the palm is the {by_tip[tip].human}", f"check the vectors of the {human} and the "
+                f"{by_tip[tip].human}: a finger named by count goes wrong where a chain is missed",
+            ))  # fmt: skip
+    _middle_points(report, hand, owner, P)
+    said = {KEYPOINT_NAMES[v.human[1]].removesuffix("_tip") for v in config.vectors if v.wrist_to_fingertip}
+    for human in (h for h in HUMAN_FINGERS if h not in said):
+        robot = hand.finger(human)
+        if robot is not None and robot.tip in used:  # (a robot finger in no vector is said above)
+            report.findings.append(Finding(
+                "fingers", f"the human {human} drives no robot finger, though the robot's finger ending at "
+                f"{robot.tip!r} is its {human} by place", f"add a wrist→tip vector [wrist, {human}_tip] to it",
+            ))  # fmt: skip
+
+
+def _middle_points(report: ConfigReport, hand: HandStructure, owner: dict[str, str], P: dict) -> None:
+    """A robot point following a human PIP or DIP (the thumb's MCP or IP) should sit at the knuckle
+    ``hand_structure`` takes for it: on a chain of mimic joints, counting the driven joints alone puts it one
+    knuckle too close to the palm."""
+    by_tip = {f.tip: f for f in hand.fingers}
+    for v in report.config.vectors:
+        for point, h in zip(v.links, v.human, strict=True):
+            name = KEYPOINT_NAMES[h]
+            finger, _, kind = name.rpartition("_")
+            k = {"pip": 0, "dip": 1, "mcp": 0, "ip": 1}.get(kind)
+            link = point.partition("@")[0]
+            if k is None or (finger == "thumb") != (kind in ("mcp", "ip")) or owner.get(link) not in by_tip:
+                continue
+            expected = by_tip[owner[link]].middle_points[k]
+            if expected is None or point not in P or expected not in P:
+                continue
+            off = float(np.linalg.norm(P[point] - P[expected]))
+            if off > 0.5 * np.linalg.norm(P[expected] - P[by_tip[owner[link]].base]) or off > 0.02:
+                report.findings.append(Finding(
+                    "fingers", f"vector {v.name!r} puts the human {name} at {point!r}, {off * 1e3:.0f} mm from the "
+                    f"knuckle {expected!r} that stands for it", f"point it at {expected!r}",
+                ))  # fmt: skip
+
+
 def _links(report: ConfigReport, links: list[str]) -> None:
     config = report.config
     named = [config.wrist_link, *(x for v in (*config.vectors, *config.keep_apart) for x in v.links)]
@@ -313,6 +407,15 @@ def _urdf_files(report: ConfigReport) -> None:
             "package://PKG/… from beside the URDF or a PKG folder beside or above it, file:// and absolute "
             "paths as they are",
         ))  # fmt: skip
+    unreadable = [line for line in mesh_problems(config.urdf, config.held) if not any(repr(m) in line for m in missing)]
+    report.unreadable_meshes = unreadable
+    if unreadable:
+        report.findings.append(Finding(
+            "meshes", f"{len(unreadable)} mesh file(s) cannot be read as the check loads the hand: "
+            + "; ".join(unreadable[:3]) + (" …" if len(unreadable) > 3 else "") + ": handretarget check and render "
+            "leave them out (a link without its visual is drawn from its collision shapes)",
+            "replace each with a mesh trimesh reads (.obj, .stl, .dae, .glb, .gltf, .ply), or remove the element",
+        ))  # fmt: skip
 
 
 def check_config(config: VectorConfig) -> ConfigReport:
@@ -334,6 +437,7 @@ def check_config(config: VectorConfig) -> ConfigReport:
     P = dict(zip(report.skeleton.points, report.skeleton.p_wrist_points(report.skeleton.q_zero()), strict=True))
     _frames(report, P)
     _tips(report, joints, P)
+    _fingers(report, joints, P)
     _urdf_files(report)
     middle = next((v for v in config.vectors if v.human == (0, 12) and all(x in P for x in v.links)), None)
     if middle is not None:

@@ -9,14 +9,18 @@ from __future__ import annotations
 from itertools import product
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from app.config import MapperConfig
 from app.human.keypoints import FINGERTIPS, WRIST, keypoint_index
 from app.objective.params import ObjectiveParams
+from app.retarget.filters import FilterParams
 from app.solver.params import SolverParams
 
 KEEP_APART_WEIGHT = 100.0  # w: 1 cm inside the distance costs as much as a 10 cm error on one target vector
+# The output filter of a vector config that names none, chosen with the objective's default weights (see
+# app/objective/params.py); a config's `filter:` changes only the fields it gives (`{kind: none}`: no filter).
+VECTOR_FILTER = FilterParams(kind="one_euro", min_cutoff=0.3, beta=0.35)
 
 
 class VectorSpec(BaseModel):
@@ -116,14 +120,30 @@ class VectorConfig(MapperConfig):
     keep_apart: tuple[KeepApartSpec, ...] = ()
     objective: ObjectiveParams = ObjectiveParams()
     solver: SolverParams = SolverParams()
+    filter: FilterParams = VECTOR_FILTER
+
+    @field_validator("filter", mode="before")
+    @classmethod
+    def _over_vector_filter(cls, value):
+        """A mapping changes the vector mapper's filter where it says; a FilterParams is taken whole."""
+        if isinstance(value, dict):
+            return VECTOR_FILTER.model_dump() | value
+        return value
 
     @field_validator("keep_apart", mode="before")
     @classmethod
-    def _expand(cls, value):
-        """The group form (a mapping) → the pairs it stands for; the list form as it is."""
+    def _expand(cls, value, info: ValidationInfo):
+        """The group form (a mapping) → the pairs it stands for; the list form as it is. Either way without the
+        pairs of links that ``sim.ignore_collisions`` says are always in contact (a point ``link@x,y,z`` counts
+        as its link)."""
+        sim = info.data.get("sim")
+        touching = {frozenset(p) for p in sim.ignore_collisions} if sim is not None else set()
         if isinstance(value, dict):
-            return KeepApartGroups.model_validate(value).expand()
-        return value
+            value = KeepApartGroups.model_validate(value).expand()
+        if not touching or not isinstance(value, (list, tuple)):
+            return value
+        specs = [KeepApartSpec.model_validate(s) if isinstance(s, dict) else s for s in value]
+        return tuple(s for s in specs if frozenset(x.partition("@")[0] for x in s.links) not in touching)
 
     @model_validator(mode="after")
     def _check(self) -> VectorConfig:

@@ -13,7 +13,7 @@ from app.human.hand_model import HumanHandModel
 from app.objective.params import ObjectiveParams
 from app.objective.targets import VectorSet, build_targets, sigmoid_scale
 
-PARAMS = ObjectiveParams()
+PARAMS = ObjectiveParams(tip_weight=1.0, pair_weight=1.0, w_s1=200.0, w_s2=400.0, smoothness=0.03)  # the paper's
 THUMB, INDEX, MIDDLE, RING = 4, 8, 12, 16
 # (name, human tail, human head, group); s2 vectors name the positions of their fingers' s1 vectors
 VECTORS = [

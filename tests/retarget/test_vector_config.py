@@ -9,9 +9,8 @@ import yaml
 from app.config import MODELS_DIR, load_config
 from app.errors import ConfigError
 from app.objective.params import ObjectiveParams
-from app.retarget.filters import FilterParams
 from app.retarget.vector import Retargeter
-from app.retarget.vector_config import KeepApartGroups, VectorConfig
+from app.retarget.vector_config import VECTOR_FILTER, KeepApartGroups, VectorConfig
 from app.solver.params import SolverParams
 
 # The Allegro configs as they were written out by hand (88 explicit keep-apart pairs each, keypoint indices):
@@ -36,7 +35,7 @@ def test_allegro_configs_expand_to_the_explicit_lists(side: str) -> None:
 
 def test_allegro_configs_are_short() -> None:
     """A config says only what differs from the defaults: no restated blocks, no restated default values."""
-    defaults = {"objective": ObjectiveParams(), "solver": SolverParams(), "filter": FilterParams()}
+    defaults = {"objective": ObjectiveParams(), "solver": SolverParams(), "filter": VECTOR_FILTER}
     for name, most in (("allegro_right", 45), ("allegro_left", 10), ("allegro_right_pinch", 10)):
         lines = (MODELS_DIR / f"{name}.yaml").read_text().splitlines()
         assert len(lines) <= most, (name, len(lines))

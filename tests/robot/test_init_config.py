@@ -3,6 +3,9 @@ shipped config says; on the LEAP reference it writes a config that loads, with q
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 import yaml
@@ -10,7 +13,9 @@ import yaml
 from app.cli.main import main
 from app.config import MODELS_DIR
 from app.retarget.mappers import load_mapper, load_mapper_config
+from app.retarget.vector import Retargeter
 from tests.conftest import shared_path
+from tests.hands import Finger, HandSpec, hand_urdf
 
 LEAP = shared_path("reference", "leap_hand", "leap_hand_right.urdf")
 
@@ -40,7 +45,7 @@ def test_on_the_leap_hand_it_writes_a_config_that_retargets(tmp_path, shared_tra
     out = tmp_path / "leap.yaml"
     assert main(["init-config", str(LEAP), "-o", str(out)]) == 0
     raw = yaml.safe_load(out.read_text())
-    assert raw["joint_names"] == [str(i) for i in range(16)] and "- '0'" in out.read_text()
+    assert raw["joint_names"] == [str(i) for i in range(16)] and "['0', '1'," in out.read_text()
     assert raw["vectors"][0]["links"][1] == "thumb_tip_head"
     # its root sits at the wrist, 10 cm behind the knuckle row where its palm link is: the root is the wrist
     assert raw["wrist_link"] == "base" and raw["objective"]["beta"] == pytest.approx(0.228 / 0.18, rel=0.01)
@@ -49,3 +54,118 @@ def test_on_the_leap_hand_it_writes_a_config_that_retargets(tmp_path, shared_tra
     m = load_mapper(out)
     result = m.retarget_batch(shared_trajectory[:60], frame="wrist", sequence=True)
     assert result.converged.all()
+
+
+# Hands with the structures real hands have (tests/hands.py); each broke the init-config before this one.
+FIVE = ("thumb", "index", "middle", "ring", "little")
+
+
+def _init(tmp_path, spec: HandSpec, *extra: str) -> tuple[Path, dict]:
+    urdf = hand_urdf(tmp_path / "hand.urdf", spec)
+    out = tmp_path / "hand.yaml"
+    assert main(["init-config", str(urdf), "-o", str(out), *extra]) == 0
+    return out, yaml.safe_load(out.read_text())
+
+
+def _vector(raw: dict, name: str) -> list[str]:
+    return next(v["links"] for v in raw["vectors"] if v["name"] == name)
+
+
+def test_a_finger_of_one_driven_joint_and_its_mimic_followers_is_a_finger(tmp_path, synthetic_sequences) -> None:
+    """The Inspire's and the Ability's fingers: one driven flexion, the others mimic it."""
+    fingers = tuple(Finger(n, ("none", "driven", "mimic", "mimic")) for n in FIVE)
+    out, raw = _init(tmp_path, HandSpec(fingers=fingers))
+    assert raw["joint_names"] == [f"{n}_mcp" for n in FIVE]
+    assert [_vector(raw, f"wrist_{n}")[1] for n in FIVE] == [f"{n}_tip" for n in FIVE]
+    assert _vector(raw, "wrist_index_pip")[1] == "index_pip_link"
+    assert _vector(raw, "wrist_thumb_ip")[1] == "thumb_dip_link"
+    result = load_mapper(out).retarget_batch(synthetic_sequences["open_close"], frame="wrist", sequence=True)
+    assert result.converged.mean() >= 0.99
+    closed = result.qpos[len(result.qpos) // 2]  # the fist
+    assert (closed[1:] > 0.5).all(), closed  # every finger flexes with the human's
+
+
+def test_movable_joints_between_the_root_and_the_palm_are_held(tmp_path, capsys) -> None:
+    """The Shadow hand: its palm sits behind two wrist joints the retargeter must not drive."""
+    out, raw = _init(tmp_path, HandSpec(wrist_joints=2))
+    assert raw["held"] == ["wrist_0", "wrist_1"] and not {"wrist_0", "wrist_1"} & set(raw["joint_names"])
+    assert "# movable joints between the root and the palm" in out.read_text()
+    assert "held (between the root and the palm): wrist_0, wrist_1" in capsys.readouterr().err
+    m = load_mapper(out)
+    assert len(m.joint_names) == 20 and raw["wrist_link"] in ("palm", "forearm_1")
+
+
+def test_the_pip_and_dip_points_sit_at_the_knuckles_of_a_partly_mimic_finger(tmp_path) -> None:
+    """The Schunk SVH's fingers: abduction, two driven flexions and a mimic DIP. Counting the driven joints
+    alone put each point one knuckle too close to the palm."""
+    fingers = tuple(Finger(n, ("driven", "driven", "driven", "mimic")) for n in FIVE)
+    _, raw = _init(tmp_path, HandSpec(fingers=fingers))
+    for n in FIVE[1:]:
+        assert [_vector(raw, f"wrist_{n}_{k}")[1] for k in ("pip", "dip")] == [f"{n}_pip_link", f"{n}_dip_link"]
+    assert [_vector(raw, f"wrist_thumb_{k}")[1] for k in ("mcp", "ip")] == ["thumb_pip_link", "thumb_dip_link"]
+    assert raw["keep_apart"]["points"]["ring"] == ["ring_pip_link", "ring_dip_link", "ring_tip"]
+
+
+def test_fingers_are_named_by_their_place_not_counted(tmp_path, capsys) -> None:
+    """Five fingers of which the ring has one driven joint (the SVH's): it is still the ring; a hand without a
+    ring finger (a gap where it would be) names its outer finger the little one, and says what is missing."""
+    fingers = tuple(Finger(n, ("none", "driven", "mimic", "mimic") if n == "ring" else ("driven",) * 4) for n in FIVE)
+    _, raw = _init(tmp_path, HandSpec(fingers=fingers))
+    assert [_vector(raw, f"wrist_{n}")[1] for n in FIVE] == [f"{n}_tip" for n in FIVE]
+    assert "warning" not in capsys.readouterr().err
+    (tmp_path / "gap").mkdir()
+    _, raw = _init(tmp_path / "gap", HandSpec(fingers=tuple(map(Finger, ("thumb", "index", "middle", "little")))))
+    assert _vector(raw, "wrist_little")[1] == "little_tip"
+    assert not any(v["name"] == "wrist_ring" for v in raw["vectors"])
+    assert "warning: no robot finger follows the human ring" in capsys.readouterr().err
+
+
+def test_a_rest_pose_overlap_is_written_and_left_out_of_the_check(tmp_path, synthetic_sequences, capsys) -> None:
+    """A link that overlaps the palm at rest (the Inspire's thumb base, the Shadow's): init-config samples it
+    as always in contact, so the check no longer calls every frame colliding."""
+    out, raw = _init(tmp_path, HandSpec(thumb_overlaps_palm=True))
+    assert ["palm", "thumb_mcp_link"] in raw["sim"]["ignore_collisions"]
+    np.savez(tmp_path / "in.npz", keypoints=synthetic_sequences["open_close"][::4])
+    traj = tmp_path / "out.npz"
+    assert main(["retarget", str(tmp_path / "in.npz"), "-o", str(traj), "--config", str(out), "--frame", "wrist"]) == 0
+    capsys.readouterr()
+
+    def colliding(config: Path) -> dict:
+        assert main(["check", str(traj), "--config", str(config)]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    assert "palm|thumb_mcp_link" not in colliding(out)["colliding_pairs_max_depth_mm"]
+    without = tmp_path / "without.yaml"
+    without.write_text(yaml.safe_dump({**raw, "sim": {}, "urdf": str(tmp_path / "hand.urdf")}))
+    assert colliding(without)["self_collision_frames"] == 30  # every frame, through the overlap alone
+
+
+def test_a_hand_with_glb_and_stl_meshes_goes_from_init_config_to_the_check(tmp_path, synthetic_sequences) -> None:
+    """The Inspire's visuals are .glb, which PyBullet cannot read: init-config, retarget and check all run."""
+    import trimesh
+
+    trimesh.creation.box((0.02, 0.08, 0.07)).export(tmp_path / "palm.glb")
+    trimesh.creation.box((0.02, 0.08, 0.07)).export(tmp_path / "palm.stl")
+    out, raw = _init(tmp_path, HandSpec(visual_mesh="palm.glb", collision_mesh="palm.stl"))
+    np.savez(tmp_path / "in.npz", keypoints=synthetic_sequences["wave"][::6])
+    traj = tmp_path / "out.npz"
+    assert main(["retarget", str(tmp_path / "in.npz"), "-o", str(traj), "--config", str(out), "--frame", "wrist"]) == 0
+    assert main(["check", str(traj), "--config", str(out)]) == 0
+    assert main(["check-config", str(out), "-o", str(tmp_path / "hand.png")]) == 0
+
+
+def test_a_generated_config_is_smooth_without_edits(tmp_path, synthetic_sequences) -> None:
+    """The defaults (objective weights, One-Euro filter) are what beat dex-retargeting on six hands: a generated
+    config streams a noisy sequence with a fraction of the jitter of the paper's objective unfiltered."""
+    out, _ = _init(tmp_path, HandSpec())
+    keypoints = np.concatenate([synthetic_sequences[k] for k in ("open_close", "pinch", "wave")])
+
+    def jitter(m) -> float:
+        q = np.stack([m.retarget(p, frame="wrist").qpos for p in keypoints])
+        return float(np.abs(np.diff(q, n=2, axis=0)).mean())
+
+    paper = {"tip_weight": 1.0, "pair_weight": 1.0, "w_s1": 200.0, "w_s2": 400.0, "smoothness": 0.03}
+    objective = load_mapper_config(out).objective.model_dump() | paper
+    generated = jitter(load_mapper(out))
+    unfiltered = jitter(Retargeter(load_mapper_config(out, filter={"kind": "none"}, objective=objective)))
+    assert generated < 0.5 * unfiltered, (generated, unfiltered)
