@@ -12,6 +12,10 @@ file gives replaces the base's.
 
 ``extends: NAME`` or ``[NAME, ...]`` takes every field of those configs (in order, later ones winning) except
 their ``name``; the file's own fields win over all: a hybrid config is a Cartesian one and a joint one.
+
+``urdf: ${urdf_dir}/NAME/FILE.urdf`` reads a URDF the user brings from the folder ``HANDRETARGET_URDF_DIR``
+names (the command line's ``--urdf-dir`` sets it), laid out like dex-urdf's ``robots/hands``: the shipped
+configs of hands whose URDFs are not ours to ship point there.
 """
 
 from __future__ import annotations
@@ -22,13 +26,15 @@ from typing import Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from app.errors import ConfigError, UnknownRobot
+from app.errors import ConfigError, UnknownRobot, UrdfMissing
 from app.retarget.filters import FilterParams
 from app.robot.urdf import check_movable_joints
 from app.sim.params import SimParams
 from app.yaml_file import read_mapping
 
 MODELS_DIR = Path(os.environ.get("HANDRETARGET_MODELS", Path(__file__).resolve().parents[1] / "models"))
+URDF_DIR_VAR = "HANDRETARGET_URDF_DIR"
+URDF_DIR_PREFIX = "${urdf_dir}/"
 C = TypeVar("C", bound=BaseModel)
 
 
@@ -125,9 +131,23 @@ def _extend(path: Path, raw: dict, seen: tuple[Path, ...]) -> dict:
     return merged | raw
 
 
+def urdf_dir_file(path: Path, under: str) -> Path:
+    """``${urdf_dir}/UNDER`` of the config at ``path`` → the file; ConfigError naming the file expected and how
+    to say where it is, when the folder is not set or the file is not in it."""
+    where = os.environ.get(URDF_DIR_VAR, "").strip()
+    how = (f"set {URDF_DIR_VAR} (or --urdf-dir) to a folder laid out like dex-urdf's robots/hands, where "
+           f"{under} is (docs/configs.md#hands-whose-urdf-you-bring)")  # fmt: skip
+    if not where:
+        raise UrdfMissing(f"{path}: urdf: this config reads {under!r} from the URDF folder, which is not set: {how}")
+    urdf = Path(where).expanduser().resolve() / under
+    if not urdf.is_file():
+        raise UrdfMissing(f"{path}: urdf: expected {str(urdf)!r} ({URDF_DIR_VAR}={where}), which is not there: {how}")
+    return urdf
+
+
 def _read(path: Path, seen: tuple[Path, ...]) -> tuple[Path, dict]:
     raw = read_mapping(path)
-    if "urdf" in raw:
+    if "urdf" in raw and not str(raw["urdf"]).startswith(URDF_DIR_PREFIX):  # resolved once the config is whole
         urdf = Path(str(raw["urdf"]))
         raw["urdf"] = urdf if urdf.is_absolute() else (path.parent / urdf).resolve()
     if "extends" in raw:
@@ -148,6 +168,8 @@ def read_config(name_or_path: str | os.PathLike, **overrides) -> tuple[Path, dic
     path, raw = _read(path, (path.resolve(),))
     raw.update(overrides)
     raw.setdefault("urdf", path.parent.resolve())
+    if str(raw["urdf"]).startswith(URDF_DIR_PREFIX):
+        raw["urdf"] = urdf_dir_file(path, str(raw["urdf"])[len(URDF_DIR_PREFIX) :])
     return path, raw
 
 

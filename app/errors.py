@@ -23,6 +23,11 @@ class UnknownRobot(ConfigError, LookupError):
     """A config name that is neither in ``models/`` nor a readable path; the message lists the known names."""
 
 
+class UrdfMissing(ConfigError):
+    """A config whose URDF the user brings (``${urdf_dir}/…``) where that URDF is not: the message names the
+    file expected and how to say where it is."""
+
+
 class InvalidImage(InvalidInput):
     """Bytes that are not a decodable JPEG/PNG image, or an image outside the size limits."""
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from app.config import MODELS_DIR, MapperConfig
+from app.config import MODELS_DIR, URDF_DIR_VAR, MapperConfig, available_configs, read_config
+from app.errors import ConfigError
 from app.human.hand_model import POSE_KINDS
 from app.human.state import HandState
 from app.retarget.base import BatchResult, MapperBase, Step
@@ -31,6 +32,25 @@ def shared_path(*parts: str) -> Path:
 
 
 SHARED_TRAJECTORY = shared_path("fixtures", "human_hand_right_wrist_frame.npz")
+
+
+def brings_its_urdf(name: str) -> bool:
+    """Whether the shipped config ``name`` reads its URDF from the user's folder (``${urdf_dir}``: the Inspire,
+    Ability, Schunk SVH and Shadow hands), whatever HANDRETARGET_URDF_DIR says here."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv(URDF_DIR_VAR, raising=False)
+        try:
+            read_config(name)
+        except ConfigError as exc:
+            if URDF_DIR_VAR in str(exc):
+                return True
+            raise
+    return False
+
+
+def shipped_configs() -> list[str]:
+    """The configs in ``models/`` whose URDF the project ships."""
+    return [name for name in available_configs() if not brings_its_urdf(name)]
 
 
 @pytest.fixture(scope="session", autouse=True)

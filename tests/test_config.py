@@ -2,15 +2,17 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
-from app.config import MODELS_DIR, load_config, read_config
-from app.errors import ConfigError, UnknownRobot
+from app.config import MODELS_DIR, URDF_DIR_VAR, load_config, read_config
+from app.errors import ConfigError, UnknownRobot, UrdfMissing
 from app.retarget.mappers import load_mapper_config
 from app.retarget.vector_config import VectorConfig
 
 URDF = (MODELS_DIR / "../urdf/allegro_hand_left.urdf").resolve()
+SYNTHETIC = MODELS_DIR.parent / "fixtures" / "synthetic_sequences.npz"
 
 
 def _write(folder: Path, name: str, raw: dict) -> Path:
@@ -67,3 +69,45 @@ def test_the_shipped_left_config_is_the_right_one_mirrored() -> None:
     right, left = (load_config(VectorConfig, f"allegro_{s}") for s in ("right", "left"))
     assert (left.hand, left.urdf.name) == ("left", "allegro_hand_left.urdf")
     assert left.joint_names == right.joint_names and left.objective == right.objective
+
+
+# A config whose URDF the user brings: ${urdf_dir}/NAME/FILE.urdf under HANDRETARGET_URDF_DIR (--urdf-dir).
+BROUGHT = {"inspire": "inspire_hand/inspire_hand", "ability": "ability_hand/ability_hand",
+           "schunk_svh": "schunk_hand/schunk_svh_hand", "shadow": "shadow_hand/shadow_hand"}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", [f"{h}_{side}" for h in BROUGHT for side in ("right", "left")])
+def test_a_shipped_hand_whose_urdf_is_absent_names_the_file_it_expects(name, monkeypatch, tmp_path) -> None:
+    hand, side = name.rsplit("_", 1)
+    expected = f"{BROUGHT[hand]}_{side}.urdf"
+    monkeypatch.delenv(URDF_DIR_VAR, raising=False)
+    unset = rf"reads '{expected}' from the URDF folder, which is not set: set {URDF_DIR_VAR} "
+    with pytest.raises(UrdfMissing, match=unset):
+        read_config(name)
+    monkeypatch.setenv(URDF_DIR_VAR, str(tmp_path))
+    with pytest.raises(UrdfMissing, match=rf"expected '{tmp_path / expected}'.*which is not there"):
+        load_mapper_config(name)
+
+
+def test_a_config_reads_its_urdf_from_the_folder_the_user_names(tmp_path, monkeypatch, capsys) -> None:
+    """init-config writes ${urdf_dir}/… as given; the loader, the CLI's --urdf-dir and the variable find it."""
+    from app.cli.main import main
+    from tests.hands import hand_urdf
+
+    folder = tmp_path / "hands"
+    (folder / "my_hand").mkdir(parents=True)
+    urdf = hand_urdf(folder / "my_hand" / "my_hand_right.urdf")
+    config = tmp_path / "models" / "my_hand.yaml"
+    config.parent.mkdir()
+    monkeypatch.setenv(URDF_DIR_VAR, "")  # recorded, so that what --urdf-dir sets is undone after the test
+    monkeypatch.delenv(URDF_DIR_VAR)
+    init = ["init-config", "${urdf_dir}/my_hand/my_hand_right.urdf", "-o", str(config), "--urdf-dir", str(folder)]
+    assert main(init) == 0
+    assert "urdf: ${urdf_dir}/my_hand/my_hand_right.urdf\n" in config.read_text()
+    assert load_mapper_config(config).urdf == urdf.resolve()  # --urdf-dir set the variable
+    monkeypatch.delenv(URDF_DIR_VAR)
+    np.savez(tmp_path / "in.npz", keypoints=np.load(SYNTHETIC)["wave"][:5])
+    out = tmp_path / "out.npz"
+    retarget = ["retarget", str(tmp_path / "in.npz"), "-o", str(out), "--config", str(config), "--frame", "wrist"]
+    assert main(retarget) == 2 and "which is not set" in capsys.readouterr().err and not out.exists()
+    assert main([*retarget, "--urdf-dir", str(folder)]) == 0 and out.is_file()

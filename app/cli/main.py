@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
+from pathlib import Path
 
 from app.cli import (
     bench_cmd,
@@ -30,6 +32,7 @@ from app.cli import (
     video_cmd,
     view_cmd,
 )
+from app.config import URDF_DIR_VAR
 from app.errors import RetargetError
 
 EXIT_USAGE = 2
@@ -45,6 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)
+    for p in sub.choices.values():  # every command may load a config whose URDF the user brings
+        p.add_argument("--urdf-dir", metavar="DIR", default=argparse.SUPPRESS,
+                       help=f"the folder of the URDFs you bring, laid out like dex-urdf's robots/hands (sets "
+                       f"{URDF_DIR_VAR}; configs name files there as ${{urdf_dir}}/NAME/FILE.urdf)")  # fmt: skip
     return parser
 
 
@@ -55,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help (0) or a usage error argparse has already printed (2)
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     logging.basicConfig(level=logging.WARNING, format="handretarget: %(levelname)s: %(name)s: %(message)s")
+    if getattr(args, "urdf_dir", None):
+        os.environ[URDF_DIR_VAR] = str(Path(args.urdf_dir).expanduser().resolve())  # child processes see it too
     try:
         return args.run(args)
     except (RetargetError, OSError) as exc:  # bad input, bad config, a file that cannot be written

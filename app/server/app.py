@@ -9,10 +9,12 @@ from __future__ import annotations
 import contextlib
 import functools
 import logging
+import os
 
 import anyio
 from fastapi import FastAPI
 
+from app.config import URDF_DIR_VAR
 from app.human.exoskeleton.store import CalibrationStore
 from app.record import RecordingStore
 from app.server import errors, logs
@@ -71,6 +73,8 @@ def create_app(
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI):
+        if settings.urdf_dir is not None:  # the config loader reads the folder from the environment
+            os.environ[URDF_DIR_VAR] = str(settings.urdf_dir)
         registry = robots or RobotRegistry()
         for name in settings.preload:
             await anyio.to_thread.run_sync(registry.warm_up, name)

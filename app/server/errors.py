@@ -25,6 +25,7 @@ from app.errors import (
     UnknownCalibration,
     UnknownRecording,
     UnknownRobot,
+    UrdfMissing,
 )
 
 log = logging.getLogger(__name__)
@@ -96,6 +97,7 @@ class ErrorInfo:
 # Most specific first: UnknownRobot is a ConfigError, InvalidImage an InvalidInput.
 _LIBRARY_ERRORS: tuple[tuple[type[RetargetError], int, str], ...] = (
     (UnknownRobot, 404, "unknown_robot"),
+    (UrdfMissing, 503, "robot_unavailable"),
     (UnknownCalibration, 404, "unknown_calibration"),
     (UnknownRecording, 404, "unknown_recording"),
     (StorageError, 507, "storage_unavailable"),

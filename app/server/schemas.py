@@ -169,13 +169,18 @@ class RobotsResponse(BaseModel):
                             "joints": [{"name": "joint_0.0", "lower": -0.47, "upper": 0.47}],
                         }
                     ],
+                    "unavailable": {"inspire_right": "… urdf: this config reads 'inspire_hand/inspire_hand_right."
+                                    "urdf' from the URDF folder, which is not set: set HANDRETARGET_URDF_DIR …"},
                 }
             ]
         }
     )
 
     default: str
-    robots: list[RobotInfo]
+    robots: list[RobotInfo] = Field(description="The robots the service can drive.")
+    unavailable: dict[str, str] = Field(
+        default_factory=dict, description="Configs whose URDF the user brings and the server lacks, each with why."
+    )
 
 
 class RetargetResponse(BaseModel):

@@ -57,6 +57,10 @@ class Settings(BaseModel):
     viewer_port: int | None = Field(
         None, ge=0, le=65535, description="Port of the browser viewer (loopback only, no token); unset: no viewer."
     )
+    urdf_dir: Path | None = Field(
+        None, description="The folder of the URDFs users bring, laid out like dex-urdf's robots/hands: configs "
+        "name files there as ${urdf_dir}/NAME/FILE.urdf (the loader reads HANDRETARGET_URDF_DIR itself).",
+    )
     preload: tuple[str, ...] = Field(
         ("allegro_right",), description="Robot configs loaded and warmed up at start (comma-separated in env)."
     )
@@ -73,6 +77,13 @@ class Settings(BaseModel):
     @classmethod
     def _expand(cls, value: Path) -> Path:
         return value.expanduser()
+
+    @field_validator("urdf_dir")
+    @classmethod
+    def _a_folder(cls, value: Path | None) -> Path | None:
+        if value is not None and not value.expanduser().is_dir():
+            raise ValueError(f"{str(value)!r} is not a folder")
+        return None if value is None else value.expanduser()
 
     @field_validator("preload", mode="before")
     @classmethod

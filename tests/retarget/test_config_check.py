@@ -13,10 +13,12 @@ import numpy as np
 import pytest
 import yaml
 
-from app.config import MODELS_DIR, available_configs, read_config
+from app.cli.main import main
+from app.config import MODELS_DIR, read_config
 from app.errors import ConfigError
 from app.retarget.config_check import check_config, read_vector_config, retarget_fist
 from app.retarget.mappers import load_mapper_config
+from tests.conftest import shipped_configs
 
 URDF = MODELS_DIR.parent / "urdf" / "allegro_hand_right.urdf"
 
@@ -48,7 +50,7 @@ def _vectors(**links) -> list[dict]:
     return [v | ({"links": links[v["name"]]} if v["name"] in links else {}) for v in raw]
 
 
-SHIPPED = [n for n in available_configs() if read_config(n)[1].get("mapper", "vector") == "vector"]
+SHIPPED = [n for n in shipped_configs() if read_config(n)[1].get("mapper", "vector") == "vector"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -182,3 +184,45 @@ def test_what_cannot_be_checked_is_refused_by_name(tmp_path) -> None:
         check_config(read_vector_config(path))
     with pytest.raises(ConfigError, match="wrist_link: 'wirst'"):
         check_config(read_vector_config(_write(tmp_path, wrist_link="wirst")))
+
+
+def test_a_finger_left_out_or_followed_by_the_wrong_human_finger_is_a_finding(tmp_path) -> None:
+    """What the count-based init-config wrote for the Schunk SVH: the ring chain (one driven joint) in no vector,
+    the human ring on the little chain, the human little on none; and, on a partly mimic finger, PIP and DIP
+    points one knuckle too close to the palm."""
+    from tests.hands import FINGER_BASES, Finger, HandSpec, hand_urdf
+
+    five = ("thumb", *FINGER_BASES)
+    kinds = {"ring": ("none", "driven", "mimic", "mimic"), "index": ("driven", "driven", "driven", "mimic")}
+    fingers = tuple(Finger(n, kinds.get(n, ("driven",) * 4)) for n in five)
+    urdf = hand_urdf(tmp_path / "hand.urdf", HandSpec(fingers=fingers))
+    assert main(["init-config", str(urdf), "-o", str(tmp_path / "good.yaml")]) == 0
+    good = yaml.safe_load((tmp_path / "good.yaml").read_text())
+    assert _check(tmp_path / "good.yaml")[1] == []
+    wrong = {"wrist_ring": ["root", "little_tip"], "wrist_index_pip": ["root", "index_mcp_link"]}
+    vectors = [v | {"links": wrong[v["name"]]} if v["name"] in wrong else v for v in good["vectors"]
+               if "little" not in v["name"] and "ring" not in v["name"] or v["name"] == "wrist_ring"]  # fmt: skip
+    raw = good | {"vectors": vectors, "keep_apart": {}}
+    raw.pop("keep_apart")
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(raw))
+    report, kinds = _check(tmp_path / "bad.yaml")
+    messages = [f.message for f in report.findings]
+    assert kinds == ["fingers"] * 4, messages
+    assert "the robot finger ending at 'ring_tip'" in messages[0] and "in no vector" in messages[0]
+    assert "the human ring drives the robot finger ending at 'little_tip', which by its place" in messages[1]
+    assert "'index_mcp_link', 45 mm from the knuckle 'index_pip_link'" in messages[2]
+    assert "the human little drives no robot finger" in messages[3]
+    assert report.fingers["ring_tip"] == {"human": "ring", "joints": ["ring_mcp", "ring_pip", "ring_dip"],
+                                          "in_vectors": False}  # fmt: skip
+
+
+def test_two_robot_fingers_following_one_human_finger_is_a_finding(tmp_path) -> None:
+    raw = yaml.safe_load((MODELS_DIR / "allegro_right.yaml").read_text())
+    raw["urdf"] = str((MODELS_DIR / raw["urdf"]).resolve())
+    middle = {"human": ["wrist", "middle_tip"]}
+    raw["vectors"] = [v | middle if v["name"] == "wrist_ring" else v for v in raw["vectors"]]
+    (tmp_path / "hand.yaml").write_text(yaml.safe_dump(raw))
+    report, kinds = _check(tmp_path / "hand.yaml")
+    assert "fingers" in kinds
+    assert any("the human middle drives 2 robot fingers (['link_11.0_tip', 'link_7.0_tip'])" in f.message
+               for f in report.findings)  # fmt: skip

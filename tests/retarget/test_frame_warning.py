@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import logging
 
-from app.config import available_configs
 from app.retarget.mappers import load_mapper, load_mapper_config
 from app.retarget.vector import Retargeter
+from tests.conftest import shipped_configs
 
 
 def test_a_palm_turned_away_from_the_human_wrist_frame_warns(caplog) -> None:
@@ -18,6 +18,6 @@ def test_a_palm_turned_away_from_the_human_wrist_frame_warns(caplog) -> None:
 
 def test_the_shipped_configs_load_without_a_frame_warning(caplog) -> None:
     with caplog.at_level(logging.WARNING, logger="app.retarget.vector"):
-        for name in available_configs():
+        for name in shipped_configs():
             load_mapper(name)
     assert "from the human wrist frame" not in caplog.text

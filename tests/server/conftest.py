@@ -15,6 +15,7 @@ from app.server.registry import RobotRegistry
 from app.server.schemas import EXAMPLE_HAND
 from app.server.settings import Settings
 from app.vision.detector import Detection, HandDetector
+from tests.conftest import shipped_configs
 
 HAND = np.asarray(EXAMPLE_HAND)  # (21, 3) a right hand, open, metres, human wrist frame
 SHARED = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures"
@@ -81,7 +82,7 @@ def empty_jpeg() -> bytes:
 def robots() -> RobotRegistry:
     """The real configs, built once for the whole run (warm-up loads the compiled kernels)."""
     registry = RobotRegistry()
-    for name in registry.names():
+    for name in shipped_configs():  # not the hands whose URDF the user brings: not here
         registry.warm_up(name)
     return registry
 

@@ -31,19 +31,33 @@ def test_health_and_openapi_docs(client):
     assert client.get("/docs").status_code == 200
 
 
-def test_robots_lists_configs_with_limits(client, robots):
+def test_robots_lists_configs_with_limits(client, robots, monkeypatch):
+    monkeypatch.delenv("HANDRETARGET_URDF_DIR", raising=False)
     body = client.get("/v1/robots").json()
     assert body["default"] == "allegro_right"
     assert [r["name"] for r in body["robots"]] == [
         "allegro_left", "allegro_left_cartesian", "allegro_left_hybrid", "allegro_left_joint", "allegro_left_pinch",
         "allegro_right", "allegro_right_cartesian", "allegro_right_coupled", "allegro_right_hybrid",
-        "allegro_right_joint", "allegro_right_pinch", "leap_left", "leap_right", "three_finger",
+        "allegro_right_joint", "allegro_right_pinch", "leap_left", "leap_left_pinch", "leap_right",
+        "leap_right_pinch", "three_finger",
     ]
+    # the hands whose URDF the user brings (HANDRETARGET_URDF_DIR unset here), each with the file it wants
+    brought = [f"{h}_{side}" for h in ("ability", "inspire", "schunk_svh", "shadow") for side in ("left", "right")]
+    assert sorted(body["unavailable"]) == brought
+    assert "'inspire_hand/inspire_hand_right.urdf'" in body["unavailable"]["inspire_right"]
     right = next(r for r in body["robots"] if r["name"] == "allegro_right")
     r = robots.get("allegro_right")
     assert right["hand"] == "right" and right["joint_names"] == r.joint_names
     assert [j["lower"] for j in right["joints"]] == pytest.approx(r.lower.tolist())
     assert [j["upper"] for j in right["joints"]] == pytest.approx(r.upper.tolist())
+
+
+def test_a_hand_whose_urdf_the_server_lacks_is_unavailable_and_says_why(client, hand, monkeypatch):
+    monkeypatch.delenv("HANDRETARGET_URDF_DIR", raising=False)
+    reply = client.post("/v1/retarget", json={"keypoints": hand.tolist(), "frame": "wrist", "robot": "shadow_right"})
+    error = reply.json()["error"]
+    assert reply.status_code == 503 and error["code"] == "robot_unavailable"
+    assert "'shadow_hand/shadow_hand_right.urdf' from the URDF folder, which is not set" in error["message"]
 
 
 def test_retarget_one_hand_matches_the_library(client, robots, hand):

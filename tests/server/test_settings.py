@@ -44,6 +44,7 @@ def test_environment_then_overrides(token):
         ({"HANDRETARGET_SESSION_IDLE_S": "inf"}, "HANDRETARGET_SESSION_IDLE_S"),
         ({"HANDRETARGET_MAX_SESSIONS": "0"}, "HANDRETARGET_MAX_SESSIONS"),
         ({"HANDRETARGET_PRELOAD": "allegro_right,shadow"}, "HANDRETARGET_PRELOAD: unknown robot config(s) ['shadow']"),
+        ({"HANDRETARGET_URDF_DIR": "/no/such/folder"}, "HANDRETARGET_URDF_DIR: '/no/such/folder' is not a folder"),
         ({"HANDRETARGET_GLOVE": "nope"}, "HANDRETARGET_GLOVE: unknown glove calibration 'nope'"),
         ({"HANDRETARGET_UDP_PORT": "70000"}, "HANDRETARGET_UDP_PORT"),
         ({"HANDRETARGET_UDP_FORMAT": "xml"}, "HANDRETARGET_UDP_FORMAT"),

@@ -1,9 +1,11 @@
-"""``GET /v1/robots``: the configs in ``models/``, their joint order and limits."""
+"""``GET /v1/robots``: the configs in ``models/``, their joint order and limits; those whose URDF the user brings
+and the server lacks are listed apart, each with why."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter
 
+from app.errors import UrdfMissing
 from app.server.deps import RobotsDep
 from app.server.schemas import DEFAULT_ROBOT, JointInfo, RobotInfo, RobotsResponse, error_responses
 
@@ -12,12 +14,16 @@ router = APIRouter(prefix="/v1", tags=["robots"])
 
 @router.get("/robots", response_model=RobotsResponse, responses=error_responses(401, 422))
 def list_robots(robots: RobotsDep) -> RobotsResponse:
-    infos = []
+    infos, unavailable = [], {}
     for name in robots.names():
-        r = robots.get(name)
+        try:
+            r = robots.get(name)
+        except UrdfMissing as exc:
+            unavailable[name] = str(exc)
+            continue
         joints = [
             JointInfo(name=n, lower=float(lo), upper=float(hi))
             for n, lo, hi in zip(r.joint_names, r.lower, r.upper, strict=True)
         ]
         infos.append(RobotInfo(name=name, hand=r.config.hand, joint_names=r.joint_names, joints=joints))
-    return RobotsResponse(default=DEFAULT_ROBOT, robots=infos)
+    return RobotsResponse(default=DEFAULT_ROBOT, robots=infos, unavailable=unavailable)
