@@ -16,13 +16,14 @@ from collections.abc import Iterator
 
 _MARKER = re.compile(r"b3(?:Error|Warning|Printf)\[[^\]]*\]:\s*")  # "b3Error[file.cpp,121]:" before each piece
 _CAUSE = re.compile(r"error|invalid|cannot|could not|failed|not found|missing|unknown|unsupported", re.IGNORECASE)
+_NO_INERTIAL = "No inertial data for link"  # SimHand says this itself, once, with the mass it gives instead
 _REDIRECT = threading.Lock()  # file descriptors are the process's: two threads redirecting at once would mix them
 
 
 @contextlib.contextmanager
 def c_output_to_stderr(captured: list[str]) -> Iterator[None]:
-    """While it runs, what is written to file descriptors 1 and 2 goes to a temporary file; then it is passed on
-    to stderr and appended to ``captured`` (one string)."""
+    """While it runs, what is written to file descriptors 1 and 2 goes to a temporary file; then it is appended to
+    ``captured`` (one string) and passed on to stderr, less PyBullet's per-link inertial warnings."""
     with _REDIRECT, tempfile.TemporaryFile() as tmp:
         sys.stdout.flush()
         sys.stderr.flush()
@@ -37,11 +38,29 @@ def c_output_to_stderr(captured: list[str]) -> Iterator[None]:
             os.close(saved[0])
             os.close(saved[1])
             tmp.seek(0)
-            text = tmp.read()
-            view = memoryview(text)
+            text = tmp.read().decode(errors="replace")
+            captured.append(text)
+            view = memoryview(_without_inertial_warnings(text).encode())
             while view:  # os.write may write less than it is given
                 view = view[os.write(2, view) :]
-            captured.append(text.decode(errors="replace"))
+
+
+def _without_inertial_warnings(text: str) -> str:
+    """``text`` less each "No inertial data for link" warning and the link name PyBullet prints after it."""
+    pieces = _MARKER.split(text)
+    kept, skip = [pieces[0]], False
+    markers = _MARKER.findall(text)
+    for marker, piece in zip(markers, pieces[1:], strict=True):
+        if _NO_INERTIAL in piece:
+            skip = True
+            continue
+        if skip:  # the link's name, then whatever followed it on the line
+            skip = False
+            piece = piece.partition("\n")[2] if "\n" in piece else ""
+            kept.append(piece)
+            continue
+        kept.append(marker + piece)
+    return "".join(kept)
 
 
 def pybullet_cause(output: str, last: int = 4, most: int = 8) -> str:

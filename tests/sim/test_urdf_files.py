@@ -49,7 +49,7 @@ def test_links_without_inertial_get_a_plausible_mass_and_a_warning(caplog) -> No
 @pytest.mark.skipif(not LEAP.is_file(), reason="../shared reference hands absent")
 def test_pybullet_warnings_go_to_stderr_not_into_json_stdout() -> None:
     """PyBullet prints 'No inertial data for link' for the LEAP URDF from C, on stdout; loading it through
-    SimHand must leave stdout to the caller's JSON."""
+    SimHand must leave stdout to the caller's JSON, and say it once on stderr instead of once a link."""
     script = (
         "import json; from app.sim.hand import SimHand\n"
         f"with SimHand({str(LEAP)!r}, [str(i) for i in range(16)]): pass\n"
@@ -59,4 +59,5 @@ def test_pybullet_warnings_go_to_stderr_not_into_json_stdout() -> None:
                          cwd=Path(__file__).resolve().parents[2])  # fmt: skip
     assert out.returncode == 0, out.stderr
     assert out.stdout == '{"ok": true}\n'
-    assert "No inertial data for link" in out.stderr
+    assert "No inertial data for link" not in out.stderr
+    assert "4 link(s) without <inertial> (thumb_tip_head, index_tip_head" in out.stderr, out.stderr
