@@ -10,7 +10,10 @@ joint_names: ["0", "1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12"
 # A relaxed start: each flexion a fifth of the way to its upper limit (handretarget init-config's).
 q_rest: [0.0, 0.446, 0.377, 0.4084, 0.0, 0.446, 0.377, 0.4084, 0.0, 0.446, 0.377, 0.4084, 0.4188, 0.4886, 0.38, 0.376]
 # beta: the straight middle finger's base -> tip (0.228 m) over the parametric hand's wrist -> tip (0.18 m).
-objective: {beta: 1.27, s_max: 1.27}
+# The paper's objective, unfiltered, which closes a human pinch: the code defaults press this hand's fingers
+# into each other (self-collision frames of the recording 408 against 135; docs/benchmarks.md, LEAP Hand).
+objective: {beta: 1.27, s_max: 1.27, tip_weight: 1.0, pair_weight: 1.0, w_s1: 200.0, w_s2: 400.0, smoothness: 0.03}
+filter: {kind: none}
 solver: {max_iters: 100}  # a cold LEAP solve takes more steps than the Allegro's to meet the tolerances
 sim: {max_force: 0.95}  # N·m, the URDF's joint effort
 # Link frames sit on the joint axes at one side of each finger; the points named here lie on those axes at the

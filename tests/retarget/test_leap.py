@@ -80,15 +80,10 @@ def test_synthetic_sequences_converge_within_the_limits(right, synthetic_sequenc
     assert at_bound.any()  # the limits are reached, so holding them is tested
 
 
-def test_the_pinch_config_closes_a_human_pinch_and_the_default_keeps_it_open(right, synthetic_sequences) -> None:
-    """leap_right_pinch has the paper's objective, which pulls a closed human pinch shut; leap_right the
-    defaults, which trade that for wrist→tip error and jitter (as the Allegro's two configs do)."""
+def test_a_human_pinch_closes_the_robot_pinch(right, synthetic_sequences) -> None:
     seq = synthetic_sequences["pinch"]
     assert np.linalg.norm(seq[PINCH_FRAMES, 4] - seq[PINCH_FRAMES, 8], axis=-1).max() < 0.005
-    q_default, _ = stream(right, seq)
-    pinch = Retargeter.load("leap_right_pinch")
-    q, _ = stream(pinch, seq)
-    assert tip_distance(right, q_default, "index_tip_head", "thumb_tip_head")[PINCH_FRAMES].max() > 0.01
+    q, _ = stream(right, seq)
     d = tip_distance(right, q, "index_tip_head", "thumb_tip_head")
     print(f"leap right pinch: robot index–thumb {d[PINCH_FRAMES].max() * 1e3:.1f} mm, open {d[0] * 1e3:.0f} mm")
     assert d[PINCH_FRAMES].max() < 0.01

@@ -38,8 +38,7 @@ def test_robots_lists_configs_with_limits(client, robots, monkeypatch):
     assert [r["name"] for r in body["robots"]] == [
         "allegro_left", "allegro_left_cartesian", "allegro_left_hybrid", "allegro_left_joint", "allegro_left_pinch",
         "allegro_right", "allegro_right_cartesian", "allegro_right_coupled", "allegro_right_hybrid",
-        "allegro_right_joint", "allegro_right_pinch", "leap_left", "leap_left_pinch", "leap_right",
-        "leap_right_pinch", "three_finger",
+        "allegro_right_joint", "allegro_right_pinch", "leap_left", "leap_right", "three_finger",
     ]
     # the hands whose URDF the user brings (HANDRETARGET_URDF_DIR unset here), each with the file it wants
     brought = [f"{h}_{side}" for h in ("ability", "inspire", "schunk_svh", "shadow") for side in ("left", "right")]
