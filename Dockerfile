@@ -3,6 +3,8 @@
 #   docker run --rm -p 8000:8000 -e HANDRETARGET_TOKEN=change-me handretarget   # the service on port 8000
 #   docker run --rm handretarget handretarget demo     # the offline demo
 #   docker run --rm -v "$PWD:/data" handretarget handretarget retarget /data/in.npz -o /data/out.npz
+#   docker run --rm -v ~/dex-urdf/robots/hands:/urdf:ro -e HANDRETARGET_URDF_DIR=/urdf -e HANDRETARGET_TOKEN=… \
+#       -p 8000:8000 handretarget          # the hands whose URDFs you bring (inspire_right, shadow_right, …)
 
 # Python 3.11: mediapipe 0.10.21 ships wheels for it; slim keeps the image small.
 FROM python:3.11-slim

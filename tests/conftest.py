@@ -54,6 +54,15 @@ def shipped_configs() -> list[str]:
 
 
 @pytest.fixture(scope="session", autouse=True)
+def no_urdf_dir():
+    """No HANDRETARGET_URDF_DIR from the developer's shell: the hands whose URDF the user brings are absent here,
+    as in CI, whatever the shell says (a test that wants one sets it)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv(URDF_DIR_VAR, raising=False)
+        yield
+
+
+@pytest.fixture(scope="session", autouse=True)
 def handretarget_cache_dir(tmp_path_factory):
     """The run's own HANDRETARGET_CACHE_DIR (URDF copies, converted meshes), so no test writes into the home;
     subprocesses a test starts inherit it."""

@@ -1,5 +1,6 @@
 """Reading configs: names or paths, ``mirror_of`` with ``swap_links``, errors that name the file and field."""
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -99,12 +100,13 @@ def test_a_config_reads_its_urdf_from_the_folder_the_user_names(tmp_path, monkey
     urdf = hand_urdf(folder / "my_hand" / "my_hand_right.urdf")
     config = tmp_path / "models" / "my_hand.yaml"
     config.parent.mkdir()
-    monkeypatch.setenv(URDF_DIR_VAR, "")  # recorded, so that what --urdf-dir sets is undone after the test
-    monkeypatch.delenv(URDF_DIR_VAR)
+    monkeypatch.delenv(URDF_DIR_VAR, raising=False)
     init = ["init-config", "${urdf_dir}/my_hand/my_hand_right.urdf", "-o", str(config), "--urdf-dir", str(folder)]
     assert main(init) == 0
+    assert URDF_DIR_VAR not in os.environ  # main() leaves the environment as it found it
     assert "urdf: ${urdf_dir}/my_hand/my_hand_right.urdf\n" in config.read_text()
-    assert load_mapper_config(config).urdf == urdf.resolve()  # --urdf-dir set the variable
+    monkeypatch.setenv(URDF_DIR_VAR, str(folder))
+    assert load_mapper_config(config).urdf == urdf.resolve()
     monkeypatch.delenv(URDF_DIR_VAR)
     np.savez(tmp_path / "in.npz", keypoints=np.load(SYNTHETIC)["wave"][:5])
     out = tmp_path / "out.npz"

@@ -11,6 +11,8 @@ from pathlib import Path
 import yaml
 
 from app.config import URDF_DIR_PREFIX, urdf_dir_file
+from app.errors import RetargetError
+from app.robot.hand_structure import read_hand
 from app.robot.init_config import GeneratedConfig, init_config
 
 
@@ -81,10 +83,20 @@ def describe(generated: GeneratedConfig) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from app.sim.touching import always_touching  # pybullet prints a banner on import: only when needed
+
     out = Path(args.output)
     in_urdf_dir = args.urdf.startswith(URDF_DIR_PREFIX)
     urdf = urdf_dir_file(out, args.urdf[len(URDF_DIR_PREFIX) :]) if in_urdf_dir else Path(args.urdf)
-    generated = init_config(urdf, args.hand, args.name)
+    structure = read_hand(urdf, args.hand)  # refuses a URDF it cannot read before PyBullet is started
+    pairs, why = [], None
+    try:
+        pairs = always_touching(urdf, structure.joint_names, structure.held)
+    except RetargetError as exc:  # meshes missing or unreadable, a cache that cannot be written
+        why = f"no always-in-contact link pairs were sampled: {exc}"
+    generated = init_config(urdf, args.hand, args.name, touching=pairs)
+    if why:
+        generated.warnings.append(why)
     config = generated.config
     # as configs write it: beside the file, or under the URDF folder as given
     config["urdf"] = args.urdf if in_urdf_dir else os.path.relpath(config["urdf"], out.resolve().parent)

@@ -48,11 +48,20 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     for command in commands:
         command.add_parser(sub)
-    for p in sub.choices.values():  # every command may load a config whose URDF the user brings
+    for p in _leaf_parsers(sub):  # every command may load a config whose URDF the user brings
         p.add_argument("--urdf-dir", metavar="DIR", default=argparse.SUPPRESS,
                        help=f"the folder of the URDFs you bring, laid out like dex-urdf's robots/hands (sets "
                        f"{URDF_DIR_VAR}; configs name files there as ${{urdf_dir}}/NAME/FILE.urdf)")  # fmt: skip
     return parser
+
+
+def _leaf_parsers(sub: argparse._SubParsersAction) -> list[argparse.ArgumentParser]:
+    """The parsers of ``sub``'s commands, a command with subcommands of its own (experiments) by theirs."""
+    leaves = []
+    for p in sub.choices.values():
+        nested = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        leaves += [x for n in nested for x in _leaf_parsers(n)] if nested else [p]
+    return leaves
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help (0) or a usage error argparse has already printed (2)
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     logging.basicConfig(level=logging.WARNING, format="handretarget: %(levelname)s: %(name)s: %(message)s")
+    before = os.environ.get(URDF_DIR_VAR)
     if getattr(args, "urdf_dir", None):
         os.environ[URDF_DIR_VAR] = str(Path(args.urdf_dir).expanduser().resolve())  # child processes see it too
     try:
@@ -69,6 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     except (RetargetError, OSError) as exc:  # bad input, bad config, a file that cannot be written
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    finally:  # main() called in-process (the tests, examples) leaves the environment as it found it
+        if before is None:
+            os.environ.pop(URDF_DIR_VAR, None)
+        else:
+            os.environ[URDF_DIR_VAR] = before
 
 
 if __name__ == "__main__":

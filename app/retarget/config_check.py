@@ -407,7 +407,7 @@ def _urdf_files(report: ConfigReport) -> None:
             "package://PKG/… from beside the URDF or a PKG folder beside or above it, file:// and absolute "
             "paths as they are",
         ))  # fmt: skip
-    unreadable = [line for line in mesh_problems(config.urdf, config.held) if not any(repr(m) in line for m in missing)]
+    unreadable = [line for line in mesh_problems(config.urdf) if not any(repr(m) in line for m in missing)]
     report.unreadable_meshes = unreadable
     if unreadable:
         report.findings.append(Finding(

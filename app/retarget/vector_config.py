@@ -6,6 +6,7 @@ pairs; the loader expands both into what the objective takes (indices; one row p
 
 from __future__ import annotations
 
+import math
 from itertools import product
 from typing import Literal
 
@@ -151,6 +152,10 @@ class VectorConfig(MapperConfig):
             raise ValueError("joint_names has duplicates")
         if self.q_rest is not None and len(self.q_rest) != len(self.joint_names):
             raise ValueError(f"q_rest has {len(self.q_rest)} values for {len(self.joint_names)} joints")
+        for field_name in ("R_robot_human_rpy", "q_rest"):
+            values = getattr(self, field_name) or ()
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f"{field_name}: {list(values)} holds a value that is not a finite number")
         names = [v.name for v in self.vectors]
         if len(set(names)) != len(names):
             raise ValueError("vector names must be unique")

@@ -7,9 +7,10 @@ config against it.
 - The fingers: one per last movable joint below the palm — the links below it, ending at its leaf farthest
   from the finger's base — counting driven and mimic joints alike, so a finger of one driven joint and its
   mimic followers is a finger. A finger's own joints are those of its path no other finger shares.
-- The thumb: the finger whose base → tip direction at the zero pose agrees least with the others'. The others
-  are named by their order across the palm from the thumb's side (index, middle, ring, little); a gap between
-  neighbours of 1.75 times the narrowest or more is a missing finger there.
+- The thumb: the one finger whose joints or links are named "thumb", if one is; else the finger whose base → tip
+  direction at the zero pose agrees least with the others' (on a two-finger hand that is a guess, said in
+  ``guesses``). The others are named by their order across the palm from the thumb's side (index, middle,
+  ring, little); a gap between neighbours of 1.75 times the narrowest or more is a missing finger there.
 - Knuckles: a finger's joint locations at the zero pose, joints within ``MERGE_M`` of each other (an abduction
   axis and a flexion axis) counted as one. Where a finger has three or more, its last two stand for the
   human PIP and DIP (the thumb's MCP and IP); with two, the last is the PIP (the thumb's MCP).
@@ -50,8 +51,9 @@ class RobotFinger:
 
     @property
     def middle_points(self) -> tuple[str | None, str | None]:
-        """(the human PIP's point, the DIP's) — the thumb's MCP and IP — or None where the finger has none."""
-        k = self.knuckles
+        """(the human PIP's point, the DIP's) — the thumb's MCP and IP — or None where the finger has none; never
+        the tip (a URDF whose finger ends at its last joint's link)."""
+        k = [link for link in self.knuckles if link != self.tip]
         if len(k) >= 3:
             return k[-2], k[-1]
         return (k[-1], None) if len(k) == 2 else (None, None)
@@ -69,6 +71,7 @@ class HandStructure:
     R_wrist_human: np.ndarray  # (3, 3) columns: the human wrist axes in the wrist link's frame
     hand_length_m: float  # wrist → middle tip (or the middle of the non-thumb fingers), at its straightest
     p_wrist_links: dict[str, np.ndarray]  # every link's origin (3,) at the zero pose, wrist frame
+    guesses: tuple[str, ...] = ()  # what was read with little to go on, a sentence each
 
     def finger(self, human: str) -> RobotFinger | None:
         return next((f for f in self.fingers if f.human == human), None)
@@ -173,11 +176,20 @@ def _knuckles(path: list[UrdfJoint], own: set[str], p: dict[str, np.ndarray]) ->
     return tuple(knuckles)
 
 
-def _thumb(directions: np.ndarray) -> int:
-    """directions (F, 3) unit → the one agreeing least with the others (the opposing one)."""
+def _thumb(fingers: list[RobotFinger], directions: np.ndarray) -> tuple[int, str | None]:
+    """(the thumb's row, or a sentence where it is a guess): the one finger named so, else the direction (F, 3)
+    unit agreeing least with the others (the opposing one)."""
+    named = [i for i, f in enumerate(fingers) if any("thumb" in x.lower() for x in (*f.joints, *f.knuckles, f.tip))]
+    if len(named) == 1:
+        return named[0], None
     n = len(directions)
     agreement = [np.mean([directions[i] @ directions[k] for k in range(n) if k != i]) for i in range(n)]
-    return int(np.argmin(agreement))
+    thumb = int(np.argmin(agreement))
+    guess = None
+    if n == 2:
+        guess = (f"the thumb is the finger ending at {fingers[thumb].tip!r} by the URDF's order: two fingers oppose "
+                 "each other alike (name a link or joint of the thumb's 'thumb' to say which)")  # fmt: skip
+    return thumb, guess
 
 
 def _names_across(side: np.ndarray) -> list[int]:
@@ -207,8 +219,7 @@ def read_hand(urdf: str | Path, hand: str = "right") -> HandStructure:
     root, links, joints = read_urdf(urdf)
     body, out, held_path = _palm_body(urdf, root, joints)
     palm = _palm_link(body, out, joints)
-    by_name = {j.name: j for j in joints}
-    held = tuple(n for n in held_path if by_name[n].movable)
+    held = tuple(held_path)
     joint_names = tuple(j.name for j in joints if j.movable and j.mimic is None and j.name not in held)
     paths = _finger_paths(out, joints)
     if len(paths) < 2:
@@ -227,8 +238,14 @@ def read_hand(urdf: str | Path, hand: str = "right") -> HandStructure:
         fingers.append(RobotFinger(tip=tip, joints=tuple(j.name for j in path if j.name in own), knuckles=knuckles))
 
     direction = np.array([p_palm[f.tip] - p_palm[f.base] for f in fingers])
-    direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
-    thumb = _thumb(direction)
+    length = np.linalg.norm(direction, axis=1)
+    for f, d in zip(fingers, length, strict=True):
+        if not d > 1e-3:
+            raise ConfigError(f"{urdf}: the finger ending at {f.tip!r} has no link beyond its first joint "
+                              f"({f.joints[0]!r}): its tip is where that joint is; give it a fixed tip link at the "
+                              "fingertip (<joint type='fixed'> to a link named like 'index_tip')")  # fmt: skip
+    direction /= length[:, None]
+    thumb, guess = _thumb(fingers, direction)
     others = [i for i in range(len(fingers)) if i != thumb]
     z_palm = direction[others].mean(0)
     z_palm /= np.linalg.norm(z_palm)
@@ -255,10 +272,13 @@ def read_hand(urdf: str | Path, hand: str = "right") -> HandStructure:
     order = [thumb, *sorted(others, key=lambda i: -toward_thumb[i])]
     fingers = [RobotFinger(fingers[i].tip, fingers[i].joints, fingers[i].knuckles, named[i]) for i in order]
     middle = next((f for f in fingers if f.human == "middle"), fingers[1 + (len(fingers) - 1) // 2])
+    if not np.isfinite(R).all():
+        raise ConfigError(f"{urdf}: the fingers' directions at the zero pose give no wrist frame (they are "
+                          "parallel to the row of their bases); set R_robot_human_rpy by hand")  # fmt: skip
     return HandStructure(
         urdf=urdf, root=root, palm=palm, wrist_link=wrist, joint_names=joint_names, held=held,
         fingers=tuple(fingers), R_wrist_human=R, hand_length_m=_straightest(model, links.index(middle.tip)),
-        p_wrist_links=p,
+        p_wrist_links=p, guesses=(guess,) if guess else (),
     )  # fmt: skip
 
 

@@ -6,21 +6,25 @@ The hand's structure (palm, held wrist joints, fingers, thumb, names, knuckles, 
 its straightest over the parametric hand's 0.18 m), and per finger the vectors wrist→tip, →PIP and →DIP (the
 thumb's MCP and IP) where the finger has those points, finger→thumb (s1) and finger→finger (s2); keep-apart
 groups of those points between neighbouring fingers and between the thumb and the fingers past the index, at
-0.8 of the narrowest spacing of the finger bases; the link pairs always in contact (``app.sim.touching``),
-which the check and the keep-apart rows leave out. Every other setting is the code's default, which is
-meant to be good on any hand.
+0.8 of the narrowest spacing of the finger bases; the link pairs always in contact (given: the command samples
+them with ``app.sim.touching``), which the check and the keep-apart rows leave out. Every other setting is the
+code's default, which is meant to be good on any hand.
 """
 
 from __future__ import annotations
 
 import logging
+import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from app.errors import ConfigError
 from app.robot.hand_structure import HUMAN_HAND_LENGTH_M, HandStructure, read_hand
+from app.robot.urdf import read_urdf_limits
 
 log = logging.getLogger(__name__)
 
@@ -40,9 +44,12 @@ class GeneratedConfig:
 
 
 def _rpy(R: np.ndarray) -> tuple[float, float, float]:
-    """R = Rz(yaw)·Ry(pitch)·Rx(roll) → (roll, pitch, yaw), the URDF convention."""
-    pitch = float(np.arcsin(-np.clip(R[2, 0], -1.0, 1.0)))
-    return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))
+    """R = Rz(yaw)·Ry(pitch)·Rx(roll) → (roll, pitch, yaw), the URDF convention; at a pitch of ±90° (gimbal
+    lock) the roll is 0 and the yaw carries the turn."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # scipy's note on gimbal lock, which it resolves
+        roll, pitch, yaw = Rotation.from_matrix(R).as_euler("xyz")
+    return float(roll), float(pitch), float(yaw)
 
 
 def _vectors(hand: HandStructure) -> list[dict]:
@@ -68,7 +75,10 @@ def _vectors(hand: HandStructure) -> list[dict]:
     return vectors
 
 
-def _keep_apart(hand: HandStructure, touching: list[tuple[str, str]]) -> dict | None:
+def _keep_apart(hand: HandStructure) -> dict | None:
+    """Groups of each finger's points and pairs of neighbouring fingers (and the thumb with the fingers past the
+    index), at 0.8 of the narrowest spacing of the finger bases; None where there are no such pairs or the
+    bases coincide. Rows between links always in contact are dropped by the loader."""
     mapped = [f for f in hand.fingers if f.human is not None]
     points = {f.human: [p for p in (*f.middle_points, f.tip) if p is not None] for f in mapped}
     others = [f.human for f in mapped if f.human != "thumb"]
@@ -80,38 +90,31 @@ def _keep_apart(hand: HandStructure, touching: list[tuple[str, str]]) -> dict | 
     p = hand.p_wrist_links
     bases = [p[f.base] for f in mapped if f.human != "thumb"]
     spacing = min(float(np.linalg.norm(a - b)) for a, b in zip(bases, bases[1:], strict=False))
-    group = {"distance": round(KEEP_APART_SPACING * spacing, 4), "points": points, "pairs": pairs}
-    pair_set = {frozenset(t) for t in touching}
-    skip = [[a, b] for g, h in pairs for a in points[g] for b in points[h] if frozenset((a, b)) in pair_set]
-    if skip:
-        group["skip"] = skip
-    return group
+    if round(KEEP_APART_SPACING * spacing, 4) <= 0:
+        return None
+    return {"distance": round(KEEP_APART_SPACING * spacing, 4), "points": points, "pairs": pairs}
 
 
 def _q_rest(hand: HandStructure) -> np.ndarray:
     """A relaxed start: each joint a fifth of the way from 0 toward its larger limit (0 where 0 is the middle)."""
-    from app.robot.urdf import read_urdf_limits
-
     lower, upper = read_urdf_limits(hand.urdf, hand.joint_names)
+    bad = [n for n, lo, hi in zip(hand.joint_names, lower, upper, strict=True) if not np.isfinite([lo, hi]).all()]
+    if bad:
+        raise ConfigError(f"{hand.urdf}: joints {bad} have no finite limits; give each <limit lower= upper=>")
     toward = np.where(np.abs(upper) >= np.abs(lower), upper, lower) * (np.abs(upper + lower) > 0.1)
     return np.clip(0.2 * toward, lower, upper)
 
 
-def init_config(urdf: str | Path, hand: str = "right", name: str | None = None, touching: bool = True):
-    """The config for ``urdf`` (a ``GeneratedConfig``). ``touching``: sample postures in PyBullet for the link
-    pairs always in contact (needs the URDF's meshes; without them the config has no such pairs and says so)."""
+def init_config(
+    urdf: str | Path, hand: str = "right", name: str | None = None, touching: Sequence[tuple[str, str]] = ()
+) -> GeneratedConfig:
+    """The config for ``urdf``; ``touching``: the link pairs always in contact (``app.sim.touching``, which
+    the command samples in PyBullet), written as ``sim.ignore_collisions``."""
     structure = read_hand(urdf, hand)
     urdf = structure.urdf
     q_rest = _q_rest(structure)
-    out = GeneratedConfig(config={}, structure=structure)
-    pairs: list[tuple[str, str]] = []
-    if touching:
-        from app.sim.touching import always_touching  # PyBullet: only when asked
-
-        try:
-            pairs = always_touching(urdf, structure.joint_names, structure.held)
-        except ConfigError as exc:
-            out.warnings.append(f"no always-in-contact link pairs were sampled: {exc}")
+    out = GeneratedConfig(config={}, structure=structure, warnings=list(structure.guesses))
+    pairs = [tuple(p) for p in touching]
     beta = round(structure.hand_length_m / HUMAN_HAND_LENGTH_M, 3)
     config = {
         "name": name or urdf.stem,
@@ -133,7 +136,7 @@ def init_config(urdf: str | Path, hand: str = "right", name: str | None = None, 
     out.comments["objective"] = (f"beta: the wrist → middle tip at its straightest, "
                                  f"{structure.hand_length_m:.3f} m, over the parametric hand's "
                                  f"{HUMAN_HAND_LENGTH_M} m")  # fmt: skip
-    keep_apart = _keep_apart(structure, pairs)
+    keep_apart = _keep_apart(structure)
     if keep_apart is not None:
         config["keep_apart"] = keep_apart
     if pairs:

@@ -73,6 +73,7 @@ def create_app(
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI):
+        urdf_dir_before = os.environ.get(URDF_DIR_VAR)
         if settings.urdf_dir is not None:  # the config loader reads the folder from the environment
             os.environ[URDF_DIR_VAR] = str(settings.urdf_dir)
         registry = robots or RobotRegistry()
@@ -102,6 +103,10 @@ def create_app(
         await anyio.to_thread.run_sync(detectors.close)
         if viewer is not None:
             await anyio.to_thread.run_sync(viewer.close)
+        if settings.urdf_dir is not None and urdf_dir_before is None:
+            os.environ.pop(URDF_DIR_VAR, None)
+        elif settings.urdf_dir is not None:
+            os.environ[URDF_DIR_VAR] = urdf_dir_before
 
     app = FastAPI(
         title="handretarget",

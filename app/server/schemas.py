@@ -179,7 +179,8 @@ class RobotsResponse(BaseModel):
     default: str
     robots: list[RobotInfo] = Field(description="The robots the service can drive.")
     unavailable: dict[str, str] = Field(
-        default_factory=dict, description="Configs whose URDF the user brings and the server lacks, each with why."
+        default_factory=dict, description="Configs that cannot be built here (a URDF the user brings that the server "
+        "lacks, or another version of it), each with why."
     )
 
 

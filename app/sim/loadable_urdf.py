@@ -17,6 +17,7 @@ and modification times: a second load converts nothing.
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import logging
 import os
@@ -56,12 +57,36 @@ class _MeshUse:
 
 
 def cache_dir() -> Path:
-    """Where converted meshes and URDF copies are kept: ``HANDRETARGET_CACHE_DIR``, else the default."""
-    return Path(os.environ.get(CACHE_ENV) or DEFAULT_CACHE_DIR).expanduser()
+    """Where converted meshes and URDF copies are kept: ``HANDRETARGET_CACHE_DIR``, else the default; a folder
+    of the system's temporary one, with one warning, where that cannot be written (a read-only home)."""
+    wanted = Path(os.environ.get(CACHE_ENV) or DEFAULT_CACHE_DIR).expanduser()
+    try:
+        wanted.mkdir(parents=True, exist_ok=True)
+        if os.access(wanted, os.W_OK):
+            return wanted
+    except OSError:
+        pass
+    fallback = Path(tempfile.gettempdir()) / f"handretarget-cache-{os.getuid()}"
+    if (wanted, "unwritable") not in _warned:
+        _warned.add((wanted, "unwritable"))
+        log.warning("%s %s cannot be written: URDF copies and converted meshes go to %s (set %s to a writable "
+                    "folder to keep them)", CACHE_ENV, wanted, fallback, CACHE_ENV)  # fmt: skip
+    return fallback
 
 
 def _digest(*parts: object) -> str:
     return hashlib.sha256("\0".join(str(p) for p in (_FORMAT, *parts)).encode()).hexdigest()[:20]
+
+
+def _trimesh_version() -> str:
+    """Part of a converted mesh's key: another trimesh (or a reader it gained) may read what this one could not."""
+    versions = []
+    for package in ("trimesh", "pycollada"):
+        try:
+            versions.append(importlib.metadata.version(package))
+        except importlib.metadata.PackageNotFoundError:
+            versions.append("-")
+    return "/".join(versions)
 
 
 def _stamp(path: Path) -> str:
@@ -105,14 +130,23 @@ def _mesh_uses(robot: ET.Element, urdf: Path) -> list[_MeshUse]:
     return uses
 
 
-def _read_mesh(source: Path):
-    """(trimesh's mesh of ``source``, '') or (None, why it has no triangles to give)."""
-    import trimesh  # only when a mesh has to be looked at: slow to import
-
+def _not_a_mesh(source: Path) -> str:
+    """Why ``source`` is plainly no mesh (empty, a Git LFS pointer), or ''."""
     with open(source, "rb") as f:
         head = f.read(64)
+    if not head:
+        return "an empty file"
     if head.startswith(b"version https://git-lfs"):
-        return None, "a Git LFS pointer, not the mesh (fetch it with git lfs pull)"
+        return "a Git LFS pointer, not the mesh (fetch it with git lfs pull)"
+    return ""
+
+
+def _read_mesh(source: Path):
+    """(trimesh's mesh of ``source``, '') or (None, why it has no triangles to give)."""
+    import trimesh  # only when a mesh has to be converted: slow to import
+
+    if why := _not_a_mesh(source):
+        return None, why
     try:
         mesh = trimesh.load(source, force="mesh")
     except Exception as exc:  # trimesh raises anything at all on a bad file
@@ -124,21 +158,21 @@ def _read_mesh(source: Path):
 
 def _prepared_mesh(source: Path) -> tuple[Path | None, str]:
     """(the file PyBullet is to read for ``source``, '') or (None, why there is none), from the cache where
-    this version of the file was looked at before: a file PyBullet reads as it is, else its .obj conversion."""
-    stem = cache_dir() / "meshes" / f"{source.stem}-{_digest(_stamp(source))}"
-    ok, error, converted = stem.with_suffix(".ok"), stem.with_suffix(".error"), stem.with_suffix(".obj")
-    readable = source.suffix.lower() in PYBULLET_READS
+    this version of the file was converted before: a file PyBullet reads is taken as it is unless it is plainly
+    no mesh (PyBullet may read what trimesh would refuse), any other is converted to .obj."""
+    if source.suffix.lower() in PYBULLET_READS:
+        why = _not_a_mesh(source)
+        return (None, why) if why else (source, "")
+    stem = cache_dir() / "meshes" / f"{source.stem}-{_digest(_stamp(source), _trimesh_version())}"
+    error, converted = stem.with_suffix(".error"), stem.with_suffix(".obj")
     if error.is_file():
         return None, error.read_text(encoding="utf-8")
-    if (ok if readable else converted).is_file():
-        return (source if readable else converted), ""
+    if converted.is_file():
+        return converted, ""
     mesh, why = _read_mesh(source)
     if mesh is None:
         _write_atomically(error, why)
         return None, why
-    if readable:
-        _write_atomically(ok, "")
-        return source, ""
     import trimesh
 
     _write_atomically(converted, trimesh.exchange.obj.export_obj(mesh, include_color=False, include_texture=False))
@@ -205,16 +239,19 @@ def loadable_urdf(urdf: str | Path, held: Sequence[str] = ()) -> LoadableUrdf:
             f"{path.parent}; package://PKG/… also under a PKG folder beside or above it)"
         )
     found = sorted({_stamp(u.source) for u in uses if u.source is not None})
-    key = _digest(path, hashlib.sha256(path.read_bytes()).hexdigest(), sorted(held), *found)
+    key = _digest(path, hashlib.sha256(path.read_bytes()).hexdigest(), sorted(held), _trimesh_version(), *found)
     copy = cache_dir() / "urdf" / f"{path.stem}-{key}.urdf"
     report = copy.with_suffix(".json")
-    if copy.is_file() and report.is_file():
-        problems = tuple(json.loads(report.read_text(encoding="utf-8"))["problems"])
-    else:
+    cached = json.loads(report.read_text(encoding="utf-8")) if copy.is_file() and report.is_file() else None
+    if cached is not None and all(Path(f).is_file() for f in cached.get("meshes", ())):
+        problems = tuple(cached["problems"])
+    else:  # first load, or a converted mesh of the copy's was removed from the cache since
         _hold(robot, path, held)
         problems = tuple(_prepare(uses))
         _absolute_textures(robot, path)
-        _write_atomically(report, json.dumps({"urdf": str(path), "held": list(held), "problems": problems}))
+        meshes = sorted({u.mesh.attrib["filename"] for u in uses if u.owner in list(u.link)})
+        _write_atomically(report, json.dumps({"urdf": str(path), "held": list(held), "problems": problems,
+                                              "meshes": meshes}))  # fmt: skip
         _write_atomically(copy, ET.tostring(robot, encoding="unicode"))
     _warn_once(path, problems)
     return LoadableUrdf(copy, problems)

@@ -1,7 +1,9 @@
 """What PyBullet's C code prints: kept off stdout, and read for the reason it gives when it refuses a URDF.
 
 PyBullet prints its URDF and mesh warnings and errors from C, on the process's stdout (where the CLI's JSON
-goes), and raises only "Cannot load URDF file." whatever the cause: the cause is in what it printed.
+goes), and raises only "Cannot load URDF file." whatever the cause: the cause is in what it printed. While a
+load runs, anything else the process writes to file descriptor 1 goes to stderr with it (the service and the
+commands write nothing there but their final JSON).
 """
 
 from __future__ import annotations
@@ -22,21 +24,18 @@ _REDIRECT = threading.Lock()  # file descriptors are the process's: two threads 
 
 @contextlib.contextmanager
 def c_output_to_stderr(captured: list[str]) -> Iterator[None]:
-    """While it runs, what is written to file descriptors 1 and 2 goes to a temporary file; then it is appended to
-    ``captured`` (one string) and passed on to stderr, less PyBullet's per-link inertial warnings."""
+    """While it runs, what is written to file descriptor 1 (where PyBullet's C code prints) goes to a temporary
+    file; then it is appended to ``captured`` (one string) and passed on to stderr, less PyBullet's per-link
+    inertial warnings. File descriptor 2 is left alone, so another thread's log lines go where they go."""
     with _REDIRECT, tempfile.TemporaryFile() as tmp:
         sys.stdout.flush()
-        sys.stderr.flush()
-        saved = os.dup(1), os.dup(2)
+        saved = os.dup(1)
         try:
             os.dup2(tmp.fileno(), 1)
-            os.dup2(tmp.fileno(), 2)
             yield
         finally:
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            os.close(saved[0])
-            os.close(saved[1])
+            os.dup2(saved, 1)
+            os.close(saved)
             tmp.seek(0)
             text = tmp.read().decode(errors="replace")
             captured.append(text)

@@ -202,8 +202,7 @@ def test_a_finger_left_out_or_followed_by_the_wrong_human_finger_is_a_finding(tm
     wrong = {"wrist_ring": ["root", "little_tip"], "wrist_index_pip": ["root", "index_mcp_link"]}
     vectors = [v | {"links": wrong[v["name"]]} if v["name"] in wrong else v for v in good["vectors"]
                if "little" not in v["name"] and "ring" not in v["name"] or v["name"] == "wrist_ring"]  # fmt: skip
-    raw = good | {"vectors": vectors, "keep_apart": {}}
-    raw.pop("keep_apart")
+    raw = {k: v for k, v in good.items() if k != "keep_apart"} | {"vectors": vectors}
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(raw))
     report, kinds = _check(tmp_path / "bad.yaml")
     messages = [f.message for f in report.findings]

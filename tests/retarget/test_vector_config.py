@@ -143,6 +143,8 @@ def test_written_config_copy_loads(tmp_path: Path) -> None:
         ),
         (lambda raw: raw.update(keep_apart=[{"links": ["link_3.0", "link_3.0"], "distance": 0.03}]), "must differ"),
         (lambda raw: raw.update(regularize="previous"), r"regularize\s+Extra inputs are not permitted"),
+        (lambda raw: raw.update(q_rest=[float("nan")] * 16), r"q_rest: \[nan, .* not a finite number"),
+        (lambda raw: raw.update(R_robot_human_rpy=[0.0, float("inf"), 0.0]), "R_robot_human_rpy: .* not a finite"),
     ],
     ids=[
         "unknown_field",
@@ -152,8 +154,43 @@ def test_written_config_copy_loads(tmp_path: Path) -> None:
         "unknown_point_link",
         "same_link_twice",
         "regularize_is_gone",
+        "q_rest_not_finite",
+        "rpy_not_finite",
     ],
 )
 def test_bad_config_raises_config_error(tmp_path: Path, edit, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         Retargeter.load(_write_config(tmp_path, edit))
+
+
+def test_keep_apart_rows_between_links_always_in_contact_are_dropped(tmp_path: Path) -> None:
+    """sim.ignore_collisions names pairs the check leaves out; the objective leaves out their keep-apart rows
+    too (a point link@x,y,z counts as its link), in the group form and the list form alike."""
+    plain = load_config(VectorConfig, _write(tmp_path, name="plain"))
+    touching = {"ignore_collisions": [["link_7.0", "link_3.0"]]}
+    config = load_config(VectorConfig, _write(tmp_path, name="touching", sim=touching))
+
+    def between(c, a: str, b: str) -> int:
+        return sum({x.partition("@")[0] for x in k.links} == {a, b} for k in c.keep_apart)
+
+    assert between(plain, "link_3.0", "link_7.0") == 4 and between(config, "link_3.0", "link_7.0") == 0
+    assert len(config.keep_apart) == len(plain.keep_apart) - 4
+    rows = [{"links": list(k.links), "distance": k.distance} for k in plain.keep_apart]
+    listed = load_config(VectorConfig, _write(tmp_path, name="listed", sim=touching, keep_apart=rows))
+    assert listed.keep_apart == config.keep_apart
+
+
+@pytest.mark.parametrize(
+    ("given", "kind", "min_cutoff", "beta"),
+    [(None, "one_euro", 0.3, 0.35), ({"beta": 0.5}, "one_euro", 0.3, 0.5), ({"kind": "none"}, "none", 0.3, 0.35),
+     ({"kind": "lowpass", "alpha": 0.2}, "lowpass", 0.3, 0.35)],
+)  # fmt: skip
+def test_a_filter_mapping_changes_the_vector_default_only_where_it_says(tmp_path, given, kind, min_cutoff, beta):
+    raw = yaml.safe_load((MODELS_DIR / "allegro_right.yaml").read_text())
+    raw.pop("filter")
+    if given is not None:
+        raw["filter"] = given
+    raw["urdf"] = str((MODELS_DIR / raw["urdf"]).resolve())
+    (tmp_path / "hand.yaml").write_text(yaml.safe_dump(raw))
+    f = load_config(VectorConfig, tmp_path / "hand.yaml").filter
+    assert (f.kind, f.min_cutoff, f.beta) == (kind, min_cutoff, beta)

@@ -140,8 +140,9 @@ def test_a_rest_pose_overlap_is_written_and_left_out_of_the_check(tmp_path, synt
     assert colliding(without)["self_collision_frames"] == 30  # every frame, through the overlap alone
 
 
-def test_a_hand_with_glb_and_stl_meshes_goes_from_init_config_to_the_check(tmp_path, synthetic_sequences) -> None:
-    """The Inspire's visuals are .glb, which PyBullet cannot read: init-config, retarget and check all run."""
+def test_a_hand_with_glb_and_stl_meshes_goes_from_init_config_to_the_check(tmp_path, synthetic_sequences, capsys):
+    """The Inspire's visuals are .glb, which PyBullet cannot read: init-config, retarget and check all run, and
+    check-config finds every mesh readable."""
     import trimesh
 
     trimesh.creation.box((0.02, 0.08, 0.07)).export(tmp_path / "palm.glb")
@@ -150,8 +151,12 @@ def test_a_hand_with_glb_and_stl_meshes_goes_from_init_config_to_the_check(tmp_p
     np.savez(tmp_path / "in.npz", keypoints=synthetic_sequences["wave"][::6])
     traj = tmp_path / "out.npz"
     assert main(["retarget", str(tmp_path / "in.npz"), "-o", str(traj), "--config", str(out), "--frame", "wrist"]) == 0
+    capsys.readouterr()
     assert main(["check", str(traj), "--config", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["frames"] == 20
     assert main(["check-config", str(out), "-o", str(tmp_path / "hand.png")]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["missing_meshes"] == [] and summary["unreadable_meshes"] == [] and summary["warnings"] == []
 
 
 def test_a_generated_config_is_smooth_without_edits(tmp_path, synthetic_sequences) -> None:
@@ -169,3 +174,47 @@ def test_a_generated_config_is_smooth_without_edits(tmp_path, synthetic_sequence
     generated = jitter(load_mapper(out))
     unfiltered = jitter(Retargeter(load_mapper_config(out, filter={"kind": "none"}, objective=objective)))
     assert generated < 0.5 * unfiltered, (generated, unfiltered)
+
+
+def _without(urdf: Path, *names: str) -> Path:
+    """``urdf`` less the links and joints named (a URDF written without them)."""
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(urdf)
+    for e in [e for e in tree.getroot() if e.attrib.get("name") in names]:
+        tree.getroot().remove(e)
+    tree.write(urdf)
+    return urdf
+
+
+def test_a_finger_that_ends_at_its_only_joint_is_refused_naming_it(tmp_path, capsys) -> None:
+    fingers = tuple(Finger(n, ("none", "driven", "none", "none") if n == "ring" else ("driven",) * 4) for n in FIVE)
+    urdf = _without(hand_urdf(tmp_path / "hand.urdf", HandSpec(fingers=fingers)), "ring_tip", "ring_tip_joint")
+    assert main(["init-config", str(urdf), "-o", str(tmp_path / "hand.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "the finger ending at 'ring_mcp_link' has no link beyond its first joint ('ring_mcp')" in err
+    assert "give it a fixed tip link" in err and not (tmp_path / "hand.yaml").exists()
+
+
+def test_a_finger_without_a_tip_link_keeps_its_tip_out_of_its_middle_points(tmp_path) -> None:
+    urdf = _without(hand_urdf(tmp_path / "hand.urdf"), "index_tip", "index_tip_joint")
+    out = tmp_path / "hand.yaml"
+    assert main(["init-config", str(urdf), "-o", str(out)]) == 0
+    raw = yaml.safe_load(out.read_text())
+    assert _vector(raw, "wrist_index")[1] == "index_dip_link" and _vector(raw, "wrist_index_pip")[1] == "index_pip_link"
+    assert not any(v["name"] == "wrist_index_dip" for v in raw["vectors"])
+
+
+def test_the_thumb_is_named_by_its_links_else_by_opposition_and_a_two_finger_guess_is_said(tmp_path, capsys) -> None:
+    """Two fingers oppose each other alike: only a name tells the thumb; a hand that names none gets a warning."""
+    two = HandSpec(fingers=(Finger("index"), Finger("thumb")))  # the thumb second in the URDF
+    urdf = hand_urdf(tmp_path / "hand.urdf", two)
+    _, raw = _init(tmp_path, two)
+    assert _vector(raw, "wrist_thumb")[1] == "thumb_tip" and "by the URDF's order" not in capsys.readouterr().err
+    urdf.write_text(urdf.read_text().replace("thumb", "digit"))
+    assert main(["init-config", str(urdf), "-o", str(tmp_path / "unnamed.yaml")]) == 0
+    assert "warning: the thumb is the finger ending at" in capsys.readouterr().err
+    five = hand_urdf(tmp_path / "five.urdf")  # five fingers, none named: the opposing one
+    five.write_text(five.read_text().replace("thumb", "digit"))
+    assert main(["init-config", str(five), "-o", str(tmp_path / "five.yaml")]) == 0
+    assert _vector(yaml.safe_load((tmp_path / "five.yaml").read_text()), "wrist_thumb")[1] == "digit_tip"

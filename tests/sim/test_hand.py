@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -99,11 +100,13 @@ def test_from_config_brings_the_held_joints_and_the_sim_settings():
     assert frozenset(("link_1.0", "link_5.0")) not in names and frozenset(("link_2.0", "link_6.0")) in names
 
 
-def test_pybullets_printing_goes_to_stderr_not_stdout(urdf_writer, capfd):
-    """A link without <inertial> makes PyBullet print from C; none of it may reach stdout (the CLI's JSON)."""
+def test_pybullets_printing_goes_to_stderr_not_stdout(urdf_writer, capfd, caplog):
+    """A link without <inertial> makes PyBullet print from C; none of it may reach stdout (the CLI's JSON), and
+    its warning, a line per link, gives way to SimHand's one, which says the mass given instead."""
     w = urdf_writer
     path = w.write(w.link("palm", collision=w.box()), w.link("tip", mass=None), w.joint("j", "palm", "tip"))
-    with SimHand(path, ["j"]):
+    with caplog.at_level(logging.WARNING, logger="app.sim.hand"), SimHand(path, ["j"]):
         pass
     out, err = capfd.readouterr()
-    assert out == "" and "No inertial data for link" in err
+    assert out == "" and "No inertial data for link" not in err
+    assert "1 link(s) without <inertial> (tip): given 0.03 kg each" in caplog.text

@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 import os
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -15,7 +16,7 @@ import trimesh
 from app.errors import ConfigError
 from app.robot.urdf import read_urdf
 from app.sim.hand import SimHand
-from app.sim.loadable_urdf import cache_dir, loadable_urdf, mesh_problems
+from app.sim.loadable_urdf import cache_dir, loadable_urdf
 
 
 @pytest.fixture
@@ -83,7 +84,7 @@ def test_a_second_load_converts_nothing(glb_hand, monkeypatch):
     real_load = trimesh.load
     monkeypatch.setattr(trimesh, "load", lambda *a, **k: calls.append(a[0]) or real_load(*a, **k))
     first = loadable_urdf(glb_hand)
-    assert sorted(os.path.basename(c) for c in calls) == ["finger.glb", "palm.glb", "palm.stl"]
+    assert sorted(os.path.basename(c) for c in calls) == ["finger.glb", "palm.glb"]  # PyBullet reads the .stl
     calls.clear()
     assert loadable_urdf(glb_hand) == first and calls == []
     held = loadable_urdf(glb_hand, held=["knuckle"])  # another copy of the URDF, the same converted meshes
@@ -93,29 +94,21 @@ def test_a_second_load_converts_nothing(glb_hand, monkeypatch):
     assert loadable_urdf(glb_hand).path != first.path and [os.path.basename(c) for c in calls] == ["palm.glb"]
 
 
-def test_the_cache_is_where_the_variable_says(glb_hand, tmp_path, monkeypatch):
-    monkeypatch.setenv("HANDRETARGET_CACHE_DIR", str(tmp_path / "elsewhere"))
-    assert loadable_urdf(glb_hand).path.parent == tmp_path / "elsewhere" / "urdf"
-    assert len(list((tmp_path / "elsewhere" / "meshes").glob("*.obj"))) == 2  # palm.glb, finger.glb
+def test_a_copy_whose_converted_mesh_left_the_cache_is_written_again(glb_hand):
+    first = loadable_urdf(glb_hand)
+    converted = [Path(m.attrib["filename"]) for m in ET.parse(first.path).getroot().iter("mesh")
+                 if m.attrib["filename"].endswith(".obj")]  # fmt: skip
+    assert converted
+    converted[0].unlink()
+    again = loadable_urdf(glb_hand)
+    assert again.path == first.path and converted[0].is_file()
 
 
-def test_mesh_problems_names_missing_and_unreadable_files(urdf_writer, glb_hand):
-    w = urdf_writer
-    (w.folder / "broken.glb").write_bytes(b"not a mesh")
-    (w.folder / "pointer.stl").write_text("version https://git-lfs.github.com/spec/v1\noid sha256:0\nsize 12\n")
-    w.box_mesh("good.stl")
-    path = w.write(
-        w.link("palm", visual=w.mesh("broken.glb"), collision=w.mesh("good.stl")),
-        w.link("finger", visual=w.mesh("gone.obj"), collision=w.mesh("pointer.stl")),
-        w.joint("knuckle", "palm", "finger"),
-        name="bad.urdf",
-    )
-    problems = mesh_problems(path)
-    assert len(problems) == 3, problems
-    assert problems[0].startswith("mesh 'gone.obj': not found (resolved against ")
-    assert problems[1].startswith("mesh 'broken.glb': trimesh cannot read it (")
-    assert problems[2] == (
-        "mesh 'pointer.stl': a Git LFS pointer, not the mesh (fetch it with git lfs pull); dropped: link 'finger''s "
-        "collision"
-    )
-    assert mesh_problems(glb_hand) == []
+def test_an_unwritable_cache_falls_back_to_a_temporary_folder(glb_hand, tmp_path, monkeypatch, caplog):
+    """A read-only home (a container's): the hand still loads, from a temporary folder, with one warning."""
+    (tmp_path / "a_file").write_text("")
+    monkeypatch.setenv("HANDRETARGET_CACHE_DIR", str(tmp_path / "a_file" / "cache"))  # no folder can be made there
+    with caplog.at_level(logging.WARNING):
+        copy = loadable_urdf(glb_hand)
+    assert copy.path.is_file() and (tmp_path / "a_file") not in copy.path.parents
+    assert "cannot be written: URDF copies and converted meshes go to" in caplog.text

@@ -162,7 +162,7 @@ def test_a_config_s_wrist_frame_turns_the_view(config):
         pytest.skip(f"reference URDF absent: {REFERENCE_LEAP}")
     from app.robot.init_config import init_config
 
-    leap = VectorConfig.model_validate(init_config(REFERENCE_LEAP, "right", "leap", touching=False).config)
+    leap = VectorConfig.model_validate(init_config(REFERENCE_LEAP, "right", "leap").config)
     with HandRenderer.from_config(leap, 96, 96, supersample=1) as renderer:
         kin = renderer.hand
         kin.reset(np.zeros(16))

@@ -1,11 +1,11 @@
-"""``GET /v1/robots``: the configs in ``models/``, their joint order and limits; those whose URDF the user brings
-and the server lacks are listed apart, each with why."""
+"""``GET /v1/robots``: the configs in ``models/``, their joint order and limits; those that cannot be built here
+(a URDF the user brings that the server lacks, or another version of it) are listed apart, each with why."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.errors import UrdfMissing
+from app.errors import ConfigError
 from app.server.deps import RobotsDep
 from app.server.schemas import DEFAULT_ROBOT, JointInfo, RobotInfo, RobotsResponse, error_responses
 
@@ -18,7 +18,7 @@ def list_robots(robots: RobotsDep) -> RobotsResponse:
     for name in robots.names():
         try:
             r = robots.get(name)
-        except UrdfMissing as exc:
+        except ConfigError as exc:  # a URDF the user brings that is not there, or is not the one the config wants
             unavailable[name] = str(exc)
             continue
         joints = [
