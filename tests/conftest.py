@@ -34,6 +34,12 @@ def shared_path(*parts: str) -> Path:
 SHARED_TRAJECTORY = shared_path("fixtures", "human_hand_right_wrist_frame.npz")
 
 
+# The shipped configs whose URDF the user brings: {hand: its URDF under the folder, less "_right.urdf"/"_left.urdf"}
+BROUGHT_URDFS = {"inspire": "inspire_hand/inspire_hand", "ability": "ability_hand/ability_hand",
+                 "schunk_svh": "schunk_hand/schunk_svh_hand", "shadow": "shadow_hand/shadow_hand"}  # fmt: skip
+BROUGHT_CONFIGS = [f"{hand}_{side}" for hand in BROUGHT_URDFS for side in ("right", "left")]
+
+
 def brings_its_urdf(name: str) -> bool:
     """Whether the shipped config ``name`` reads its URDF from the user's folder (``${urdf_dir}``: the Inspire,
     Ability, Schunk SVH and Shadow hands), whatever HANDRETARGET_URDF_DIR says here."""

@@ -11,6 +11,7 @@ from app.config import MODELS_DIR, URDF_DIR_VAR, load_config, read_config
 from app.errors import ConfigError, UnknownRobot, UrdfMissing
 from app.retarget.mappers import load_mapper_config
 from app.retarget.vector_config import VectorConfig
+from tests.conftest import BROUGHT_CONFIGS, BROUGHT_URDFS
 
 URDF = (MODELS_DIR / "../urdf/allegro_hand_left.urdf").resolve()
 SYNTHETIC = MODELS_DIR.parent / "fixtures" / "synthetic_sequences.npz"
@@ -73,14 +74,10 @@ def test_the_shipped_left_config_is_the_right_one_mirrored() -> None:
 
 
 # A config whose URDF the user brings: ${urdf_dir}/NAME/FILE.urdf under HANDRETARGET_URDF_DIR (--urdf-dir).
-BROUGHT = {"inspire": "inspire_hand/inspire_hand", "ability": "ability_hand/ability_hand",
-           "schunk_svh": "schunk_hand/schunk_svh_hand", "shadow": "shadow_hand/shadow_hand"}  # fmt: skip
-
-
-@pytest.mark.parametrize("name", [f"{h}_{side}" for h in BROUGHT for side in ("right", "left")])
+@pytest.mark.parametrize("name", BROUGHT_CONFIGS)
 def test_a_shipped_hand_whose_urdf_is_absent_names_the_file_it_expects(name, monkeypatch, tmp_path) -> None:
     hand, side = name.rsplit("_", 1)
-    expected = f"{BROUGHT[hand]}_{side}.urdf"
+    expected = f"{BROUGHT_URDFS[hand]}_{side}.urdf"
     monkeypatch.delenv(URDF_DIR_VAR, raising=False)
     unset = rf"reads '{expected}' from the URDF folder, which is not set: set {URDF_DIR_VAR} "
     with pytest.raises(UrdfMissing, match=unset):

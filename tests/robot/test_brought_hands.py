@@ -15,17 +15,16 @@ from app.cli.main import main
 from app.config import MODELS_DIR, URDF_DIR_VAR
 from app.retarget.mappers import load_mapper_config
 from app.retarget.vector_config import VectorConfig
+from tests.conftest import BROUGHT_CONFIGS, BROUGHT_URDFS
 
 FOLDER = os.environ.get("HANDRETARGET_TEST_URDF_DIR")
 pytestmark = pytest.mark.skipif(not FOLDER, reason="HANDRETARGET_TEST_URDF_DIR (dex-urdf's robots/hands) is unset")
-URDFS = {"inspire": "inspire_hand/inspire_hand", "ability": "ability_hand/ability_hand",
-         "schunk_svh": "schunk_hand/schunk_svh_hand", "shadow": "shadow_hand/shadow_hand"}  # fmt: skip
 
 
-@pytest.mark.parametrize("name", [f"{h}_{s}" for h in URDFS for s in ("right", "left")])
+@pytest.mark.parametrize("name", BROUGHT_CONFIGS)
 def test_the_shipped_config_is_what_init_config_writes(name, tmp_path, monkeypatch) -> None:
     hand, side = name.rsplit("_", 1)
-    urdf = f"${{urdf_dir}}/{URDFS[hand]}_{side}.urdf"
+    urdf = f"${{urdf_dir}}/{BROUGHT_URDFS[hand]}_{side}.urdf"
     out = tmp_path / f"{name}.yaml"
     assert main(["init-config", urdf, "-o", str(out), "--name", name, "--hand", side, "--urdf-dir", FOLDER]) == 0
     monkeypatch.setenv(URDF_DIR_VAR, FOLDER)

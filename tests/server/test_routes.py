@@ -9,6 +9,7 @@ import pytest
 
 from app.retarget.mappers import load_mapper
 from app.server.schemas import EXAMPLE_HAND
+from tests.conftest import BROUGHT_CONFIGS
 
 HAND = np.asarray(EXAMPLE_HAND)
 
@@ -41,8 +42,7 @@ def test_robots_lists_configs_with_limits(client, robots, monkeypatch):
         "allegro_right_joint", "allegro_right_pinch", "leap_left", "leap_right", "three_finger",
     ]
     # the hands whose URDF the user brings (HANDRETARGET_URDF_DIR unset here), each with the file it wants
-    brought = [f"{h}_{side}" for h in ("ability", "inspire", "schunk_svh", "shadow") for side in ("left", "right")]
-    assert sorted(body["unavailable"]) == brought
+    assert sorted(body["unavailable"]) == sorted(BROUGHT_CONFIGS)
     assert "'inspire_hand/inspire_hand_right.urdf'" in body["unavailable"]["inspire_right"]
     right = next(r for r in body["robots"] if r["name"] == "allegro_right")
     r = robots.get("allegro_right")
