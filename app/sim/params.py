@@ -31,6 +31,18 @@ class SimParams(BaseModel):
         "Links joined by a joint are never checked anyway.",
     )
 
+    @field_validator("ignore_collisions", mode="before")
+    @classmethod
+    def _names_as_text(cls, value):
+        """YAML reads an unquoted link name such as 0 as a number; a name is its text."""
+        if isinstance(value, (list, tuple)):
+            return tuple(
+                tuple(str(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x for x in pair)
+                if isinstance(pair, (list, tuple)) else pair
+                for pair in value
+            )
+        return value
+
     @field_validator("ignore_collisions")
     @classmethod
     def _two_links(cls, pairs: tuple[tuple[str, str], ...]) -> tuple[tuple[str, str], ...]:

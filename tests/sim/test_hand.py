@@ -110,3 +110,11 @@ def test_pybullets_printing_goes_to_stderr_not_stdout(urdf_writer, capfd, caplog
     out, err = capfd.readouterr()
     assert out == "" and "No inertial data for link" not in err
     assert "1 link(s) without <inertial> (tip): given 0.03 kg each" in caplog.text
+
+
+def test_unquoted_numeric_link_names_in_ignore_collisions_are_read_as_names():
+    """YAML reads `[[0, palm]]` with a number; the link is named "0", as joint_names' numbers are names."""
+    from app.sim.params import SimParams
+
+    pairs = SimParams.model_validate({"ignore_collisions": [[0, "palm"], ["tip", 12]]}).ignore_collisions
+    assert pairs == (("0", "palm"), ("tip", "12"))
