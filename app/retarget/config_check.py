@@ -27,7 +27,7 @@ from app.human.hand_model import FINGERS, TIP_KEYPOINTS, HandShape, HumanHandMod
 from app.human.keypoints import KEYPOINT_NAMES
 from app.retarget.vector import FRAME_WARN_DEG, Retargeter
 from app.retarget.vector_config import VectorConfig
-from app.robot.hand_structure import HUMAN_FINGERS, HUMAN_HAND_LENGTH_M, HandStructure, read_hand
+from app.robot.hand_structure import HUMAN_HAND_LENGTH_M, HandStructure, read_hand
 from app.robot.kinematics import KinematicModel, forward_points
 from app.robot.urdf import (
     check_movable_joints,
@@ -341,7 +341,7 @@ def _fingers(report: ConfigReport, joints: list, P: dict[str, np.ndarray]) -> No
             ))  # fmt: skip
     _middle_points(report, hand, owner, P)
     said = {KEYPOINT_NAMES[v.human[1]].removesuffix("_tip") for v in config.vectors if v.wrist_to_fingertip}
-    for human in (h for h in HUMAN_FINGERS if h not in said):
+    for human in (h for h in FINGERS if h not in said):
         robot = hand.finger(human)
         if robot is not None and robot.tip in used:  # (a robot finger in no vector is said above)
             report.findings.append(Finding(

@@ -27,11 +27,12 @@ import numpy as np
 import torch
 
 from app.errors import ConfigError
+from app.human.hand_model import FINGERS as HUMAN_FINGERS
+from app.human.hand_model import HandShape
 from app.robot.kinematics import forward_points
-from app.robot.urdf import UrdfJoint, load_kinematic_model, read_urdf
+from app.robot.urdf import UrdfJoint, load_kinematic_model, read_urdf, rigid_links
 
-HUMAN_FINGERS = ("thumb", "index", "middle", "ring", "little")
-HUMAN_HAND_LENGTH_M = 0.18  # the parametric hand's wrist → middle tip, straight: β's denominator
+HUMAN_HAND_LENGTH_M = HandShape().hand_length  # the parametric hand's wrist → middle tip, straight: β's denominator
 MERGE_M = 0.005  # joints closer than this at the zero pose sit at one knuckle
 GAP_RATIO = 1.75  # a gap between neighbouring finger bases this many times the narrowest leaves a finger out
 WRIST_BEHIND_M = 0.02  # a rigid link this far behind the finger bases is at the wrist (the LEAP's root)
@@ -87,23 +88,9 @@ class HandStructure:
         return [f for f in self.fingers if f.human is None]
 
 
-def _rigid(link: str, joints: list[UrdfJoint]) -> list[str]:
-    """``link`` and every link joined to it by fixed joints alone, up and down."""
-    found, frontier = [link], [link]
-    while frontier:
-        at = frontier.pop()
-        for j in joints:
-            if j.kind == "fixed" and at in (j.parent, j.child):
-                other = j.child if j.parent == at else j.parent
-                if other not in found:
-                    found.append(other)
-                    frontier.append(other)
-    return found
-
-
 def _palm_body(urdf: Path, root: str, joints: list[UrdfJoint]) -> tuple[list[str], list[UrdfJoint], list[str]]:
     """(the palm body's links, the movable joints leaving it, the movable joints held on the way down)."""
-    body, held = _rigid(root, joints), []
+    body, held = rigid_links(root, joints), []
     while True:
         out = [j for j in joints if j.movable and j.parent in body]
         if len(out) >= 2:
@@ -112,7 +99,7 @@ def _palm_body(urdf: Path, root: str, joints: list[UrdfJoint]) -> tuple[list[str
             raise ConfigError(f"{urdf}: no body below the root has two or more movable joints leaving it: no palm "
                               "with fingers to find")  # fmt: skip
         held.append(out[0].name)
-        body = _rigid(out[0].child, joints)
+        body = rigid_links(out[0].child, joints)
 
 
 def _palm_link(body: list[str], out: list[UrdfJoint], joints: list[UrdfJoint]) -> str:

@@ -333,6 +333,21 @@ def _mesh_candidates(urdf: Path, filename: str) -> list[Path]:
     return [Path(filename) if Path(filename).is_absolute() else urdf.parent / filename]
 
 
+def rigid_links(link: str, joints: Sequence[UrdfJoint]) -> list[str]:
+    """``link`` and every link joined to it by fixed joints alone, up and down (one rigid body), ``link`` first
+    and the others in the order they are reached."""
+    found, frontier = [link], [link]
+    while frontier:
+        at = frontier.pop()
+        for j in joints:
+            if j.kind == "fixed" and at in (j.parent, j.child):
+                other = j.child if j.parent == at else j.parent
+                if other not in found:
+                    found.append(other)
+                    frontier.append(other)
+    return found
+
+
 def resolve_mesh(urdf: str | Path, filename: str) -> Path | None:
     """The file a mesh reference of ``urdf`` names (the first of ``_mesh_candidates`` that exists), or None."""
     return next((c for c in _mesh_candidates(Path(urdf), filename) if c.is_file()), None)

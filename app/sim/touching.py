@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.robot.urdf import read_urdf, read_urdf_limits
+from app.robot.urdf import read_urdf, read_urdf_limits, rigid_links
 from app.sim.hand import SimHand
 
 SAMPLES = 200  # random postures within the limits, besides the zero pose
@@ -21,12 +21,7 @@ ALWAYS_SHARE = 0.95  # a pair touching in this share of them is always in contac
 def _adjacent(urdf: Path) -> set[frozenset[str]]:
     """Pairs of links joined by a movable joint, either side widened to the links rigid with it."""
     _, links, joints = read_urdf(urdf)
-    rigid = {link: {link} for link in links}
-    for j in joints:
-        if j.kind == "fixed":
-            group = rigid[j.parent] | rigid[j.child]
-            for link in group:
-                rigid[link] = group
+    rigid = {link: rigid_links(link, joints) for link in links}
     return {frozenset((a, b)) for j in joints if j.kind != "fixed" for a in rigid[j.parent] for b in rigid[j.child]}
 
 
