@@ -27,20 +27,21 @@ WORKDIR /app
 # libraries the CPU solver never uses; a smaller image would install torch from a CPU-only wheel index first.)
 RUN pip install torch==2.13.0 'numpy<2' mediapipe==0.10.21
 
-# Only what the package needs at run time, named one by one so a local .venv or out/ never enters the image:
+# Only what the package is built from, named one by one so a local .venv or out/ never enters the image:
 # the code, the robot configs and URDFs they point to, the generated fixtures (the demo's input when
-# shared/ is absent, as it is here) and the two files setuptools reads.
-COPY pyproject.toml README.md ./
+# shared/ is absent, as it is here) and the three files setuptools reads.
+COPY pyproject.toml setup.py README.md ./
 COPY app ./app
 COPY models ./models
 COPY urdf ./urdf
 COPY fixtures ./fixtures
 
-# Editable, so app/ stays at /app/app and finds models/ and fixtures/ beside it (they are not package data).
-RUN pip install -e .
+# Installed as a user installs it, with the viewer and export extras (ray is left out: a cluster installs it): the configs, URDFs and fixtures
+# are package data inside site-packages/handretarget, so the image needs no checkout beside it.
+RUN pip install '.[viewer,export]'
 
-# The numba kernels compile on the first solve and cache beside app/solver/ (writable here), so only the
-# first run of a container pays for the compilation.
+# The numba kernels compile on the first solve and cache beside handretarget/solver/ (writable here), so only
+# the first run of a container pays for the compilation.
 # Inside a container the service must listen on 0.0.0.0 to be reachable, and any address but 127.0.0.1
 # needs a bearer token: the server refuses to start without HANDRETARGET_TOKEN (pass it with -e).
 EXPOSE 8000

@@ -1,10 +1,10 @@
 """handretarget: human hand keypoints → robot hand joint commands."""
 
-from app.errors import ConfigError, InvalidInput, MissingInput, RetargetError, UnknownRobot
-from app.human.state import HandState
-from app.retarget.base import BatchResult, Mapper, RetargetResult, Session
-from app.retarget.mappers import load_mapper
-from app.retarget.vector import Retargeter
+from handretarget.errors import ConfigError, InvalidInput, MissingInput, RetargetError, UnknownRobot
+from handretarget.human.state import HandState
+from handretarget.retarget.base import BatchResult, Mapper, RetargetResult, Session
+from handretarget.retarget.mappers import load_mapper
+from handretarget.retarget.vector import Retargeter
 
 __all__ = [
     "BatchResult",

@@ -2,8 +2,8 @@
 
 This module reads a config (a name in ``models/`` or a path), resolves ``mirror_of`` and holds the fields
 every mapper's config shares (``MapperConfig``). Each mapper's own typed config extends it
-(``app.retarget.vector_config``, ``app.retarget.five_to_three``); ``app.retarget.mappers`` picks it by the
-config's ``mapper:``.
+(``handretarget.retarget.vector_config``, ``handretarget.retarget.five_to_three``); ``handretarget.retarget.mappers``
+picks it by the config's ``mapper:``.
 
 ``mirror_of: NAME`` derives a config from another whose hand is this one's mirror image: everything is
 inherited, ``hand`` flips side (a base without one counts as right), ``swap_links: [[a, b], ...]`` swaps
@@ -26,13 +26,14 @@ from typing import Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from app.errors import ConfigError, UnknownRobot, UrdfMissing
-from app.retarget.filters import FilterParams
-from app.robot.urdf import check_movable_joints
-from app.sim.params import SimParams
-from app.yaml_file import read_mapping
+from handretarget.errors import ConfigError, UnknownRobot, UrdfMissing
+from handretarget.retarget.filters import FilterParams
+from handretarget.robot.urdf import check_movable_joints
+from handretarget.shipped import shipped_dir
+from handretarget.sim.params import SimParams
+from handretarget.yaml_file import read_mapping
 
-MODELS_DIR = Path(os.environ.get("HANDRETARGET_MODELS", Path(__file__).resolve().parents[1] / "models"))
+MODELS_DIR = Path(os.environ.get("HANDRETARGET_MODELS", shipped_dir("models")))
 URDF_DIR_VAR = "HANDRETARGET_URDF_DIR"
 URDF_DIR_PREFIX = "${urdf_dir}/"
 C = TypeVar("C", bound=BaseModel)
@@ -186,6 +187,6 @@ def validate_config(model: type[C], path: Path, raw: dict) -> C:
 
 def load_config(model: type[C], name_or_path: str | os.PathLike, **overrides) -> C:
     """Load ``models/<name>.yaml`` or a YAML path as a ``model`` config; ``overrides`` replace top-level fields
-    (tests, CLI). ``app.retarget.mappers.load_mapper_config`` picks the model by the config's ``mapper``."""
+    (tests, CLI). ``handretarget.retarget.mappers.load_mapper_config`` picks the model by the config's ``mapper``."""
     path, raw = read_config(name_or_path, **overrides)
     return validate_config(model, path, raw)

@@ -46,3 +46,7 @@ class UnknownCalibration(RetargetError, LookupError):
 
 class UnknownRecording(RetargetError, LookupError):
     """A recording id, or an episode index in one, that no stored recording has."""
+
+
+class MissingExtra(RetargetError, ImportError):
+    """A feature whose packages are an optional extra that is not installed: the message names the extra."""

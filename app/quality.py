@@ -12,11 +12,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from app.errors import InvalidInput
-from app.human.keypoints import as_keypoints
+from handretarget.errors import InvalidInput
+from handretarget.human.keypoints import as_keypoints
 
 if TYPE_CHECKING:
-    from app.retarget.vector import Retargeter
+    from handretarget.retarget.vector import Retargeter
 
 PINCH_DISTANCE_M = 0.02  # a human pair closer than this is a pinch; the robot pair must close below it too
 LIMIT_SLACK = 1e-9  # rad: the solver's projection may land a rounding error outside a limit

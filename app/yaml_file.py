@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from app.errors import ConfigError
+from handretarget.errors import ConfigError
 
 
 def read_mapping(path: Path, expected: str = "a mapping at the top level") -> dict:

@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 
-from app.experiments.bottle_cap import RHO_GRIP, scripted
+from handretarget.experiments.bottle_cap import RHO_GRIP, scripted
 
 GAITS = {
     "as planned": (None, RHO_GRIP),

@@ -16,9 +16,9 @@ import json
 
 import numpy as np
 
-from app.human.hand_model import HumanHandModel, pinch_pose
-from app.retarget.cartesian import CartesianObjective
-from app.retarget.mappers import MAPPERS, load_mapper_config
+from handretarget.human.hand_model import HumanHandModel, pinch_pose
+from handretarget.retarget.cartesian import CartesianObjective
+from handretarget.retarget.mappers import MAPPERS, load_mapper_config
 
 RECORDING = "../shared/fixtures/human_hand_right_wrist_frame.npz"
 

@@ -23,9 +23,9 @@ from pathlib import Path
 import cv2
 import torch
 
-from app.dataset.executors import Executor, PoolExecutor, RayExecutor
-from app.dataset.run import run_dataset
-from app.dataset.tasks import make_tasks
+from handretarget.dataset.executors import Executor, PoolExecutor, RayExecutor
+from handretarget.dataset.run import run_dataset
+from handretarget.dataset.tasks import make_tasks
 
 VIDEO = Path(__file__).resolve().parents[1] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 

@@ -5,7 +5,7 @@
 For each objective setting (wrist→tip and finger→finger factors, wrist→PIP/DIP weight, pinch weight,
 smoothness) our stream is solved once per input with the filter off (the filter acts on the output only, so
 every filter of the grid is that raw stream filtered afterwards, as ``retarget`` would, at its assumed 30 Hz).
-Each filtered output is scored with ``app.quality.quality_metrics`` against the same length targets (the
+Each filtered output is scored with ``handretarget.quality.quality_metrics`` against the same length targets (the
 shipped config's β 1.6, also dex-retargeting's scaling), its lag measured against the same weights' stream
 with neither filter nor smoothness term (frames solved alone, warm-started), so the smoothness term's own
 delay counts too; dex-retargeting's default output (its packaged Allegro config, low-pass 0.2,
@@ -45,12 +45,12 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from side_by_side import RECORDING, SHARED, SYNTHETIC, collision_frames, dex  # noqa: E402
 
-from app.config import load_config  # noqa: E402
-from app.human.wrist_frame import read_hand_state  # noqa: E402
-from app.quality import lag_frames, quality_metrics  # noqa: E402
-from app.retarget.filters import FilterParams, JointFilter  # noqa: E402
-from app.retarget.vector import Retargeter  # noqa: E402
-from app.retarget.vector_config import VectorConfig  # noqa: E402
+from handretarget.config import load_config  # noqa: E402
+from handretarget.human.wrist_frame import read_hand_state  # noqa: E402
+from handretarget.quality import lag_frames, quality_metrics  # noqa: E402
+from handretarget.retarget.filters import FilterParams, JointFilter  # noqa: E402
+from handretarget.retarget.vector import Retargeter  # noqa: E402
+from handretarget.retarget.vector_config import VectorConfig  # noqa: E402
 
 MIRROR_Y = np.array([1.0, -1.0, 1.0])  # a right hand in its wrist frame, mirrored: a left hand in its own
 REFERENCE = SHARED / "reference" / "allegro_hand"

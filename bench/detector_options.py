@@ -8,7 +8,7 @@ decodes it and detects with its own tracking ``Hands`` (one per option, as one p
 the machine hit every option alike. Per option: decode and detect ms (p50, p99), frames with a hand, the
 landmarks' difference from the reference (image: pixels at full resolution; world: mm), and downstream the
 streamed ``allegro_right`` command's difference (rad, mean over joints and frames) and the wrist→tip error
-against the reference command's (``app.quality``'s definition is not needed: joint space says it directly).
+against the reference command's (``handretarget.quality``'s definition is not needed: joint space says it directly).
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ import cv2
 import numpy as np
 import torch
 
-from app.retarget.mappers import load_mapper
-from app.vision.images import decode_image
-from app.vision.mediapipe_hands import MediaPipeHands
+from handretarget.retarget.mappers import load_mapper
+from handretarget.vision.images import decode_image
+from handretarget.vision.mediapipe_hands import MediaPipeHands
 
 OPTIONS = {  # name → (model_complexity, decode min_side: None = full resolution)
     "full model, full decode (reference)": (1, None),

@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
 
 
 def main() -> None:

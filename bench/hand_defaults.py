@@ -11,7 +11,8 @@ others on the file under ``--urdf-dir`` or ../shared/reference) with the code's 
 β, and per row ``objective.smoothness`` and the One-Euro filter's ``beta`` / ``min_cutoff``. Each smoothness
 is streamed once over the shared recording with the filter off; every filter of the grid is that raw stream
 filtered afterwards, as ``retarget`` would (the filter acts on the output only). Figures
-(``app.quality.quality_metrics``, one forward kinematics for both libraries, our config's β): wrist→tip mean / p95
+(``handretarget.quality.quality_metrics``, one forward kinematics for both libraries, our config's β): wrist→tip mean
+/ p95
 mm, jitter over the joints both drive, limit violations, motion lag, and with ``--collisions`` self-collision
 frames (the PyBullet check of bench/side_by_side.py, the config's always-touching pairs left out); a row passes a
 hand when its wrist→tip mean is within 1 mm of dex's, its jitter and motion lag no higher, it has no limit
@@ -36,13 +37,13 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from side_by_side import HANDS, RECORDING, collision_frames, dex, hand_urdf  # noqa: E402
 
-from app.cli.runs import run_stream  # noqa: E402
-from app.config import load_config  # noqa: E402
-from app.objective.params import ObjectiveParams  # noqa: E402
-from app.quality import LIMIT_SLACK, quality_metrics  # noqa: E402
-from app.retarget.filters import FilterParams, JointFilter  # noqa: E402
-from app.retarget.vector import Retargeter  # noqa: E402
-from app.retarget.vector_config import VectorConfig  # noqa: E402
+from handretarget.cli.runs import run_stream  # noqa: E402
+from handretarget.config import load_config  # noqa: E402
+from handretarget.objective.params import ObjectiveParams  # noqa: E402
+from handretarget.quality import LIMIT_SLACK, quality_metrics  # noqa: E402
+from handretarget.retarget.filters import FilterParams, JointFilter  # noqa: E402
+from handretarget.retarget.vector import Retargeter  # noqa: E402
+from handretarget.retarget.vector_config import VectorConfig  # noqa: E402
 
 TIP_SLACK_MM = 1.0  # the wrist→tip mean may be this much above dex's
 DEFAULT_WEIGHTS = ("tip_weight", "pair_weight", "w_s1", "w_s2")

@@ -15,12 +15,12 @@ import time
 import numpy as np
 import torch
 
-from app.server import messages, pipeline
-from app.server.detectors import Detectors
-from app.server.registry import RobotRegistry
-from app.server.sessions import StreamState
-from app.server.transport import Decoder, _in_worker
-from app.solver import backend
+from handretarget.server import messages, pipeline
+from handretarget.server.detectors import Detectors
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.sessions import StreamState
+from handretarget.server.transport import Decoder, _in_worker
+from handretarget.solver import backend
 
 N = 1000
 ROBOT = "allegro_right"

@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.human.glove import Glove, GloveCalibration
-from app.human.hand_model import HumanHandModel
-from app.retarget.mappers import load_mapper
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.human.glove import Glove, GloveCalibration
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.retarget.mappers import load_mapper
 
 
 def timed(fn, items) -> dict:

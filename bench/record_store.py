@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import ws_load  # the sibling benchmark: server start/stop, the shared frames
 
-from app.record import HumanInput, RecordingMeta, RecordingStore
-from app.record.build import hand_frame, image_frame
+from handretarget.record import HumanInput, RecordingMeta, RecordingStore
+from handretarget.record.build import hand_frame, image_frame
 
 JOINTS = [f"joint_{i}.0" for i in range(16)]
 

@@ -32,7 +32,7 @@ the same stream through dex-retargeting's low-pass (α 0.2, the ``ours lowpass``
 ``retarget_batch(trajectory=True)`` (a smoothness term coupling neighbouring frames); the caption gives the
 share of their frames whose solve converged.
 dex-retargeting has no batch call: its frames/s is 1000 / mean streaming ms. Quality, for every output with
-one set of definitions and one forward kinematics (``app.quality.quality_metrics`` with our config):
+one set of definitions and one forward kinematics (``handretarget.quality.quality_metrics`` with our config):
 |robot − target| of wrist→tip and thumb→finger lengths, where the target is β × the human length (and, for
 a human pinch closing below 3 cm, the project's sigmoid-scaled length, which rewards closing the pinch);
 pinch kept (human tips < 2 cm → robot tips < 2 cm); jitter mean |Δ²q|; joint-limit violations against the
@@ -40,7 +40,7 @@ URDF limits (ours narrows a joint's where a mimic joint following it would leave
 its bounds by 1e-3 rad, so its output may sit that far outside); self-collision frames from the PyBullet
 check on the hand's URDF with its meshes (the reference URDF on the Allegro too; the config's ``sim``
 settings, so its always-touching pairs are left out for both); lag, the
-delay in frames (``app.quality.lag_frames``: the shift k ≥ 0, refined below a frame, minimising the mean
+delay in frames (``handretarget.quality.lag_frames``: the shift k ≥ 0, refined below a frame, minimising the mean
 squared difference between the output at t and a reference at t − k, all joints together) behind the same
 library's per-frame solve: for ours the stream with neither output filter nor smoothness term, so both
 delays count; for dex-retargeting's ``*_lowpass`` rows its raw run of the same mode (which keeps its own
@@ -72,12 +72,12 @@ import torch
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from app.cli.runs import run_stream  # noqa: E402
-from app.config import load_config  # noqa: E402
-from app.quality import LIMIT_SLACK, lag_frames, quality_metrics  # noqa: E402
-from app.retarget.filters import FilterParams  # noqa: E402
-from app.retarget.vector import Retargeter  # noqa: E402
-from app.retarget.vector_config import VectorConfig  # noqa: E402
+from handretarget.cli.runs import run_stream  # noqa: E402
+from handretarget.config import load_config  # noqa: E402
+from handretarget.quality import LIMIT_SLACK, lag_frames, quality_metrics  # noqa: E402
+from handretarget.retarget.filters import FilterParams  # noqa: E402
+from handretarget.retarget.vector import Retargeter  # noqa: E402
+from handretarget.retarget.vector_config import VectorConfig  # noqa: E402
 
 SHARED = REPO / ".." / "shared"
 RECORDING = SHARED / "fixtures" / "human_hand_right_wrist_frame.npz"
@@ -211,7 +211,7 @@ def _quiet_stdout():
 
 
 def collision_frames(r: Retargeter, qpos: np.ndarray, urdf: Path) -> int:
-    from app.sim.check import check_trajectory
+    from handretarget.sim.check import check_trajectory
 
     lower = np.full(qpos.shape[1], -np.inf)  # limits are counted separately; here only the collisions matter
     held = {"held": r.config.held} if "held" in inspect.signature(check_trajectory).parameters else {}

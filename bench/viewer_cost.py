@@ -14,12 +14,12 @@ import time
 import numpy as np
 import torch
 
-from app.server import pipeline
-from app.server.detectors import Detectors
-from app.server.registry import RobotRegistry
-from app.server.sessions import StreamState
-from app.viewer.live import LiveViewer
-from app.viewer.viewer import Viewer
+from handretarget.server import pipeline
+from handretarget.server.detectors import Detectors
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.sessions import StreamState
+from handretarget.viewer.live import LiveViewer
+from handretarget.viewer.viewer import Viewer
 
 ROBOT = "allegro_right"
 

@@ -37,7 +37,7 @@ def shoot(driver, url: str, path: Path) -> None:
 
 
 def playback(driver, npz: str, video: str) -> None:
-    cmd = [sys.executable, "-m", "app.cli.main", "view", npz, "--video", video, "--port", "0"]
+    cmd = [sys.executable, "-m", "handretarget.cli.main", "view", npz, "--video", video, "--port", "0"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
     try:
         shoot(driver, json.loads(proc.stdout.readline())["url"], OUT / "viewer_playback.png")
@@ -59,7 +59,8 @@ async def _stream(video: str, port: int, frames: int) -> None:
 
 
 def live(driver, video: str, port: int = 8123, viewer_port: int = 8124) -> None:
-    cmd = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--viewer-port", str(viewer_port)]
+    cmd = [sys.executable, "-m", "handretarget.cli.main", "serve", "--port", str(port),
+           "--viewer-port", str(viewer_port)]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     try:
         for line in proc.stderr:

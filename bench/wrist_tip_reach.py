@@ -28,7 +28,7 @@ sys.path.insert(0, str(REPO / "bench"))
 from default_sweep import raw_stream, weighted  # noqa: E402
 from side_by_side import RECORDING, dex  # noqa: E402
 
-from app.retarget.vector import Retargeter  # noqa: E402
+from handretarget.retarget.vector import Retargeter  # noqa: E402
 
 
 def lengths(r: Retargeter, q: np.ndarray, idx: list[int]) -> np.ndarray:

@@ -36,8 +36,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from app.server.settings import Settings  # noqa: E402  (after the path, so the script runs from any directory)
-from app.vision.mediapipe_hands import DEFAULT_MODEL, MODELS  # noqa: E402
+from handretarget.server.settings import Settings  # noqa: E402  (after the path, so the script runs from any directory)
+from handretarget.vision.mediapipe_hands import DEFAULT_MODEL, MODELS  # noqa: E402
 
 SHARED = REPO / ".." / "shared" / "fixtures"
 RECORDING = SHARED / "human_hand_right_wrist_frame.npz"
@@ -84,7 +84,7 @@ def free_port() -> int:
 def start_server(port: int, log: Path, detector_model: str, decode_min_side: int) -> subprocess.Popen:
     import httpx
 
-    cmd = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
+    cmd = [sys.executable, "-m", "handretarget.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
     env = {**os.environ, "HANDRETARGET_DETECTOR_MODEL": detector_model,
            "HANDRETARGET_DECODE_MIN_SIDE": str(decode_min_side)}  # fmt: skip
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
@@ -255,10 +255,10 @@ async def latency(url: str, jpegs: list[bytes], measure_local: bool, detector_mo
 
     local = None
     if measure_local:
-        from app.server.pipeline import read_image
-        from app.vision import make_detector
-        from app.vision.images import MAX_PIXELS
-        from app.vision.mediapipe_hands import model_complexity
+        from handretarget.server.pipeline import read_image
+        from handretarget.vision import make_detector
+        from handretarget.vision.images import MAX_PIXELS
+        from handretarget.vision.mediapipe_hands import model_complexity
 
         local = make_detector("mediapipe", static_image_mode=False, model_complexity=model_complexity(detector_model))
     rtt, srv, decode, detect, hands = [], [], [], [], 0

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app import Retargeter
+from handretarget import Retargeter
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "synthetic_sequences.npz"
 MOTIONS = ("open_close", "pinch", "wave")  # the fixture's recordings, played one after the other

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app import Retargeter
-from app.sim.check import check_trajectory
+from handretarget import Retargeter
+from handretarget.sim.check import check_trajectory
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "synthetic_sequences.npz"
 

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import socket
 import subprocess
+import time
 from pathlib import Path
 from typing import ClassVar, Literal
 
+import httpx
 import numpy as np
 import pytest
 import torch
 
-from app.config import MODELS_DIR, URDF_DIR_VAR, MapperConfig, available_configs, read_config
-from app.errors import ConfigError
-from app.human.hand_model import POSE_KINDS
-from app.human.state import HandState
-from app.retarget.base import BatchResult, MapperBase, Step
-from app.retarget.vector import Retargeter
+from handretarget.config import MODELS_DIR, URDF_DIR_VAR, MapperConfig, available_configs, read_config
+from handretarget.errors import ConfigError
+from handretarget.human.hand_model import POSE_KINDS
+from handretarget.human.state import HandState
+from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.retarget.vector import Retargeter
 
 # Small batched matrices gain nothing from intra-op threads, and on a 2-core machine shared with other jobs
 # torch's spinning workers made a 120-frame batch solve take 10 s instead of 0.35 s.
@@ -216,6 +218,32 @@ def full_disk():
     return fill
 
 
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(command: list[str], log, *, env: dict[str, str], cwd: Path | None = None,
+                 port: int) -> subprocess.Popen:  # fmt: skip
+    """Start ``command`` (a ``serve`` on 127.0.0.1:``port``) with stdout and stderr to ``log``; return once it
+    answers /health. A fresh environment compiles the solver kernels at start-up, hence the long wait."""
+    proc = subprocess.Popen(command, cwd=cwd, env=env, stdout=log, stderr=log)
+    deadline = time.monotonic() + 180
+    while True:
+        if proc.poll() is not None:
+            pytest.fail(f"the server exited ({proc.returncode}); its log: {log.name}")
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/health", timeout=2).status_code == 200:
+                return proc
+        except httpx.HTTPError:
+            pass
+        if time.monotonic() > deadline:
+            stop_server(proc)
+            pytest.fail("the server did not answer /health")
+        time.sleep(0.2)
+
+
 def stop_server(proc) -> None:
     """End a server subprocess a test started: SIGTERM, then SIGKILL after 15 s."""
     if proc.poll() is None:
@@ -240,7 +268,7 @@ def browser():
 @pytest.fixture(scope="session")
 def blank_scene(browser) -> np.ndarray:
     """The viewer's 3-D canvas with no hand in it, as Chromium draws it."""
-    from app.viewer.viewer import Viewer
+    from handretarget.viewer.viewer import Viewer
     from tests.browser import stable
 
     viewer = Viewer(port=0)

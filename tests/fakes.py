@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.vision.detector import Detection, HandDetector
+from handretarget.vision.detector import Detection, HandDetector
 
 
 class NoHand(HandDetector):

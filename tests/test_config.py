@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import yaml
 
-from app.config import MODELS_DIR, URDF_DIR_VAR, load_config, read_config
-from app.errors import ConfigError, UnknownRobot, UrdfMissing
-from app.retarget.mappers import load_mapper_config
-from app.retarget.vector_config import VectorConfig
+from handretarget.config import MODELS_DIR, URDF_DIR_VAR, load_config, read_config
+from handretarget.errors import ConfigError, UnknownRobot, UrdfMissing
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.retarget.vector_config import VectorConfig
 from tests.conftest import BROUGHT_CONFIGS, BROUGHT_URDFS
 
 URDF = (MODELS_DIR / "../urdf/allegro_hand_left.urdf").resolve()
@@ -89,7 +89,7 @@ def test_a_shipped_hand_whose_urdf_is_absent_names_the_file_it_expects(name, mon
 
 def test_a_config_reads_its_urdf_from_the_folder_the_user_names(tmp_path, monkeypatch, capsys) -> None:
     """init-config writes ${urdf_dir}/… as given; the loader, the CLI's --urdf-dir and the variable find it."""
-    from app.cli.main import main
+    from handretarget.cli.main import main
     from tests.hands import hand_urdf
 
     folder = tmp_path / "hands"

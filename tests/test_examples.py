@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app import Retargeter
+from handretarget import Retargeter
 from tests.conftest import stop_server
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,7 +94,7 @@ def server():
         port = sock.getsockname()[1]
     # no token, default preload; the run's own cache
     env = {k: v for k, v in os.environ.items() if not k.startswith("HANDRETARGET_") or k == "HANDRETARGET_CACHE_DIR"}
-    command = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
+    command = [sys.executable, "-m", "handretarget.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
     with open(os.devnull, "wb") as quiet:
         proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=quiet, stderr=subprocess.PIPE)
     base = f"127.0.0.1:{port}"

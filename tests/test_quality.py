@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import torch
 
-from app import InvalidInput, Retargeter
-from app.quality import lag_frames, quality_metrics
-from app.retarget.filters import FilterParams, JointFilter
+from handretarget import InvalidInput, Retargeter
+from handretarget.quality import lag_frames, quality_metrics
+from handretarget.retarget.filters import FilterParams, JointFilter
 
 ERROR_MM = 5.0
 

@@ -23,7 +23,7 @@ from urdf_xml import origin as _origin
 from urdf_xml import shape_lines as _shape_lines
 from urdf_xml import vector as _vec
 
-from app.robot.three_finger import DH_ALPHA_RAD, FINGER_DIMS, FINGER_LIMITS, N_FINGERS, T_PALM_BASES
+from handretarget.robot.three_finger import DH_ALPHA_RAD, FINGER_DIMS, FINGER_LIMITS, N_FINGERS, T_PALM_BASES
 
 FILENAME = "three_finger_hand.urdf"
 EFFORT = 2.0  # N*m, chosen

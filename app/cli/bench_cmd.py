@@ -9,11 +9,11 @@ import time
 import numpy as np
 import torch
 
-from app.cli.io import default_input, read_keypoints
-from app.cli.options import add_config, add_keypoint_options, keypoint_kwargs, positive_int
-from app.cli.runs import run_stream
-from app.quality import quality_metrics
-from app.retarget.vector import Retargeter
+from handretarget.cli.io import default_input, read_keypoints
+from handretarget.cli.options import add_config, add_keypoint_options, keypoint_kwargs, positive_int
+from handretarget.cli.runs import run_stream
+from handretarget.quality import quality_metrics
+from handretarget.retarget.vector import Retargeter
 
 BATCH_RUNS = 3  # the median of three damps a one-off stall (page faults, another process) without taking long
 DEFAULT_THREADS = 2  # what a small service container gets; set explicitly so numbers compare across machines
@@ -91,7 +91,7 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
 
 def _sim_check(r: Retargeter, qpos: np.ndarray) -> dict:
     """The PyBullet check's totals (self-collision frames, limits, tracking) for one output trajectory."""
-    from app.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
+    from handretarget.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
 
     config = r.config
     summary = check_trajectory(

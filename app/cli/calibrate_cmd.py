@@ -8,8 +8,8 @@ import json
 import sys
 from pathlib import Path
 
-from app.cli.io import load_npz
-from app.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.cli.io import load_npz
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
 
 
 def add_parser(sub) -> None:

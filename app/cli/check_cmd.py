@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from app.cli.io import read_trajectory_for
-from app.cli.options import add_config
-from app.errors import InvalidInput
-from app.retarget.mappers import load_mapper_config
-from app.robot.urdf import read_urdf_limits
+from handretarget.cli.io import read_trajectory_for
+from handretarget.cli.options import add_config
+from handretarget.errors import InvalidInput
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.robot.urdf import read_urdf_limits
 
 
 def add_parser(sub) -> None:
@@ -36,7 +36,7 @@ def _object(text: str):
     """'apple@0.05,0,0.04' → (ObjectSpec, p_base (3,)); InvalidInput naming the problem otherwise."""
     import numpy as np
 
-    from app.sim.objects import object_spec
+    from handretarget.sim.objects import object_spec
 
     name, sep, where = text.partition("@")
     try:
@@ -49,7 +49,7 @@ def _object(text: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
+    from handretarget.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
 
     config = load_mapper_config(args.config)
     qpos = read_trajectory_for(args.input, config)

@@ -1,5 +1,5 @@
 """``handretarget check-config hand.yaml -o hand.png``: what a new vector config gets wrong, before it is used
-(``app.retarget.config_check``), and a picture of what it does (``app.retarget.config_plot``)."""
+(``handretarget.retarget.config_check``), and a picture of what it does (``handretarget.retarget.config_plot``)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.retarget.config_check import check_config, read_vector_config, retarget_fist
+from handretarget.retarget.config_check import check_config, read_vector_config, retarget_fist
 
 
 def add_parser(sub) -> None:
@@ -28,7 +28,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.retarget.config_plot import plot_config_check  # matplotlib takes a second to import
+    from handretarget.retarget.config_plot import plot_config_check  # matplotlib takes a second to import
 
     config = read_vector_config(args.config)
     report = check_config(config)

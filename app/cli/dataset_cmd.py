@@ -1,5 +1,5 @@
 """``handretarget dataset VIDEOS_DIR|LIST -o OUT``: every video detected and retargeted, one task per video, on
-a local process pool (``--workers``) or a Ray cluster (``--ray``); resumable (``app.dataset``).
+a local process pool (``--workers``) or a Ray cluster (``--ray``); resumable (``handretarget.dataset``).
 
 Exit codes: 0 every video done (now or before), 2 a bad input or any video that finally failed (listed).
 """
@@ -12,13 +12,13 @@ import sys
 import time
 from pathlib import Path
 
-from app.cli.options import add_config, add_detector_model, positive_int
-from app.dataset.executors import PoolExecutor, RayExecutor
-from app.dataset.run import run_dataset
-from app.dataset.summary import json_summary, table
-from app.dataset.tasks import FORMATS, make_tasks
-from app.errors import InvalidInput
-from app.retarget.mappers import load_mapper_config
+from handretarget.cli.options import add_config, add_detector_model, positive_int
+from handretarget.dataset.executors import PoolExecutor, RayExecutor
+from handretarget.dataset.run import run_dataset
+from handretarget.dataset.summary import json_summary, table
+from handretarget.dataset.tasks import FORMATS, make_tasks
+from handretarget.errors import InvalidInput
+from handretarget.retarget.mappers import load_mapper_config
 
 EXIT_FAILED = 2
 

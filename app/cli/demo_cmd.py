@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from app.cli.bench_cmd import DEFAULT_THREADS
-from app.cli.io import default_input, write_result
-from app.cli.options import add_config, positive_int
-from app.cli.runs import run_stream
-from app.quality import quality_metrics
-from app.retarget.vector import Retargeter
+from handretarget.cli.bench_cmd import DEFAULT_THREADS
+from handretarget.cli.io import default_input, write_result
+from handretarget.cli.options import add_config, positive_int
+from handretarget.cli.runs import run_stream
+from handretarget.quality import quality_metrics
+from handretarget.retarget.vector import Retargeter
 
 DEFAULT_OUTPUT = Path("out") / "demo_qpos.npz"
 

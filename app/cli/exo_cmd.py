@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app.cli.options import host_port
-from app.errors import InvalidInput
+from handretarget.cli.options import host_port
+from handretarget.errors import InvalidInput
 
 
 def add_parser(sub) -> None:
@@ -49,10 +49,10 @@ def _wait(seconds: float | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.human.exoskeleton.calibration import Calibration
-    from app.human.exoskeleton.reconstruct import Reconstructor
-    from app.retarget.mappers import load_mapper
-    from app.teleop.exo_relay import SweepRecorder, UdpRelay
+    from handretarget.human.exoskeleton.calibration import Calibration
+    from handretarget.human.exoskeleton.reconstruct import Reconstructor
+    from handretarget.retarget.mappers import load_mapper
+    from handretarget.teleop.exo_relay import SweepRecorder, UdpRelay
 
     if (args.calibration is None) == (args.record is None):
         raise InvalidInput("exo: give either CAL.json (relay) or --record ARCS.npz (record a calibration motion)")

@@ -3,7 +3,7 @@
 ``handretarget experiments reconstruction`` (exoskeleton joint reconstruction: arc fitting against the manual
 baseline), ``handretarget experiments tapping`` (thumb taps on a held panel) and ``handretarget experiments
 bottle_cap`` (unscrewing a cap), both through the joint, Cartesian and hybrid mappings from the exoskeleton
-(``app.experiments.mappings``)."""
+(``handretarget.experiments.mappings``)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from app.cli.options import positive_int, seed_int
+from handretarget.cli.options import positive_int, seed_int
 
 
 def add_parser(sub) -> None:
@@ -97,8 +97,8 @@ def add_parser(sub) -> None:
 
 
 def _objects(text: str | None) -> list[str]:
-    from app.errors import InvalidInput
-    from app.experiments.grasp import PAPER_SUCCESS
+    from handretarget.errors import InvalidInput
+    from handretarget.experiments.grasp import PAPER_SUCCESS
 
     if text is None:
         return list(PAPER_SUCCESS)
@@ -127,7 +127,7 @@ def run_grasp(args: argparse.Namespace) -> int:
     objects = _objects(args.objects)
     from tqdm import tqdm
 
-    from app.experiments.grasp import GraspSuite, summarise  # pybullet prints a banner on import
+    from handretarget.experiments.grasp import GraspSuite, summarise  # pybullet prints a banner on import
 
     suite = GraspSuite.load(urdf=args.urdf)
     jobs = [(name, args.seed + k) for name in objects for k in range(args.trials)]
@@ -154,8 +154,8 @@ def format_delay_table(rows) -> str:
 def run_delay(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from app.experiments.delay import MODES, run_delay_trial, summarise_delay  # pybullet prints a banner
-    from app.retarget.mappers import load_mapper
+    from handretarget.experiments.delay import MODES, run_delay_trial, summarise_delay  # pybullet prints a banner
+    from handretarget.retarget.mappers import load_mapper
 
     mapper = load_mapper("three_finger")
     jobs = [(mode, args.seed + k) for mode in MODES for k in range(args.trials)]
@@ -171,8 +171,8 @@ def run_delay(args: argparse.Namespace) -> int:
 
 
 def run_reconstruction(args: argparse.Namespace) -> int:
-    from app.errors import InvalidInput
-    from app.experiments.reconstruction import JOINTS, METHODS, Condition, max_deg, rms_deg, run
+    from handretarget.errors import InvalidInput
+    from handretarget.experiments.reconstruction import JOINTS, METHODS, Condition, max_deg, rms_deg, run
 
     if not (0 < args.span <= 180) or args.noise_mm < 0 or args.noise_deg < 0:
         raise InvalidInput("--span must lie in (0, 180] degrees and the noises must be ≥ 0")
@@ -207,7 +207,7 @@ def run_reconstruction(args: argparse.Namespace) -> int:
 
 
 def format_tapping_table(rows) -> str:
-    from app.experiments.tapping import TARGETS, TOLERANCE_M
+    from handretarget.experiments.tapping import TARGETS, TOLERANCE_M
 
     targets = " | ".join(f"{t.replace('_', ' ')} (mm)" for t in TARGETS)
     lines = [
@@ -235,14 +235,14 @@ def _run_exo_experiment(args: argparse.Namespace, module, plot, table) -> int:
 
 
 def run_tapping(args: argparse.Namespace) -> int:
-    from app.experiments import tapping
-    from app.experiments.tapping_plots import plot_tapping
+    from handretarget.experiments import tapping
+    from handretarget.experiments.tapping_plots import plot_tapping
 
     return _run_exo_experiment(args, tapping, plot_tapping, format_tapping_table)
 
 
 def run_bottle_cap(args: argparse.Namespace) -> int:
-    from app.experiments import bottle_cap  # pybullet prints a banner on import
-    from app.experiments.bottle_cap_plots import plot_bottle_cap
+    from handretarget.experiments import bottle_cap  # pybullet prints a banner on import
+    from handretarget.experiments.bottle_cap_plots import plot_bottle_cap
 
     return _run_exo_experiment(args, bottle_cap, plot_bottle_cap, bottle_cap.format_table)

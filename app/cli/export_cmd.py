@@ -1,5 +1,5 @@
 """``handretarget export RECORDING --format lerobot|hdf5 -o DIR``: a recording's closed episodes as a training
-dataset (``app.export``).
+dataset (``handretarget.export``).
 
 RECORDING is a recording's directory, ``<root>/<id>`` (what ``handretarget record -o ROOT`` and the server's
 data directory hold), or ``--store ROOT --id ID``. Either way it is opened through ``RecordingStore(root)``,
@@ -13,10 +13,10 @@ import argparse
 import json
 from pathlib import Path
 
-from app.cli.options import positive_int
-from app.errors import InvalidInput
-from app.export import FORMATS, export_recording
-from app.record import RecordingStore
+from handretarget.cli.options import positive_int
+from handretarget.errors import InvalidInput
+from handretarget.export import FORMATS, export_recording
+from handretarget.record import RecordingStore
 
 
 def add_parser(sub) -> None:

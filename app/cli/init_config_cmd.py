@@ -1,5 +1,5 @@
 """``handretarget init-config URDF -o hand.yaml``: a vector config for a robot hand from its URDF
-(``app.robot.init_config``), and what it found, on stderr."""
+(``handretarget.robot.init_config``), and what it found, on stderr."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ from pathlib import Path
 
 import yaml
 
-from app.config import URDF_DIR_PREFIX, urdf_dir_file
-from app.errors import RetargetError
-from app.robot.hand_structure import read_hand
-from app.robot.init_config import GeneratedConfig, init_config
+from handretarget.config import URDF_DIR_PREFIX, urdf_dir_file
+from handretarget.errors import RetargetError
+from handretarget.robot.hand_structure import read_hand
+from handretarget.robot.init_config import GeneratedConfig, init_config
 
 
 def add_parser(sub) -> None:
@@ -83,7 +83,7 @@ def describe(generated: GeneratedConfig) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.sim.touching import always_touching  # pybullet prints a banner on import: only when needed
+    from handretarget.sim.touching import always_touching  # pybullet prints a banner on import: only when needed
 
     out = Path(args.output)
     in_urdf_dir = args.urdf.startswith(URDF_DIR_PREFIX)

@@ -12,15 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-import app
-from app.errors import InvalidInput
-from app.human.keypoints import as_keypoints
-from app.retarget.base import BatchResult
+from handretarget.errors import InvalidInput
+from handretarget.human.keypoints import as_keypoints
+from handretarget.retarget.base import BatchResult
+from handretarget.shipped import PACKAGE_DIR, shipped_dir
 
-REPO_ROOT = Path(app.__file__).resolve().parents[1]
-# The real recording lives in shared/ beside the repository (not shipped); the generated sequences always are.
-RECORDING = REPO_ROOT / ".." / "shared" / "fixtures" / "human_hand_right_wrist_frame.npz"
-SYNTHETIC = REPO_ROOT / "fixtures" / "synthetic_sequences.npz"
+# The real recording lives in shared/ beside a checkout (not shipped); the generated sequences always are.
+RECORDING = PACKAGE_DIR.parent / ".." / "shared" / "fixtures" / "human_hand_right_wrist_frame.npz"
+SYNTHETIC = shipped_dir("fixtures") / "synthetic_sequences.npz"
 SYNTHETIC_KEYS = ("open_close", "pinch", "wave")
 
 

@@ -1,8 +1,8 @@
 """``handretarget live --camera 0|URL|FILE``: what a teleoperator runs at the robot — camera → MediaPipe →
 the config's streaming retargeter → joint commands over UDP, optionally recorded.
 
-Detection and retargeting are ``handretarget video``'s (``app.dataset.trajectory.track``), a frame's record
-is ``handretarget record``'s, and the UDP output is the server's (``app.teleop.udp.UdpSender``: the newest
+Detection and retargeting are ``handretarget video``'s (``handretarget.dataset.trajectory.track``), a frame's record
+is ``handretarget record``'s, and the UDP output is the server's (``handretarget.teleop.udp.UdpSender``: the newest
 command repeated at a steady rate, so a hand that leaves the view holds the last command). Runs until the
 source ends, --max-frames, or Ctrl-C; the recording's episode is closed on each of these, and a crash leaves
 it for the next open to recover.
@@ -17,15 +17,15 @@ import sys
 import time
 from pathlib import Path
 
-from app.cli.options import add_config, add_detector_model, detector_options, host_port, port_int, positive_int
-from app.dataset.recorded import frame_record
-from app.dataset.trajectory import track
-from app.errors import StorageError
-from app.record import RecordingMeta, RecordingStore, config_json
-from app.retarget.mappers import load_mapper
-from app.teleop.udp import UdpSender
-from app.vision.camera import Camera
-from app.vision.factory import make_detector
+from handretarget.cli.options import add_config, add_detector_model, detector_options, host_port, port_int, positive_int
+from handretarget.dataset.recorded import frame_record
+from handretarget.dataset.trajectory import track
+from handretarget.errors import StorageError
+from handretarget.record import RecordingMeta, RecordingStore, config_json
+from handretarget.retarget.mappers import load_mapper
+from handretarget.teleop.udp import UdpSender
+from handretarget.vision.camera import Camera
+from handretarget.vision.factory import make_detector
 
 log = logging.getLogger(__name__)
 PROGRESS_EVERY_S = 5.0
@@ -77,8 +77,8 @@ def run(args: argparse.Namespace) -> int:
             writer = store.create(meta)
             writer.begin_episode(args.task or args.camera)
         if args.view is not None:
-            from app.viewer.live import LiveViewer  # viser only when asked for
-            from app.viewer.viewer import Viewer
+            from handretarget.viewer.live import LiveViewer  # viser only when asked for
+            from handretarget.viewer.viewer import Viewer
 
             viewer = LiveViewer(Viewer(port=args.view), lambda _: r.config)
         print(f"handretarget live: {camera.kind} {args.camera} ({fps:g} fps), robot {r.config.name}"

@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from app.cli import (
+from handretarget.cli import (
     bench_cmd,
     calibrate_cmd,
     check_cmd,
@@ -32,8 +32,8 @@ from app.cli import (
     video_cmd,
     view_cmd,
 )
-from app.config import URDF_DIR_VAR
-from app.errors import RetargetError
+from handretarget.config import URDF_DIR_VAR
+from handretarget.errors import RetargetError
 
 EXIT_USAGE = 2
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from app.config import available_configs
-from app.vision.mediapipe_hands import DEFAULT_MODEL, MODELS, model_complexity
+from handretarget.config import available_configs
+from handretarget.vision.mediapipe_hands import DEFAULT_MODEL, MODELS, model_complexity
 
 
 def positive_int(text: str) -> int:

@@ -1,7 +1,7 @@
 """``handretarget record VIDEO -o DIR``: a video → one recording in DIR (one episode), as the server records
 a camera stream: each frame's JPEG, the hand MediaPipe saw, the command and the solver's status.
 
-Detection and retargeting are ``handretarget video``'s (``app.dataset.trajectory.track``). DIR holds
+Detection and retargeting are ``handretarget video``'s (``handretarget.dataset.trajectory.track``). DIR holds
 recordings as the server's data directory does (``<DIR>/<id>/recording.sqlite``); ``handretarget recordings
 DIR`` lists them.
 """
@@ -16,14 +16,14 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from app.cli.options import add_config, add_detector_model, detector_options, positive_int
-from app.dataset.recorded import frame_record
-from app.dataset.trajectory import track
-from app.errors import InvalidInput, StorageError
-from app.record import RecordingMeta, RecordingStore, config_json
-from app.retarget.mappers import load_mapper
-from app.vision.factory import make_detector
-from app.vision.video_file import open_video, read_frames
+from handretarget.cli.options import add_config, add_detector_model, detector_options, positive_int
+from handretarget.dataset.recorded import frame_record
+from handretarget.dataset.trajectory import track
+from handretarget.errors import InvalidInput, StorageError
+from handretarget.record import RecordingMeta, RecordingStore, config_json
+from handretarget.retarget.mappers import load_mapper
+from handretarget.vision.factory import make_detector
+from handretarget.vision.video_file import open_video, read_frames
 
 
 def add_parser(sub) -> None:

@@ -6,8 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
-from app.errors import InvalidInput
-from app.record import RecordingStore
+from handretarget.errors import InvalidInput
+from handretarget.record import RecordingStore
 
 
 def add_parser(sub) -> None:

@@ -9,11 +9,11 @@ from pathlib import Path
 import cv2
 from tqdm import tqdm
 
-from app.cli.io import read_trajectory_for
-from app.cli.options import add_config
-from app.errors import InvalidInput
-from app.retarget.mappers import load_mapper_config
-from app.robot.urdf import read_urdf_limits
+from handretarget.cli.io import read_trajectory_for
+from handretarget.cli.options import add_config
+from handretarget.errors import InvalidInput
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.robot.urdf import read_urdf_limits
 
 
 def add_parser(sub) -> None:
@@ -35,7 +35,7 @@ def _trajectory(args: argparse.Namespace):
 
 
 def run_render(args: argparse.Namespace) -> int:
-    from app.sim.render import HandRenderer  # pybullet prints a banner on import: only when needed
+    from handretarget.sim.render import HandRenderer  # pybullet prints a banner on import: only when needed
 
     qpos, config = _trajectory(args)
     out = Path(args.output)
@@ -52,7 +52,7 @@ def run_render(args: argparse.Namespace) -> int:
 
 
 def run_plot(args: argparse.Namespace) -> int:
-    from app.sim.plot import plot_trajectory  # matplotlib takes a second to import
+    from handretarget.sim.plot import plot_trajectory  # matplotlib takes a second to import
 
     qpos, config = _trajectory(args)
     lower, upper = read_urdf_limits(config.urdf, config.joint_names)

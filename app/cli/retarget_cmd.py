@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.cli.io import read_keypoints, write_result
-from app.cli.options import add_config, add_keypoint_options, keypoint_kwargs
-from app.cli.runs import CHUNK, run_batch, run_stream
-from app.retarget.mappers import load_mapper
+from handretarget.cli.io import read_keypoints, write_result
+from handretarget.cli.options import add_config, add_keypoint_options, keypoint_kwargs
+from handretarget.cli.runs import CHUNK, run_batch, run_stream
+from handretarget.retarget.mappers import load_mapper
 
 
 def add_parser(sub) -> None:

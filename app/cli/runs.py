@@ -7,7 +7,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from app.retarget.base import BatchResult, Mapper
+from handretarget.retarget.base import BatchResult, Mapper
 
 CHUNK = 256  # frames per batched solve: bounds memory, and gives the progress bar steps
 

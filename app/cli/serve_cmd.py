@@ -2,15 +2,15 @@
 
 Settings come from ``HANDRETARGET_*`` variables (``app/server/settings.py``); the flags win.
 Binding beyond loopback without ``HANDRETARGET_TOKEN`` is refused (exit 2). ``--viewer-port`` adds the browser
-viewer (``app.viewer``) of every stream's newest frame, on its own port, loopback only.
+viewer (``handretarget.viewer``) of every stream's newest frame, on its own port, loopback only.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from app.cli.options import add_detector_model, port_int, positive_int
-from app.server.settings import Settings
+from handretarget.cli.options import add_detector_model, port_int, positive_int
+from handretarget.server.settings import Settings
 
 
 def add_parser(sub) -> None:
@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
                                  detector_model=args.detector_model, decode_min_side=args.decode_min_side)  # fmt: skip
     import uvicorn
 
-    from app.server.app import create_app
+    from handretarget.server.app import create_app
 
     config = uvicorn.Config(
         create_app(settings),

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from app.cli.options import add_config, add_detector_model, detector_options, positive_int
-from app.dataset.trajectory import process_frames, stack_rows
-from app.errors import InvalidInput
-from app.retarget.mappers import load_mapper
-from app.vision.factory import make_detector
-from app.vision.video_file import open_video, read_frames
+from handretarget.cli.options import add_config, add_detector_model, detector_options, positive_int
+from handretarget.dataset.trajectory import process_frames, stack_rows
+from handretarget.errors import InvalidInput
+from handretarget.retarget.mappers import load_mapper
+from handretarget.vision.factory import make_detector
+from handretarget.vision.video_file import open_video, read_frames
 
 
 def add_parser(sub) -> None:
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         if args.render and r is None:
             raise InvalidInput("--render needs the joint trajectory: drop --keypoints-only")
         if args.render:
-            from app.sim.render import HandRenderer, SideBySideWriter  # pybullet only when asked for
+            from handretarget.sim.render import HandRenderer, SideBySideWriter  # pybullet only when asked for
 
             side = SideBySideWriter(args.render, HandRenderer.from_config(r.config), fps)
         with (

@@ -10,8 +10,8 @@ import sys
 import time
 from pathlib import Path
 
-from app.cli.options import add_config, port_int
-from app.retarget.mappers import load_mapper_config
+from handretarget.cli.options import add_config, port_int
+from handretarget.retarget.mappers import load_mapper_config
 
 DEFAULT_PORT = 8080
 
@@ -34,8 +34,8 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.viewer.playback import Playback, read_trajectory, read_video_frames  # viser, pybullet: when used
-    from app.viewer.viewer import Viewer
+    from handretarget.viewer.playback import Playback, read_trajectory, read_video_frames  # viser, pybullet: when used
+    from handretarget.viewer.viewer import Viewer
 
     config = load_mapper_config(args.config)
     traj = read_trajectory(args.input, config.joint_names)  # bad input fails before a port is taken

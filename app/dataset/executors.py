@@ -15,9 +15,10 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from app.dataset.tasks import VideoTask
-from app.dataset.worker import prepare_process, process_video, result
-from app.errors import InvalidInput
+from handretarget.dataset.tasks import VideoTask
+from handretarget.dataset.worker import prepare_process, process_video, result
+from handretarget.errors import InvalidInput
+from handretarget.extras import missing_extra
 
 log = logging.getLogger(__name__)
 
@@ -52,7 +53,7 @@ class PoolExecutor(Executor):
     def _live_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             ctx = multiprocessing.get_context("forkserver")
-            ctx.set_forkserver_preload(["app.dataset.worker"])
+            ctx.set_forkserver_preload(["handretarget.dataset.worker"])
             self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=prepare_process)
         return self._pool
 
@@ -96,8 +97,7 @@ class RayExecutor(Executor):
         try:
             import ray
         except ImportError as exc:
-            raise InvalidInput(f"--ray: ray cannot be imported ({exc}); install the ray extra (pip install "
-                               "'ray>=2.40') or drop --ray to use the local process pool") from exc  # fmt: skip
+            raise missing_extra("ray", exc) from exc
         self._ray = ray
         self._owned = not ray.is_initialized()
         if self._owned:

@@ -1,5 +1,5 @@
 """``--format lerobot``: every finished video's recording (``OUT/recordings/<name>/``) exported as one LeRobot
-v3.0 dataset, ``OUT/lerobot/``, one episode per video in the run's order (``app.export.several``).
+v3.0 dataset, ``OUT/lerobot/``, one episode per video in the run's order (``handretarget.export.several``).
 
 The dataset is rebuilt whole when a run finished a video, and replaces the previous one only once the new one
 is complete; a run that finished nothing leaves an existing dataset as it is.
@@ -11,9 +11,9 @@ import shutil
 import uuid
 from pathlib import Path
 
-from app.dataset.tasks import VideoTask
-from app.export import export_recordings
-from app.record import RecordingStore
+from handretarget.dataset.tasks import VideoTask
+from handretarget.export import export_recordings
+from handretarget.record import RecordingStore
 
 DATASET_DIR = "lerobot"
 

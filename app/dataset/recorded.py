@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import cv2
 
-from app.dataset.trajectory import Tracked
-from app.errors import InvalidInput
-from app.record import FrameRecord
-from app.record.build import image_frame
-from app.retarget.mappers import Mapper
+from handretarget.dataset.trajectory import Tracked
+from handretarget.errors import InvalidInput
+from handretarget.record import FrameRecord
+from handretarget.record.build import image_frame
+from handretarget.retarget.mappers import Mapper
 
 JPEG_QUALITY = 90  # what a camera streaming to the server would typically send
 

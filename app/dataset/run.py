@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from app.dataset.executors import Executor
-from app.dataset.lerobot import export_dataset
-from app.dataset.tasks import VideoTask, leftover_partials
-from app.dataset.worker import SUMMARY_NAME, result
+from handretarget.dataset.executors import Executor
+from handretarget.dataset.lerobot import export_dataset
+from handretarget.dataset.tasks import VideoTask, leftover_partials
+from handretarget.dataset.worker import SUMMARY_NAME, result
 
 log = logging.getLogger(__name__)
 

@@ -3,7 +3,7 @@ then the totals) and one JSON object for a program."""
 
 from __future__ import annotations
 
-from app.dataset.run import DatasetRun
+from handretarget.dataset.run import DatasetRun
 
 HEADER = ("video", "frames", "hand", "frames/s", "tries", "status")
 

@@ -13,8 +13,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.errors import InvalidInput
-from app.vision.mediapipe_hands import DEFAULT_MODEL, model_complexity
+from handretarget.errors import InvalidInput
+from handretarget.vision.mediapipe_hands import DEFAULT_MODEL, model_complexity
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv")
 FORMATS = ("npz", "lerobot")
@@ -32,7 +32,7 @@ class VideoTask:
     fmt: str  # npz | lerobot
     config: str  # a config name, or the absolute path of a YAML config
     mirrored: bool = False
-    detector_model: str = DEFAULT_MODEL  # a name in app.vision.mediapipe_hands.MODELS
+    detector_model: str = DEFAULT_MODEL  # a name in handretarget.vision.mediapipe_hands.MODELS
     max_frames: int | None = None
 
     @property

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.retarget.base import RetargetResult
-from app.retarget.mappers import Mapper
-from app.vision.detector import Detection, HandDetector
+from handretarget.errors import InvalidInput
+from handretarget.retarget.base import RetargetResult
+from handretarget.retarget.mappers import Mapper
+from handretarget.vision.detector import Detection, HandDetector
 
 log = logging.getLogger(__name__)
 

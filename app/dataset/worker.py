@@ -22,16 +22,16 @@ from pathlib import Path
 
 import numpy as np
 
-from app.dataset.recorded import frame_record
-from app.dataset.tasks import PARTIAL, VideoTask
-from app.dataset.trajectory import process_frames, stack_rows, track
-from app.errors import InvalidInput, RetargetError
-from app.record import RecordingMeta, RecordingStore, config_json
-from app.retarget.mappers import Mapper, load_mapper
-from app.vision.detector import HandDetector
-from app.vision.factory import make_detector
-from app.vision.mediapipe_hands import model_complexity
-from app.vision.video_file import open_video, read_frames
+from handretarget.dataset.recorded import frame_record
+from handretarget.dataset.tasks import PARTIAL, VideoTask
+from handretarget.dataset.trajectory import process_frames, stack_rows, track
+from handretarget.errors import InvalidInput, RetargetError
+from handretarget.record import RecordingMeta, RecordingStore, config_json
+from handretarget.retarget.mappers import Mapper, load_mapper
+from handretarget.vision.detector import HandDetector
+from handretarget.vision.factory import make_detector
+from handretarget.vision.mediapipe_hands import model_complexity
+from handretarget.vision.video_file import open_video, read_frames
 
 log = logging.getLogger(__name__)
 

@@ -1,4 +1,5 @@
-"""The bottle-cap experiment: the Allegro on a moving base unscrews a cap (``app.sim.bottle``) by finger gaiting
+"""The bottle-cap experiment: the Allegro on a moving base unscrews a cap
+(``handretarget.sim.bottle``) by finger gaiting
 with thumb, index and middle, teleoperated through the joint, Cartesian or hybrid mapping.
 
 The task is planned on the robot's side, the same for every mapping: the base comes down over the bottle
@@ -29,16 +30,16 @@ from functools import cache
 import numpy as np
 import torch
 
-from app.experiments.exo_operator import RATE_HZ, ExoOperator, damped_least_squares
-from app.experiments.mappings import MAPPINGS, load
-from app.experiments.tapping import robot
-from app.human.exoskeleton.calibration import TRACKED
-from app.human.exoskeleton.finger import couple
-from app.human.grasp_demo import R_WORLD_WRIST
-from app.robot.kinematics import KinematicModel, forward_points
-from app.robot.urdf import load_kinematic_model
-from app.sim.bottle import Bottle, BottleSpec
-from app.sim.hand import SimHand
+from handretarget.experiments.exo_operator import RATE_HZ, ExoOperator, damped_least_squares
+from handretarget.experiments.mappings import MAPPINGS, load
+from handretarget.experiments.tapping import robot
+from handretarget.human.exoskeleton.calibration import TRACKED
+from handretarget.human.exoskeleton.finger import couple
+from handretarget.human.grasp_demo import R_WORLD_WRIST
+from handretarget.robot.kinematics import KinematicModel, forward_points
+from handretarget.robot.urdf import load_kinematic_model
+from handretarget.sim.bottle import Bottle, BottleSpec
+from handretarget.sim.hand import SimHand
 
 TARGET_DEG = 360.0
 TIME_LIMIT_S = 180.0

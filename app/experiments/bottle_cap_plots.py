@@ -1,5 +1,5 @@
 """PNGs of one bottle-cap trial per mapping: the cap's turn, the blend k and the pads' errors to their planned
-places over time, and the joints (``app.sim.plot.plot_trajectory``)."""
+places over time, and the joints (``handretarget.sim.plot.plot_trajectory``)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from app.experiments.bottle_cap import PHASES, TARGET_DEG, Trajectory
-from app.experiments.exo_operator import RATE_HZ
-from app.human.exoskeleton.calibration import TRACKED
-from app.sim.plot import plot_blend, plt, save_with_joints
+from handretarget.experiments.bottle_cap import PHASES, TARGET_DEG, Trajectory
+from handretarget.experiments.exo_operator import RATE_HZ
+from handretarget.human.exoskeleton.calibration import TRACKED
+from handretarget.sim.plot import plot_blend, plt, save_with_joints
 
 
 def plot_bottle_cap(directory: str | Path, trajectory: Trajectory) -> list[Path]:

@@ -1,6 +1,6 @@
 """The delay experiment: grasp and lift an object over a delayed link, with and without the predictive display.
 
-A simulated operator closes a human hand (the power synergy of ``app.human.grasp_demo``); the five-to-three
+A simulated operator closes a human hand (the power synergy of ``handretarget.human.grasp_demo``); the five-to-three
 mapper turns it into the three-finger hand's joints; the hand hangs palm down above an object on a table.
 The operator locks the closure once the hand holds the object with all three fingers and their virtual
 contact forces balance (``GraspCheck`` with F_ext = 0), then lifts the base 12 cm.
@@ -22,14 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.grasp_demo import synergy
-from app.human.hand_model import HumanHandModel
-from app.retarget.base import Mapper
-from app.robot.three_finger import N_FINGERS
-from app.teleop.delay import DelayGenerator, DelayParams
-from app.teleop.predictive import Teleop
-from app.teleop.scene import Command, SceneState, workspace
+from handretarget.errors import InvalidInput
+from handretarget.human.grasp_demo import synergy
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.retarget.base import Mapper
+from handretarget.robot.three_finger import N_FINGERS
+from handretarget.teleop.delay import DelayGenerator, DelayParams
+from handretarget.teleop.predictive import Teleop
+from handretarget.teleop.scene import Command, SceneState, workspace
 
 MODES = ("direct", "predictive")
 CLOSE_RATE = 0.5  # closure per second, predictive operator

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.finger import NoiseModel, couple, forward
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import RANGES, SimulatedOperator, _random_rotation
-from app.human.state import HandState
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.finger import NoiseModel, couple, forward
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import RANGES, SimulatedOperator, _random_rotation
+from handretarget.human.state import HandState
 
 SWEEP_DEG = 90.0  # the calibration arc, as the reconstruction experiment's default
 RATE_HZ = 50.0

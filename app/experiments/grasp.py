@@ -21,16 +21,16 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from app.config import load_config
-from app.errors import ConfigError, InvalidInput
-from app.human.grasp_demo import PHASES_S, R_WORLD_WRIST, grasp_demonstration, synergy
-from app.human.hand_model import HandShape, HumanHandModel
-from app.retarget.filters import FilterParams
-from app.retarget.vector import Retargeter
-from app.retarget.vector_config import VectorConfig
-from app.sim.contacts import contacts_between
-from app.sim.hand import SimHand
-from app.sim.objects import ObjectSpec, object_spec, spawn_object
+from handretarget.config import load_config
+from handretarget.errors import ConfigError, InvalidInput
+from handretarget.human.grasp_demo import PHASES_S, R_WORLD_WRIST, grasp_demonstration, synergy
+from handretarget.human.hand_model import HandShape, HumanHandModel
+from handretarget.retarget.filters import FilterParams
+from handretarget.retarget.vector import Retargeter
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.sim.contacts import contacts_between
+from handretarget.sim.hand import SimHand
+from handretarget.sim.objects import ObjectSpec, object_spec, spawn_object
 
 
 @dataclass(frozen=True)

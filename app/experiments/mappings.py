@@ -7,9 +7,9 @@ are close), so both directions are measured on both tasks.
 
 from __future__ import annotations
 
-from app.errors import InvalidInput
-from app.experiments.exo_operator import ExoOperator
-from app.retarget.mappers import MAPPERS, load_mapper_config
+from handretarget.errors import InvalidInput
+from handretarget.experiments.exo_operator import ExoOperator
+from handretarget.retarget.mappers import MAPPERS, load_mapper_config
 
 # mapping → (config, top-level fields replaced)
 MAPPINGS: dict[str, tuple[str, dict]] = {

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.finger import NoiseModel
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator, nominal_calibration
-from app.human.hand_model import FINGERS, JOINT_NAMES
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.finger import NoiseModel
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator, nominal_calibration
+from handretarget.human.hand_model import FINGERS, JOINT_NAMES
 
 METHODS = ("arc", "arc_closed_form", "manual")  # calibration, and the IK (fused unless it says closed form)
 # the 12 tracked joints, as the parametric hand names them (thumb CMC abd/flex, MCP, IP; finger abd, MCP, PIP, DIP)

@@ -21,14 +21,14 @@ from functools import cache
 import numpy as np
 import torch
 
-from app.errors import ConfigError
-from app.experiments.exo_operator import RATE_HZ, ExoOperator, damped_least_squares
-from app.experiments.mappings import MAPPINGS, load
-from app.human.exoskeleton.finger import couple
-from app.human.exoskeleton.simulated import NOMINAL_HAND_LENGTH_M
-from app.human.hand_model import FINGERS, SEGMENT_RATIOS
-from app.robot.kinematics import KinematicModel, forward_points
-from app.robot.urdf import load_kinematic_model
+from handretarget.errors import ConfigError
+from handretarget.experiments.exo_operator import RATE_HZ, ExoOperator, damped_least_squares
+from handretarget.experiments.mappings import MAPPINGS, load
+from handretarget.human.exoskeleton.finger import couple
+from handretarget.human.exoskeleton.simulated import NOMINAL_HAND_LENGTH_M
+from handretarget.human.hand_model import FINGERS, SEGMENT_RATIOS
+from handretarget.robot.kinematics import KinematicModel, forward_points
+from handretarget.robot.urdf import load_kinematic_model
 
 TARGETS = ("line_1", "line_2", "line_3", "off_line")
 TOLERANCE_M = 0.003

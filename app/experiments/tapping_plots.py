@@ -1,5 +1,5 @@
 """PNGs of one tapping trial per mapping: the blend k and the thumb tip's error over time, and the joints
-(``app.sim.plot.plot_trajectory``)."""
+(``handretarget.sim.plot.plot_trajectory``)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from app.experiments.exo_operator import RATE_HZ
-from app.experiments.tapping import TARGETS, TOLERANCE_M, Trajectory
-from app.sim.plot import plot_blend, plt, save_with_joints
+from handretarget.experiments.exo_operator import RATE_HZ
+from handretarget.experiments.tapping import TARGETS, TOLERANCE_M, Trajectory
+from handretarget.sim.plot import plot_blend, plt, save_with_joints
 
 
 def plot_tapping(directory: str | Path, trajectory: Trajectory) -> list[Path]:

@@ -11,19 +11,26 @@ directory must be new or empty; it is written beside its place and moved there w
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Callable
 from pathlib import Path
 
-from app.errors import InvalidInput
-from app.export.episodes import estimate_fps, load_episodes
-from app.export.hdf5 import write_hdf5
-from app.export.lerobot import write_lerobot
-from app.export.output import check_output, staged_output
-from app.export.several import export_recordings
-from app.record import RecordingStore
+from handretarget.errors import InvalidInput
+from handretarget.export.episodes import estimate_fps, load_episodes
+from handretarget.export.output import check_output, staged_output
+from handretarget.export.several import export_recordings
+from handretarget.record import RecordingStore
 
 __all__ = ["FORMATS", "export_recording", "export_recordings"]
 
-FORMATS = {"lerobot": write_lerobot, "hdf5": write_hdf5}
+FORMATS = ("hdf5", "lerobot")  # each written by handretarget.export.<format>.write_<format>
+
+
+def writer(fmt: str) -> Callable:
+    """The writer of format ``fmt``, imported only when asked for: its packages are the ``[export]`` extra."""
+    if fmt not in FORMATS:
+        raise InvalidInput(f"export: format {fmt!r} is not one of {list(FORMATS)}")
+    return getattr(importlib.import_module(f"handretarget.export.{fmt}"), f"write_{fmt}")
 
 
 def export_recording(
@@ -40,8 +47,7 @@ def export_recording(
 
     InvalidInput: an unknown format, an open or unknown episode, an output directory not new or empty;
     UnknownRecording: no such recording (a malformed id is InvalidInput before any path is built)."""
-    if fmt not in FORMATS:
-        raise InvalidInput(f"export: format {fmt!r} is not one of {sorted(FORMATS)}")
+    write = writer(fmt)
     if not camera.replace("_", "").isalnum():
         raise InvalidInput(f"export: camera name {camera!r} must be letters, digits and _")
     out = Path(out).expanduser()
@@ -51,7 +57,7 @@ def export_recording(
         chosen = load_episodes(rec, episodes)
         rate = fps or estimate_fps(chosen)
         with staged_output(out) as staging:
-            FORMATS[fmt](rec, info, chosen, rate, staging, camera=camera)
+            write(rec, info, chosen, rate, staging, camera=camera)
     return {
         "format": fmt,
         "output": str(out.absolute()),

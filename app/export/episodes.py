@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.keypoints import KEYPOINT_NAMES
-from app.record import EpisodeInfo, RecordingReader
+from handretarget.errors import InvalidInput
+from handretarget.human.keypoints import KEYPOINT_NAMES
+from handretarget.record import EpisodeInfo, RecordingReader
 
 log = logging.getLogger(__name__)
 

@@ -19,13 +19,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import h5py
 import numpy as np
 
-from app.errors import InvalidInput
-from app.export.episodes import ExportEpisode, decoded_images, has_video, human_column, human_shapes
-from app.export.provenance import PROVENANCE_NAME, provenance
-from app.record import RecordingInfo, RecordingReader
+from handretarget.errors import InvalidInput
+from handretarget.export.episodes import ExportEpisode, decoded_images, has_video, human_column, human_shapes
+from handretarget.export.provenance import PROVENANCE_NAME, provenance
+from handretarget.extras import missing_extra
+from handretarget.record import RecordingInfo, RecordingReader
+
+try:
+    import h5py
+except ImportError as exc:
+    raise missing_extra("export", exc) from exc
 
 GZIP_LEVEL = 4
 

@@ -23,15 +23,27 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
-from app.errors import InvalidInput
-from app.export.episodes import ExportEpisode, decoded_images, has_video, human_column, human_names, human_shapes
-from app.export.provenance import PROVENANCE_NAME, provenance
-from app.export.stats import ImageStats, vector_stats
-from app.export.video import PIX_FMT, VideoWriter
-from app.record import RecordingInfo, RecordingReader
+from handretarget.errors import InvalidInput
+from handretarget.export.episodes import (
+    ExportEpisode,
+    decoded_images,
+    has_video,
+    human_column,
+    human_names,
+    human_shapes,
+)
+from handretarget.export.provenance import PROVENANCE_NAME, provenance
+from handretarget.export.stats import ImageStats, vector_stats
+from handretarget.export.video import PIX_FMT, VideoWriter
+from handretarget.extras import missing_extra
+from handretarget.record import RecordingInfo, RecordingReader
+
+try:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+except ImportError as exc:
+    raise missing_extra("export", exc) from exc
 
 CODEBASE_VERSION = "v3.0"
 CHUNKS_SIZE = 1000  # LeRobot's defaults: files per chunk, and the size a file grows to before the next

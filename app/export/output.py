@@ -13,7 +13,7 @@ import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 
 def check_output(out: Path) -> None:

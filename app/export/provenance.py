@@ -4,8 +4,8 @@ recordings, which recording)."""
 
 from __future__ import annotations
 
-from app.export.episodes import ExportEpisode
-from app.record import RecordingInfo
+from handretarget.export.episodes import ExportEpisode
+from handretarget.record import RecordingInfo
 
 PROVENANCE_NAME = "handretarget.json"
 

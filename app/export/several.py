@@ -11,10 +11,10 @@ from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
-from app.errors import InvalidInput
-from app.export.episodes import ExportEpisode, estimate_fps, load_episodes
-from app.export.output import check_output, staged_output
-from app.record import RecordingStore
+from handretarget.errors import InvalidInput
+from handretarget.export.episodes import ExportEpisode, estimate_fps, load_episodes
+from handretarget.export.output import check_output, staged_output
+from handretarget.record import RecordingStore
 
 
 class RecordingSet:
@@ -35,10 +35,9 @@ def export_recordings(sources: list[tuple[RecordingStore, str]], fmt: str, out: 
                       camera: str = "camera") -> dict:  # fmt: skip
     """Every closed episode of each (store, recording id) into one dataset at ``out`` (new or empty); a summary
     (format, output, recordings, episodes, frames, fps). InvalidInput where the recordings' robots differ."""
-    from app.export import FORMATS  # the package imports this module
+    from handretarget.export import writer  # the package imports this module
 
-    if fmt not in FORMATS:
-        raise InvalidInput(f"export: format {fmt!r} is not one of {sorted(FORMATS)}")
+    write = writer(fmt)
     if not sources:
         raise InvalidInput("export: no recording to export")
     out = Path(out).expanduser()
@@ -59,7 +58,7 @@ def export_recordings(sources: list[tuple[RecordingStore, str]], fmt: str, out: 
                 episodes.append(replace(ep, index=len(episodes), source=(recording_id, ep.index)))
     rate = fps or estimate_fps(episodes)
     with staged_output(out) as staging:
-        FORMATS[fmt](RecordingSet(out, where), replace(first, id=""), episodes, rate, staging, camera=camera)
+        write(RecordingSet(out, where), replace(first, id=""), episodes, rate, staging, camera=camera)
     return {
         "format": fmt,
         "output": str(out.absolute()),

@@ -10,10 +10,15 @@ from __future__ import annotations
 from fractions import Fraction
 from pathlib import Path
 
-import av
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
+from handretarget.extras import missing_extra
+
+try:
+    import av
+except ImportError as exc:
+    raise missing_extra("export", exc) from exc
 
 PIX_FMT = "yuv420p"
 CRF = "20"  # visually near-lossless for camera frames, a fraction of the JPEGs' size

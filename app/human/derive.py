@@ -1,7 +1,7 @@
 """Fill the parts of a HandState a mapper needs from the parts the input has.
 
-Joint angles come from keypoints by fitting the parametric hand (``app.human.fit_hand``); fingertip poses in
-{B3} from keypoints and joint angles (``app.human.tip_poses``), fitting the angles first when the input has
+Joint angles come from keypoints by fitting the parametric hand (``handretarget.human.fit_hand``); fingertip poses in
+{B3} from keypoints and joint angles (``handretarget.human.tip_poses``), fitting the angles first when the input has
 only keypoints (a camera). A part that cannot be derived stays missing, and ``HandState.require`` names it.
 """
 
@@ -10,9 +10,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import replace
 
-from app.human.fit_hand import fit_joint_angles
-from app.human.state import HandState, Part
-from app.human.tip_poses import tip_poses
+from handretarget.human.fit_hand import fit_joint_angles
+from handretarget.human.state import HandState, Part
+from handretarget.human.tip_poses import tip_poses
 
 
 def complete(state: HandState, needs: Iterable[Part]) -> HandState:

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.hand_model import HumanHandModel
+from handretarget.errors import InvalidInput
+from handretarget.human.hand_model import HumanHandModel
 
 _MIRROR = np.array([1.0, -1.0, 1.0])
 _CHAINS = np.array([[1, 2, 3, 4], [5, 6, 7, 8], [9, 10, 11, 12], [13, 14, 15, 16], [17, 18, 19, 20]])

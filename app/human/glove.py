@@ -30,10 +30,11 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
-from app.errors import ConfigError, InvalidInput
-from app.human.hand_model import JOINT_NAMES, N_JOINTS, TIP_KEYPOINTS, HumanHandModel
-from app.human.state import HandState
-from app.yaml_file import read_mapping
+from handretarget.errors import ConfigError, InvalidInput
+from handretarget.human.hand_model import JOINT_NAMES, N_JOINTS, TIP_KEYPOINTS, HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.shipped import shipped_dir
+from handretarget.yaml_file import read_mapping
 
 SENSORS: tuple[str, ...] = (
     "thumb_rotation",  # 0  → thumb_cmc_abd
@@ -70,9 +71,9 @@ _J = {name: i for i, name in enumerate(JOINT_NAMES)}
 _S_DIRECT = np.array([_S[s] for s in _DIRECT])
 _J_DIRECT = np.array([_J[j] for j in _DIRECT.values()])
 _CLIP_TOL = 1e-9  # rad: raw 0 or 255 lands a rounding error past a range end; that is not a clip worth reporting
-# app.config resolves models/ the same way; it is not imported because it sits above app.human. Glove files
-# live in models/gloves/ because every models/*.yaml is taken for a robot config (app.config.available_configs).
-GLOVES_DIR = Path(os.environ.get("HANDRETARGET_MODELS", Path(__file__).resolve().parents[2] / "models")) / "gloves"
+# Glove files live in models/gloves/ because every models/*.yaml is taken for a robot config
+# (handretarget.config.available_configs); HANDRETARGET_MODELS moves both, as it does there.
+GLOVES_DIR = Path(os.environ.get("HANDRETARGET_MODELS", shipped_dir("models"))) / "gloves"
 
 
 def available_calibrations() -> list[str]:

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.hand_model import HandShape, HumanHandModel, pinch_pose
+from handretarget.errors import InvalidInput
+from handretarget.human.hand_model import HandShape, HumanHandModel, pinch_pose
 
 GRASPS = ("power", "tripod", "pinch")
 _DEG = np.pi / 180.0

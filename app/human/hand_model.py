@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import root
 
-from app.errors import InvalidInput, RetargetError
+from handretarget.errors import InvalidInput, RetargetError
 
 FINGERS = ("thumb", "index", "middle", "ring", "little")
 N_JOINTS = 20

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 N_KEYPOINTS = 21
 WRIST, THUMB_TIP, INDEX_MCP, INDEX_TIP, MIDDLE_MCP, MIDDLE_TIP, RING_TIP, LITTLE_MCP, LITTLE_TIP = (

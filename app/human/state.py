@@ -2,10 +2,10 @@
 
 Inputs fill what they measure: a camera or keypoint stream the 21 keypoints; a glove the parametric hand's
 joint angles and the keypoints they imply; an exoskeleton its fingertip poses (and the joint angles its
-calibration reconstructs). A mapper names the parts it needs (``Mapper.needs``); ``app.human.derive`` fills
+calibration reconstructs). A mapper names the parts it needs (``Mapper.needs``); ``handretarget.human.derive`` fills
 a needed part that can be worked out from the others, and ``require`` refuses a state still lacking one.
 
-Fingertip poses live in the auxiliary frame {B3}, the middle finger's base frame (``app.human.tip_poses``):
+Fingertip poses live in the auxiliary frame {B3}, the middle finger's base frame (``handretarget.human.tip_poses``):
 fixed to the palm, so a mapper of fingertip positions does not depend on where the device or the wrist is.
 """
 
@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from app.errors import InvalidInput, MissingInput
+from handretarget.errors import InvalidInput, MissingInput
 
 Part = Literal["keypoints", "joint_angles", "fingertip_poses"]
 PARTS: tuple[Part, ...] = ("keypoints", "joint_angles", "fingertip_poses")
@@ -30,8 +30,8 @@ class HandState:
 
     side: Literal["right", "left"]
     p_wrist_keypoints: np.ndarray | None = None  # (T, 21, 3) m, MediaPipe order, the human wrist frame
-    joint_angles: np.ndarray | None = None  # (T, 20) rad, app.human.hand_model.JOINT_NAMES order
-    T_aux_tips: np.ndarray | None = None  # (T, 5, 4, 4) thumb..little fingertip poses in {B3} (app.human.tip_poses)
+    joint_angles: np.ndarray | None = None  # (T, 20) rad, handretarget.human.hand_model.JOINT_NAMES order
+    T_aux_tips: np.ndarray | None = None  # (T, 5, 4, 4) thumb..little tip poses in {B3} (human.tip_poses)
     single: bool = False  # the input was one hand, not a sequence: answers drop the frame axis
 
     def __post_init__(self) -> None:

@@ -1,22 +1,22 @@
 """The auxiliary frame {B3} and the fingertip poses in it: what the Cartesian and hybrid mappers follow.
 
 {B3} is the middle finger's base frame (at its MCP), in the exoskeleton's finger convention
-(``app.human.exoskeleton.finger``): x along the straight finger, y its flexion axis, z the back of the hand.
+(``handretarget.human.exoskeleton.finger``): x along the straight finger, y its flexion axis, z the back of the hand.
 A fingertip frame {EE} has the same convention at the tip: x along the distal phalanx, y its flexion axis,
 z its nail side. {B3} is fixed to the palm, so fingertip poses in it carry the fingers' motion alone — not the
 wrist's, nor where a camera or an exoskeleton sits.
 
 Every input reaches the same frames: the exoskeleton measures the tracked tips and knows {B3} from its
-calibration (``app.human.exoskeleton.reconstruct``); a camera or a glove gets them from the parametric hand
+calibration (``handretarget.human.exoskeleton.reconstruct``); a camera or a glove gets them from the parametric hand
 (``tip_poses``): the tip positions are the keypoints, the orientations the distal phalanx of the hand model
-at the joint angles (fitted to keypoints for a camera, ``app.human.fit_hand``).
+at the joint angles (fitted to keypoints for a camera, ``handretarget.human.fit_hand``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.human.hand_model import TIP_KEYPOINTS, HandShape, HumanHandModel
+from handretarget.human.hand_model import TIP_KEYPOINTS, HandShape, HumanHandModel
 
 # The hand model's frames (x toward the palm, z along the bone) → the finger convention (x along the bone, y the
 # same axis, z the back of the hand): R_finger = R_model @ MODEL_TO_FINGER.

@@ -13,9 +13,9 @@ from typing import Literal
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.keypoints import INDEX_MCP, MIDDLE_MCP, WRIST, as_keypoints, image_to_metric
-from app.human.state import HandState
+from handretarget.errors import InvalidInput
+from handretarget.human.keypoints import INDEX_MCP, MIDDLE_MCP, WRIST, as_keypoints, image_to_metric
+from handretarget.human.state import HandState
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 C(q) = Σ_i [ w_i·‖r_i(q) − t_i‖² + λ_i·θ_δ(r_i(q), r*_i) ] + γ‖q − q_ref‖² + Σ_k w_k·max(0, m_k − ‖r_k(q)‖)²
 
-(λ_i = λ, or 0 on an active pinch vector: see ``app.objective.targets``; k runs over the config's keep-apart
+(λ_i = λ, or 0 on an active pinch vector: see ``handretarget.objective.targets``; k runs over the config's keep-apart
 pairs of robot points: rows of the same vector set with no human side and λ = 0, whose frame weight is w_k.)
 
 ``cost`` is the objective (autograd-friendly, used by tests and as the reference). ``derivatives`` returns
@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import torch
 
-from app.objective.params import ObjectiveParams
-from app.objective.targets import Targets, VectorSet
-from app.robot.kinematics import KinematicModel, forward_points, slot_kinematics
+from handretarget.objective.params import ObjectiveParams
+from handretarget.objective.targets import Targets, VectorSet
+from handretarget.robot.kinematics import KinematicModel, forward_points, slot_kinematics
 
 _TINY = 1e-12
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from app.objective.params import ObjectiveParams
+from handretarget.objective.params import ObjectiveParams
 
 
 @dataclass(frozen=True)

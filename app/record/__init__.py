@@ -12,12 +12,12 @@ committed before its answer leaves the server; a writer that dies leaves its ope
 - ``FrameRecord`` / ``StoredFrame``: one frame, written and read back.
 """
 
-from app.record.frame import FrameRecord, HumanInput, SolverStatus, StoredFrame
-from app.record.meta import EpisodeInfo, RecordingInfo, RecordingMeta, config_json
-from app.record.paths import ID_PATTERN, check_id, resolve_under
-from app.record.reader import EpisodeArrays, RecordingReader
-from app.record.store import RecordingStore
-from app.record.writer import RecordingWriter
+from handretarget.record.frame import FrameRecord, HumanInput, SolverStatus, StoredFrame
+from handretarget.record.meta import EpisodeInfo, RecordingInfo, RecordingMeta, config_json
+from handretarget.record.paths import ID_PATTERN, check_id, resolve_under
+from handretarget.record.reader import EpisodeArrays, RecordingReader
+from handretarget.record.store import RecordingStore
+from handretarget.record.writer import RecordingWriter
 
 __all__ = [
     "ID_PATTERN", "EpisodeArrays", "EpisodeInfo", "FrameRecord", "HumanInput", "RecordingInfo", "RecordingMeta",

@@ -10,8 +10,8 @@ from typing import Protocol
 
 import numpy as np
 
-from app.record.frame import FrameRecord, HumanInput, SolverStatus
-from app.vision.detector import Detection
+from handretarget.record.frame import FrameRecord, HumanInput, SolverStatus
+from handretarget.vision.detector import Detection
 
 
 class Answer(Protocol):

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app.errors import InvalidInput, StorageError
-from app.record.frame import HUMAN_KINDS, FrameRecord, HumanInput, SolverStatus, StoredFrame
+from handretarget.errors import InvalidInput, StorageError
+from handretarget.record.frame import HUMAN_KINDS, FrameRecord, HumanInput, SolverStatus, StoredFrame
 
 DB_NAME = "recording.sqlite"
 SCHEMA_VERSION = 1

@@ -12,7 +12,7 @@ import re
 import uuid
 from pathlib import Path
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 ID_PATTERN = r"^[0-9a-f]{32}$"
 _ID = re.compile(ID_PATTERN)

@@ -2,7 +2,7 @@
 
 This is what an exporter (LeRobot parquet + mp4, HDF5) builds on::
 
-    from app.record import RecordingStore
+    from handretarget.record import RecordingStore
 
     store = RecordingStore("~/.handretarget/recordings")
     with store.reader(recording_id) as rec:
@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from app.errors import UnknownRecording
-from app.record.database import DB_NAME, check_schema, connect, select_frames, storage_errors, stored_frame
-from app.record.frame import StoredFrame
-from app.record.meta import EpisodeInfo, RecordingInfo
+from handretarget.errors import UnknownRecording
+from handretarget.record.database import DB_NAME, check_schema, connect, select_frames, storage_errors, stored_frame
+from handretarget.record.frame import StoredFrame
+from handretarget.record.meta import EpisodeInfo, RecordingInfo
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -2,7 +2,7 @@
 
 The server keeps its recordings in ``<data_dir>/recordings``; ``handretarget record -o DIR`` writes the same
 layout, so ``handretarget recordings DIR`` and ``GET /v1/recordings`` read either. Every path is built from a
-checked id and resolved under the root (``app.record.paths``).
+checked id and resolved under the root (``handretarget.record.paths``).
 """
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ import logging
 import shutil
 from pathlib import Path
 
-from app.errors import RetargetError, StorageError, UnknownRecording
-from app.record.database import DB_NAME, connect, recover, storage_errors
-from app.record.lock import LOCK_NAME, WriterLock
-from app.record.meta import RecordingInfo, RecordingMeta
-from app.record.paths import check_id, is_id, new_id, resolve_under
-from app.record.reader import RecordingReader
-from app.record.writer import RecordingWriter
+from handretarget.errors import RetargetError, StorageError, UnknownRecording
+from handretarget.record.database import DB_NAME, connect, recover, storage_errors
+from handretarget.record.lock import LOCK_NAME, WriterLock
+from handretarget.record.meta import RecordingInfo, RecordingMeta
+from handretarget.record.paths import check_id, is_id, new_id, resolve_under
+from handretarget.record.reader import RecordingReader
+from handretarget.record.writer import RecordingWriter
 
 log = logging.getLogger(__name__)
 

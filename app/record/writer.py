@@ -17,8 +17,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from app.errors import InvalidInput, StorageError
-from app.record.database import (
+from handretarget.errors import InvalidInput, StorageError
+from handretarget.record.database import (
     DB_NAME,
     DDL,
     INSERT_FRAME,
@@ -27,9 +27,9 @@ from app.record.database import (
     storage_errors,
     transaction,
 )
-from app.record.frame import FrameRecord
-from app.record.lock import LOCK_NAME, WriterLock
-from app.record.meta import RecordingMeta, config_hash
+from handretarget.record.frame import FrameRecord
+from handretarget.record.lock import LOCK_NAME, WriterLock
+from handretarget.record.meta import RecordingMeta, config_hash
 
 
 class RecordingWriter:

@@ -17,12 +17,12 @@ from typing import Any, ClassVar, Literal, NamedTuple, Protocol
 import numpy as np
 from pydantic import BaseModel
 
-from app.config import load_config
-from app.errors import InvalidInput
-from app.human.derive import complete
-from app.human.state import HandState, Part
-from app.human.wrist_frame import read_hand_state
-from app.retarget.filters import FilterParams, JointFilter
+from handretarget.config import load_config
+from handretarget.errors import InvalidInput
+from handretarget.human.derive import complete
+from handretarget.human.state import HandState, Part
+from handretarget.human.wrist_frame import read_hand_state
+from handretarget.retarget.filters import FilterParams, JointFilter
 
 Frame = Literal["world", "wrist"]
 Landmarks = Literal["world", "image"]
@@ -172,7 +172,7 @@ class MapperBase(ABC):
     ) -> HandState:
         """Validate an input: a HandState as it is, or keypoints (21, 3) / (T, 21, 3) (world or wrist frame,
         world or image landmarks) read into one; completed where a part of ``needs`` (default the mapper's)
-        can be derived (``app.human.derive.complete``), refused if one is still missing."""
+        can be derived (``handretarget.human.derive.complete``), refused if one is still missing."""
         if isinstance(hand, HandState):
             if hand.side != self.config.hand:
                 raise InvalidInput(f"hand: a {hand.side} hand; {self.config.name} follows a {self.config.hand} hand")

@@ -1,5 +1,5 @@
 """The Cartesian mapper (``mapper: cartesian``): the robot's fingertips follow the human fingertip poses through
-the auxiliary frame {B3}, the middle finger's base (``app.human.tip_poses``).
+the auxiliary frame {B3}, the middle finger's base (``handretarget.human.tip_poses``).
 
     ^RW T_REE_i = T'_i · ^B3 T_EE_i · (^REE T_EE_i)⁻¹
 
@@ -29,19 +29,19 @@ import numpy as np
 import torch
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from app.config import MapperConfig
-from app.errors import ConfigError, InvalidInput
-from app.human.hand_model import FINGERS, N_JOINTS, HandShape, HumanHandModel
-from app.human.state import HandState
-from app.human.tip_poses import R_wrist_aux, pose, tip_poses
-from app.objective.cost import VectorObjective
-from app.objective.params import ObjectiveParams
-from app.objective.targets import Targets, VectorSet
-from app.retarget.base import BatchResult, MapperBase, Step
-from app.robot.urdf import load_kinematic_model, rpy_xyz_matrix
-from app.solver.backend import BackendName, make_backend
-from app.solver.compiled import forward_points, pack
-from app.solver.params import SolverParams
+from handretarget.config import MapperConfig
+from handretarget.errors import ConfigError, InvalidInput
+from handretarget.human.hand_model import FINGERS, N_JOINTS, HandShape, HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.human.tip_poses import R_wrist_aux, pose, tip_poses
+from handretarget.objective.cost import VectorObjective
+from handretarget.objective.params import ObjectiveParams
+from handretarget.objective.targets import Targets, VectorSet
+from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.robot.urdf import load_kinematic_model, rpy_xyz_matrix
+from handretarget.solver.backend import BackendName, make_backend
+from handretarget.solver.compiled import forward_points, pack
+from handretarget.solver.params import SolverParams
 
 AXIS_M = 0.02  # length of the robot rows that carry a fingertip axis (any length gives the same direction)
 MIN_MIDDLE_M, MAX_MIDDLE_M = 0.03, 0.2  # a calibration pose's middle fingertip from its base: any adult hand

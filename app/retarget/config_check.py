@@ -21,15 +21,15 @@ import torch
 from pydantic import ValidationError
 from scipy.spatial.transform import Rotation
 
-from app.config import read_config
-from app.errors import ConfigError
-from app.human.hand_model import FINGERS, TIP_KEYPOINTS, HandShape, HumanHandModel, pose_sequence
-from app.human.keypoints import KEYPOINT_NAMES
-from app.retarget.vector import FRAME_WARN_DEG, Retargeter
-from app.retarget.vector_config import VectorConfig
-from app.robot.hand_structure import HUMAN_HAND_LENGTH_M, HandStructure, read_hand
-from app.robot.kinematics import KinematicModel, forward_points
-from app.robot.urdf import (
+from handretarget.config import read_config
+from handretarget.errors import ConfigError
+from handretarget.human.hand_model import FINGERS, TIP_KEYPOINTS, HandShape, HumanHandModel, pose_sequence
+from handretarget.human.keypoints import KEYPOINT_NAMES
+from handretarget.retarget.vector import FRAME_WARN_DEG, Retargeter
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.robot.hand_structure import HUMAN_HAND_LENGTH_M, HandStructure, read_hand
+from handretarget.robot.kinematics import KinematicModel, forward_points
+from handretarget.robot.urdf import (
     check_movable_joints,
     links_without_inertial,
     load_kinematic_model,
@@ -38,7 +38,7 @@ from app.robot.urdf import (
     read_urdf,
     rpy_xyz_matrix,
 )
-from app.sim.loadable_urdf import mesh_problems
+from handretarget.sim.loadable_urdf import mesh_problems
 
 TIP_SLACK_M = 0.005  # a fingertip point this much nearer the wrist than its chain's end is not at the tip
 FIST_FRAMES = 8  # open hand → fist, streamed as a session would
@@ -298,7 +298,7 @@ def _finger_links(hand: HandStructure, joints: list) -> dict[str, str]:
 
 
 def _fingers(report: ConfigReport, joints: list, P: dict[str, np.ndarray]) -> None:
-    """The config's fingers against the hand's (``app.robot.hand_structure``): a robot finger in no vector, a
+    """The config's fingers against the hand's (``handretarget.robot.hand_structure``): a robot finger in no vector, a
     human finger that drives none while the robot has one for it, two robot fingers following one human
     finger, a human finger driving the robot finger that the geometry names otherwise, and a PIP or DIP point
     away from the knuckle that stands for it."""
@@ -452,7 +452,7 @@ def check_config(config: VectorConfig) -> ConfigReport:
 @contextmanager
 def _quiet_frame_warning():
     """The Retargeter's own frame warning at load says less than the ``frames`` finding: keep it off stderr."""
-    logger = logging.getLogger("app.retarget.vector")
+    logger = logging.getLogger("handretarget.retarget.vector")
 
     def drop(record: logging.LogRecord) -> bool:
         return record.funcName != "_warn_if_frames_disagree"

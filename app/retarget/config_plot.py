@@ -17,9 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from app.human.keypoints import BONES  # noqa: E402
-from app.retarget.config_check import ConfigReport, human_keypoints  # noqa: E402
-from app.robot.urdf import rpy_xyz_matrix  # noqa: E402
+from handretarget.human.keypoints import BONES  # noqa: E402
+from handretarget.retarget.config_check import ConfigReport, human_keypoints  # noqa: E402
+from handretarget.robot.urdf import rpy_xyz_matrix  # noqa: E402
 
 AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 ROBOT, TIP, HUMAN = "0.2", "tab:red", "tab:cyan"

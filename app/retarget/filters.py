@@ -1,5 +1,5 @@
 """Output filters for a streaming session (a vector config's default is a One-Euro filter,
-``app.retarget.vector_config.VECTOR_FILTER``; the other mappers' is none).
+``handretarget.retarget.vector_config.VECTOR_FILTER``; the other mappers' is none).
 
 Both filters output a convex combination of in-limit joint vectors, so their output stays inside the joint
 limits without a second clamp.

@@ -6,7 +6,7 @@ k = L_R / L_H (k_x = k_y = k_z: L_R = l2 + l3, the robot finger's flexing links;
 reach, its bone-chain length measured on the frame's keypoints times the share of it a straight group
 reaches — or a fixed ``scale``), turned into the robot finger's D-H base frame, moved out by l1 along its own
 abduction direction (the robot's first flexion joint is l1 from its abduction joint; the human MCP holds
-both), and handed to the closed-form IK (``app.robot.three_finger.inverse``), which flags what it cannot
+both), and handed to the closed-form IK (``handretarget.robot.three_finger.inverse``), which flags what it cannot
 reach (a human curl beyond the robot's joint limits, a splay beyond its ±30°).
 
 The turn R_k, one per finger, is fixed at load time from the parametric hand with its fingers straight (the
@@ -24,13 +24,13 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from app.config import MapperConfig
-from app.human.hand_model import JOINT_NAMES as HUMAN_JOINT_NAMES
-from app.human.hand_model import HumanHandModel
-from app.human.state import HandState
-from app.retarget.base import BatchResult, MapperBase, Step
-from app.robot import three_finger as tf
-from app.sim.params import GraspCheckParams
+from handretarget.config import MapperConfig
+from handretarget.human.hand_model import JOINT_NAMES as HUMAN_JOINT_NAMES
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.robot import three_finger as tf
+from handretarget.sim.params import GraspCheckParams
 
 # Human chains (MediaPipe indices), base first: the thumb from its CMC, the fingers from their MCPs.
 CHAINS = {

@@ -3,8 +3,8 @@ mapping gives and what the Cartesian mapping gives, by how far apart the human t
 
     P_des = k·P_Q + (1 − k)·P_C,   R_des = R_Q
 
-P_Q, R_Q: the robot's fingertips at the joint-mapped posture q_J (``app.retarget.joint``: robot FK at q_J);
-P_C: the Cartesian targets (``app.retarget.cartesian``). k from δ = ‖thumb tip − index tip‖ (human, in {B3})
+P_Q, R_Q: the robot's fingertips at the joint-mapped posture q_J (``handretarget.retarget.joint``: robot FK at q_J);
+P_C: the Cartesian targets (``handretarget.retarget.cartesian``). k from δ = ‖thumb tip − index tip‖ (human, in {B3})
 and two radii r_in < r_out, with u = (δ − r_in)/(r_out − r_in) clipped to [0, 1]:
 
 - ``joint_when: apart`` (default; the seed's task: the bottle power-grasped with the fingers apart in joint
@@ -25,13 +25,13 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from app.config import MapperConfig
-from app.errors import ConfigError
-from app.human.hand_model import FINGERS
-from app.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
-from app.human.state import HandState
-from app.retarget.cartesian import CartesianConfig, CartesianMapper
-from app.retarget.joint import JointConfig, JointMap, JointMapper
+from handretarget.config import MapperConfig
+from handretarget.errors import ConfigError
+from handretarget.human.hand_model import FINGERS
+from handretarget.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
+from handretarget.human.state import HandState
+from handretarget.retarget.cartesian import CartesianConfig, CartesianMapper
+from handretarget.retarget.joint import JointConfig, JointMap, JointMapper
 
 _THUMB, _INDEX = FINGERS.index("thumb"), FINGERS.index("index")
 

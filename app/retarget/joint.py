@@ -2,8 +2,8 @@
 
 q_r = lo_r + (θ − lo_h)·(hi_r − lo_r)/(hi_h − lo_h), clipped to the robot's limits; ``sign: -1`` runs the robot
 range the other way (θ = lo_h gives hi_r). The human side is the parametric hand's 20 joint angles
-(``app.human.hand_model.JOINT_NAMES``), which the glove and the exoskeleton give, and which a keypoint input
-gets by fitting the parametric hand (``app.human.fit_hand``). Closed form, one frame at a time or a whole
+(``handretarget.human.hand_model.JOINT_NAMES``), which the glove and the exoskeleton give, and which a keypoint input
+gets by fitting the parametric hand (``handretarget.human.fit_hand``). Closed form, one frame at a time or a whole
 batch: no solver options.
 """
 
@@ -14,13 +14,13 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from app.config import MapperConfig
-from app.errors import ConfigError
-from app.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
-from app.human.hand_model import HumanHandModel
-from app.human.state import HandState
-from app.retarget.base import BatchResult, MapperBase, Step
-from app.robot.urdf import read_urdf_limits
+from handretarget.config import MapperConfig
+from handretarget.errors import ConfigError
+from handretarget.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.robot.urdf import read_urdf_limits
 
 Range = tuple[float, float]
 

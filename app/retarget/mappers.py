@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import os
 
-from app.config import MapperConfig, read_config, validate_config
-from app.errors import ConfigError
-from app.retarget.base import Mapper, MapperBase
-from app.retarget.cartesian import CartesianMapper
-from app.retarget.five_to_three import FiveToThree
-from app.retarget.hybrid import HybridMapper
-from app.retarget.joint import JointMapper
-from app.retarget.vector import Retargeter
+from handretarget.config import MapperConfig, read_config, validate_config
+from handretarget.errors import ConfigError
+from handretarget.retarget.base import Mapper, MapperBase
+from handretarget.retarget.cartesian import CartesianMapper
+from handretarget.retarget.five_to_three import FiveToThree
+from handretarget.retarget.hybrid import HybridMapper
+from handretarget.retarget.joint import JointMapper
+from handretarget.retarget.vector import Retargeter
 
 MAPPERS: dict[str, type[MapperBase]] = {
     m.KIND: m for m in (Retargeter, FiveToThree, JointMapper, CartesianMapper, HybridMapper)

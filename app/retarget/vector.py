@@ -13,15 +13,15 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from app.errors import InvalidInput
-from app.human.state import HandState
-from app.objective.cost import VectorObjective
-from app.objective.targets import Targets, VectorSet, build_targets
-from app.retarget.base import BatchResult, MapperBase, Step
-from app.retarget.vector_config import VectorConfig
-from app.robot.kinematics import KinematicModel
-from app.robot.urdf import load_kinematic_model, rpy_xyz_matrix
-from app.solver.backend import BackendName, Solution, cpu_threads, make_backend
+from handretarget.errors import InvalidInput
+from handretarget.human.state import HandState
+from handretarget.objective.cost import VectorObjective
+from handretarget.objective.targets import Targets, VectorSet, build_targets
+from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.robot.kinematics import KinematicModel
+from handretarget.robot.urdf import load_kinematic_model, rpy_xyz_matrix
+from handretarget.solver.backend import BackendName, Solution, cpu_threads, make_backend
 
 log = logging.getLogger(__name__)
 FRAME_WARN_DEG = 45.0  # a robot's straight middle finger and the human's, in the robot wrist frame
@@ -96,7 +96,7 @@ class Retargeter(MapperBase):
         backend: BackendName = "auto",
     ):
         """``backend``: "torch" runs the batched tensor solver (the reference; any device), "compiled" the
-        numba kernels of ``app.solver.compiled`` (CPU, float64, same arithmetic); "auto" takes compiled on
+        numba kernels of ``handretarget.solver.compiled`` (CPU, float64, same arithmetic); "auto" takes compiled on
         the CPU and torch elsewhere."""
         self.dtype, self.device = dtype, torch.device(device)
         link_names = list(dict.fromkeys(link for v in (*config.vectors, *config.keep_apart) for link in v.links))

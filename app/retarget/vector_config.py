@@ -12,11 +12,11 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
-from app.config import MapperConfig
-from app.human.keypoints import FINGERTIPS, WRIST, keypoint_index
-from app.objective.params import ObjectiveParams
-from app.retarget.filters import FilterParams
-from app.solver.params import SolverParams
+from handretarget.config import MapperConfig
+from handretarget.human.keypoints import FINGERTIPS, WRIST, keypoint_index
+from handretarget.objective.params import ObjectiveParams
+from handretarget.retarget.filters import FilterParams
+from handretarget.solver.params import SolverParams
 
 KEEP_APART_WEIGHT = 100.0  # w: 1 cm inside the distance costs as much as a 10 cm error on one target vector
 # The output filter of a vector config that names none, chosen with the objective's default weights (see

@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from app.errors import ConfigError
-from app.human.hand_model import FINGERS as HUMAN_FINGERS
-from app.human.hand_model import HandShape
-from app.robot.kinematics import forward_points
-from app.robot.urdf import UrdfJoint, load_kinematic_model, read_urdf, rigid_links
+from handretarget.errors import ConfigError
+from handretarget.human.hand_model import FINGERS as HUMAN_FINGERS
+from handretarget.human.hand_model import HandShape
+from handretarget.robot.kinematics import forward_points
+from handretarget.robot.urdf import UrdfJoint, load_kinematic_model, read_urdf, rigid_links
 
 HUMAN_HAND_LENGTH_M = HandShape().hand_length  # the parametric hand's wrist → middle tip, straight: β's denominator
 MERGE_M = 0.005  # joints closer than this at the zero pose sit at one knuckle

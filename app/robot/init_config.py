@@ -2,12 +2,12 @@
 it is written; the user edits from there.
 
 The hand's structure (palm, held wrist joints, fingers, thumb, names, knuckles, wrist frame) comes from
-``app.robot.hand_structure``. From it: ``R_robot_human_rpy`` (the wrist frame), β (the wrist → middle tip at
+``handretarget.robot.hand_structure``. From it: ``R_robot_human_rpy`` (the wrist frame), β (the wrist → middle tip at
 its straightest over the parametric hand's 0.18 m), and per finger the vectors wrist→tip, →PIP and →DIP (the
 thumb's MCP and IP) where the finger has those points, finger→thumb (s1) and finger→finger (s2); keep-apart
 groups of those points between neighbouring fingers and between the thumb and the fingers past the index, at
 0.8 of the narrowest spacing of the finger bases; the link pairs always in contact (given: the command samples
-them with ``app.sim.touching``), which the check and the keep-apart rows leave out. Every other setting is the
+them with ``handretarget.sim.touching``), which the check and the keep-apart rows leave out. Every other setting is the
 code's default, which is meant to be good on any hand.
 """
 
@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from app.errors import ConfigError
-from app.robot.hand_structure import HUMAN_HAND_LENGTH_M, HandStructure, read_hand
-from app.robot.urdf import read_urdf_limits
+from handretarget.errors import ConfigError
+from handretarget.robot.hand_structure import HUMAN_HAND_LENGTH_M, HandStructure, read_hand
+from handretarget.robot.urdf import read_urdf_limits
 
 log = logging.getLogger(__name__)
 
@@ -108,7 +108,7 @@ def _q_rest(hand: HandStructure) -> np.ndarray:
 def init_config(
     urdf: str | Path, hand: str = "right", name: str | None = None, touching: Sequence[tuple[str, str]] = ()
 ) -> GeneratedConfig:
-    """The config for ``urdf``; ``touching``: the link pairs always in contact (``app.sim.touching``, which
+    """The config for ``urdf``; ``touching``: the link pairs always in contact (``handretarget.sim.touching``, which
     the command samples in PyBullet), written as ``sim.ignore_collisions``."""
     structure = read_hand(urdf, hand)
     urdf = structure.urdf

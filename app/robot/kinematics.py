@@ -19,7 +19,7 @@ import torch
 
 @dataclass(frozen=True)
 class KinematicModel:
-    """Constants of one robot; build with ``app.robot.urdf.load_kinematic_model``. N joints, P points."""
+    """Constants of one robot; build with ``handretarget.robot.urdf.load_kinematic_model``. N joints, P points."""
 
     joint_names: tuple[str, ...]  # qpos order
     lower: torch.Tensor  # (N,) qpos order
@@ -88,7 +88,7 @@ def forward_points(model: KinematicModel, q: torch.Tensor, jacobian: bool = True
 def slot_kinematics(model: KinematicModel, q: torch.Tensor, jacobian: bool = True):
     """q: (B, N) qpos → p_wrist_points (B, P, 3) and, if asked, (J_s, axes_s) per slot: J_s (B, P, 3, S) =
     ∂p/∂θ_s, axes_s (B, S, 3) each slot's unit axis in the wrist frame, which with J_s gives the second
-    derivatives (see ``app.objective.cost``)."""
+    derivatives (see ``handretarget.objective.cost``)."""
     B = q.shape[0]
     q_s = model.slot_angles(q)
     s = torch.sin(q_s)[..., None, None]

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 N_FINGERS = 3
 DH_ALPHA_RAD = (-math.pi / 2, 0.0, 0.0)  # links 1..3; see the module docstring for why not (0, −90°, 0)

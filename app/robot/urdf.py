@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from app.errors import ConfigError
-from app.robot.kinematics import KinematicModel
+from handretarget.errors import ConfigError
+from handretarget.robot.kinematics import KinematicModel
 
 log = logging.getLogger(__name__)
 
@@ -189,7 +189,7 @@ def load_kinematic_model(
     """Build the model computing ``link_names`` in the ``wrist_link`` frame, with qpos in ``joint_names`` order.
 
     Mimic joints that follow a listed joint (and are not ``held``) move with it; other movable joints the
-    config does not list are held at zero (``app.robot.urdf.check_movable_joints`` refuses a config that
+    config does not list are held at zero (``handretarget.robot.urdf.check_movable_joints`` refuses a config that
     leaves one out unsaid). The wrist link must be rigidly attached to the URDF root, so its frame is a
     constant. The listed joints' limits are narrowed where a follower would leave its own.
     """

@@ -14,16 +14,16 @@ import os
 import anyio
 from fastapi import FastAPI
 
-from app.config import URDF_DIR_VAR
-from app.human.exoskeleton.store import CalibrationStore
-from app.record import RecordingStore
-from app.server import errors, logs
-from app.server.deps import Authorized
-from app.server.detectors import DetectorFactory, Detectors
-from app.server.limits import BodyLimit
-from app.server.recordings import Recordings
-from app.server.registry import RobotRegistry
-from app.server.routers import (
+from handretarget.config import URDF_DIR_VAR
+from handretarget.human.exoskeleton.store import CalibrationStore
+from handretarget.record import RecordingStore
+from handretarget.server import errors, logs
+from handretarget.server.deps import Authorized
+from handretarget.server.detectors import DetectorFactory, Detectors
+from handretarget.server.limits import BodyLimit
+from handretarget.server.recordings import Recordings
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.routers import (
     calibrations,
     check,
     exo_stream,
@@ -37,8 +37,8 @@ from app.server.routers import (
     stream,
     teleop,
 )
-from app.server.sessions import SessionStore
-from app.server.settings import Settings
+from handretarget.server.sessions import SessionStore
+from handretarget.server.settings import Settings
 
 log = logging.getLogger(__name__)
 
@@ -47,15 +47,15 @@ PROTECTED_ROUTERS = (
     robots.router, retarget.router, frames.router, sessions.router, check.router, calibrations.router,
     exoskeleton.router, recordings.router,
 )  # fmt: skip
-DEFAULT = object()  # "build the default": MediaPipe when app.vision has it
+DEFAULT = object()  # "build the default": MediaPipe when handretarget.vision has it
 
 
 def default_detector_factory(model: str | None = None) -> tuple[DetectorFactory | None, str]:
-    """MediaPipe's landmark ``model`` (full, lite; None: the default) through ``app.vision.make_detector``, or
+    """MediaPipe's landmark ``model`` (full, lite; None: the default) through ``handretarget.vision.make_detector``, or
     None and why (imported here: it loads slowly)."""
     try:
-        from app.vision import make_detector
-        from app.vision.mediapipe_hands import DEFAULT_MODEL, model_complexity
+        from handretarget.vision import make_detector
+        from handretarget.vision.mediapipe_hands import DEFAULT_MODEL, model_complexity
     except ImportError as exc:
         return None, f"the hand detector is not installed ({exc})"
     complexity = model_complexity(model or DEFAULT_MODEL)
@@ -129,8 +129,8 @@ def create_app(
 
 def _viewer(settings: Settings, registry: RobotRegistry):
     """The browser viewer on ``settings.viewer_port`` (imported here: only a server that shows one needs viser)."""
-    from app.viewer.live import LiveViewer
-    from app.viewer.viewer import Viewer
+    from handretarget.viewer.live import LiveViewer
+    from handretarget.viewer.viewer import Viewer
 
     viewer = LiveViewer(Viewer(port=settings.viewer_port), lambda name: registry.get(name).config)
     log.info("viewer on %s", viewer.viewer.url)

@@ -8,14 +8,14 @@ from typing import Annotated, Any
 from fastapi import Depends
 from starlette.requests import HTTPConnection
 
-from app.human.exoskeleton.store import CalibrationStore
-from app.server.detectors import Detectors
-from app.server.errors import Unauthorized
-from app.server.logs import SUBPROTOCOL
-from app.server.recordings import Recordings
-from app.server.registry import RobotRegistry
-from app.server.sessions import SessionStore
-from app.server.settings import Settings
+from handretarget.human.exoskeleton.store import CalibrationStore
+from handretarget.server.detectors import Detectors
+from handretarget.server.errors import Unauthorized
+from handretarget.server.logs import SUBPROTOCOL
+from handretarget.server.recordings import Recordings
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.sessions import SessionStore
+from handretarget.server.settings import Settings
 
 
 def get_settings(conn: HTTPConnection) -> Settings:
@@ -35,7 +35,7 @@ def get_detectors(conn: HTTPConnection) -> Detectors:
 
 
 def get_viewer(conn: HTTPConnection):
-    """The server's ``app.viewer.live.LiveViewer``, or None without ``viewer_port``."""
+    """The server's ``handretarget.viewer.live.LiveViewer``, or None without ``viewer_port``."""
     return conn.app.state.viewer
 
 

@@ -12,8 +12,8 @@ import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-from app.server.errors import DetectorUnavailable
-from app.vision.detector import HandDetector
+from handretarget.server.errors import DetectorUnavailable
+from handretarget.vision.detector import HandDetector
 
 log = logging.getLogger(__name__)
 

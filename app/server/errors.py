@@ -16,7 +16,7 @@ from fastapi.responses import JSONResponse
 from pydantic import ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from app.errors import (
+from handretarget.errors import (
     ConfigError,
     InvalidImage,
     InvalidInput,

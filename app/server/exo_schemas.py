@@ -1,5 +1,5 @@
 """Request and response bodies of the exoskeleton routes (``/v1/calibrations``, ``/v1/exoskeleton``), split by
-direction as in ``app.server.schemas``, whose field types they reuse."""
+direction as in ``handretarget.server.schemas``, whose field types they reuse."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
-from app.server.schemas import Point, RobotName, Seq, Timestamp
+from handretarget.server.schemas import Point, RobotName, Seq, Timestamp
 
 MAX_SWEEP_POINTS = 20_000
 MAX_EXO_FRAMES = 4_096

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from app.server.errors import PayloadTooLarge, error_response
+from handretarget.server.errors import PayloadTooLarge, error_response
 
 
 class BodyLimit:

@@ -1,4 +1,4 @@
-"""The WebSocket messages of ``/v1/stream`` and ``/v1/teleop``; ``app.server.transport`` carries them.
+"""The WebSocket messages of ``/v1/stream`` and ``/v1/teleop``; ``handretarget.server.transport`` carries them.
 
 Wire format (JSON text messages, every one an object with a ``type``):
 
@@ -8,7 +8,7 @@ Wire format (JSON text messages, every one an object with a ``type``):
   ``teleop`` (``/v1/teleop`` only): keypoints or glove values, a base offset.
 - server → client: ``result``, ``teleop_state`` and ``error``.
 
-Incoming fields are the HTTP requests' types (``app.server.schemas``), so a bound or a choice is stated once
+Incoming fields are the HTTP requests' types (``handretarget.server.schemas``), so a bound or a choice is stated once
 for both. They are strict as the requests are, and each optional field may also be null; the routes give
 the defaults.
 """
@@ -20,10 +20,10 @@ from typing import ClassVar
 
 from pydantic import ConfigDict, StrictFloat
 
-from app.server.errors import describe
-from app.server.exo_schemas import FramePoses, Operator
-from app.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
-from app.server.transport import Binary, Header, Message, pump
+from handretarget.server.errors import describe
+from handretarget.server.exo_schemas import FramePoses, Operator
+from handretarget.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
+from handretarget.server.transport import Binary, Header, Message, pump
 
 _STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" for 1, no true for 1.0
 

@@ -12,17 +12,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.keypoints import as_keypoints
-from app.record import HumanInput
-from app.record.build import hand_frame, image_frame, keypoint_frames
-from app.retarget.base import RetargetResult
-from app.server.detectors import Detectors
-from app.server.errors import PayloadTooLarge
-from app.server.registry import RobotRegistry
-from app.server.sessions import StreamState
-from app.vision.detector import Detection
-from app.vision.images import declared_size, decode_image
+from handretarget.errors import InvalidInput
+from handretarget.human.keypoints import as_keypoints
+from handretarget.record import HumanInput
+from handretarget.record.build import hand_frame, image_frame, keypoint_frames
+from handretarget.retarget.base import RetargetResult
+from handretarget.server.detectors import Detectors
+from handretarget.server.errors import PayloadTooLarge
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.sessions import StreamState
+from handretarget.vision.detector import Detection
+from handretarget.vision.images import declared_size, decode_image
 
 NO_HAND = "no hand detected"
 

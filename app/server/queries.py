@@ -12,11 +12,11 @@ from typing import TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from app.errors import InvalidInput
-from app.server.errors import summarise
-from app.server.exo_schemas import CalibrationId, Leader
-from app.server.schemas import RobotName, SessionId
-from app.teleop.delay import DelayParams
+from handretarget.errors import InvalidInput
+from handretarget.server.errors import summarise
+from handretarget.server.exo_schemas import CalibrationId, Leader
+from handretarget.server.schemas import RobotName, SessionId
+from handretarget.teleop.delay import DelayParams
 
 Q = TypeVar("Q", bound="_Query")
 

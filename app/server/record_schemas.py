@@ -1,4 +1,4 @@
-"""Request and response bodies of ``/v1/recordings``, split by direction as in ``app.server.schemas``."""
+"""Request and response bodies of ``/v1/recordings``, split by direction as in ``handretarget.server.schemas``."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field, Strict
 
-from app.record import ID_PATTERN
-from app.server.exo_schemas import CalibrationId, Operator
-from app.server.schemas import SessionId, _Request
+from handretarget.record import ID_PATTERN
+from handretarget.server.exo_schemas import CalibrationId, Operator
+from handretarget.server.schemas import SessionId, _Request
 
 RecordingId = Annotated[str, Field(pattern=ID_PATTERN, description="An id from POST /v1/recordings.")]
 Task = Annotated[str, Strict(), Field(min_length=1, max_length=1000, description="What the episode shows, in words "

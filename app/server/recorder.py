@@ -11,9 +11,9 @@ from __future__ import annotations
 import logging
 import threading
 
-from app.errors import StorageError
-from app.record import FrameRecord, RecordingWriter
-from app.server.errors import RecordingStopped
+from handretarget.errors import StorageError
+from handretarget.record import FrameRecord, RecordingWriter
+from handretarget.server.errors import RecordingStopped
 
 log = logging.getLogger(__name__)
 

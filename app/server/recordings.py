@@ -12,12 +12,12 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
-from app.errors import StorageError, UnknownRecording
-from app.record import RecordingInfo, RecordingMeta, RecordingStore, check_id, config_json
-from app.server.errors import RecordingConflict
-from app.server.recorder import Recorder
-from app.server.registry import RobotRegistry
-from app.server.sessions import SessionStore
+from handretarget.errors import StorageError, UnknownRecording
+from handretarget.record import RecordingInfo, RecordingMeta, RecordingStore, check_id, config_json
+from handretarget.server.errors import RecordingConflict
+from handretarget.server.recorder import Recorder
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.sessions import SessionStore
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from app.config import available_configs
-from app.errors import UnknownRobot
-from app.retarget.mappers import Mapper, load_mapper
-from app.server.schemas import EXAMPLE_HAND
+from handretarget.config import available_configs
+from handretarget.errors import UnknownRobot
+from handretarget.retarget.mappers import Mapper, load_mapper
+from handretarget.server.schemas import EXAMPLE_HAND
 
 Loader = Callable[[str], Mapper]
 

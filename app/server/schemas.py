@@ -3,7 +3,7 @@
 Requests are strict (no strings for numbers, no extra keys) and finite: Python's JSON parser accepts ``NaN``
 and ``1e999`` (inf), which JSON itself has no room for, so every float is checked here. Shapes are checked
 by the schema; meaning (a degenerate palm, an unknown robot) by the retargeter behind it. The field types
-below are strict themselves, so the WebSocket messages that reuse them (``app.server.messages``) are too.
+below are strict themselves, so the WebSocket messages that reuse them (``handretarget.server.messages``) are too.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
-from app.retarget.filters import FilterParams
+from handretarget.retarget.filters import FilterParams
 
 DEFAULT_ROBOT = "allegro_right"
 N_KEYPOINTS = 21

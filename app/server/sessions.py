@@ -16,19 +16,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from app.record import FrameRecord
-from app.retarget.base import RetargetResult
-from app.retarget.filters import FilterParams, JointFilter
-from app.retarget.mappers import Mapper
-from app.server.detectors import Detectors
-from app.server.errors import SessionConflict, TooManySessions, UnknownSession
-from app.server.recorder import Recorder
-from app.server.registry import RobotRegistry
-from app.server.schemas import DEFAULT_ROBOT
-from app.vision.detector import HandDetector
+from handretarget.record import FrameRecord
+from handretarget.retarget.base import RetargetResult
+from handretarget.retarget.filters import FilterParams, JointFilter
+from handretarget.retarget.mappers import Mapper
+from handretarget.server.detectors import Detectors
+from handretarget.server.errors import SessionConflict, TooManySessions, UnknownSession
+from handretarget.server.recorder import Recorder
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.schemas import DEFAULT_ROBOT
+from handretarget.vision.detector import HandDetector
 
 if TYPE_CHECKING:
-    from app.viewer.live import LiveViewer  # only with a viewer: it imports viser
+    from handretarget.viewer.live import LiveViewer  # only with a viewer: it imports viser
 
 log = logging.getLogger(__name__)
 

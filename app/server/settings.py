@@ -13,10 +13,10 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, field_validator, model_validator
 
-from app.config import available_configs
-from app.errors import RetargetError
-from app.network import is_loopback
-from app.vision.mediapipe_hands import DEFAULT_MODEL, unknown_model
+from handretarget.config import available_configs
+from handretarget.errors import RetargetError
+from handretarget.network import is_loopback
+from handretarget.vision.mediapipe_hands import DEFAULT_MODEL, unknown_model
 
 ENV_PREFIX = "HANDRETARGET_"
 MIN_TOKEN_CHARS = 16
@@ -95,7 +95,9 @@ class Settings(BaseModel):
     @field_validator("glove")
     @classmethod
     def _glove_known(cls, value: str) -> str:
-        from app.human.glove import GloveCalibration  # reads the file: a bad name fails at start-up, not per session
+        from handretarget.human.glove import (
+            GloveCalibration,  # reads the file: a bad name fails at start-up, not per session
+        )
 
         GloveCalibration.load(value)
         return value

@@ -1,7 +1,7 @@
 """WebSocket plumbing: typed messages with a ``type`` tag, decoding, a one-slot latest-wins buffer, the pump.
 
 Nothing here knows what a message means, nor which messages there are: the caller names them
-(``app.server.messages``). The pump receives, decodes and hands each message to the caller's ``prepare``
+(``handretarget.server.messages``). The pump receives, decodes and hands each message to the caller's ``prepare``
 (cheap checks, on the event loop), keeps only the newest prepared one in a one-slot buffer, and runs the
 caller's ``solve`` on it in a worker thread; a message overwritten before it was solved is counted as
 dropped, so a slow solver never builds a queue. The pump stamps every reply with the message's ``seq`` and
@@ -24,7 +24,7 @@ import anyio
 from pydantic import TypeAdapter, ValidationError
 from starlette.websockets import WebSocket
 
-from app.server.errors import BadMessage, PayloadTooLarge, message_error
+from handretarget.server.errors import BadMessage, PayloadTooLarge, message_error
 
 T = TypeVar("T")
 

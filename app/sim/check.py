@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.sim.contacts import Contact, contacts_between
-from app.sim.hand import Collision, SimHand
-from app.sim.objects import ObjectSpec, spawn_object
-from app.sim.params import SimParams
+from handretarget.errors import InvalidInput
+from handretarget.sim.contacts import Contact, contacts_between
+from handretarget.sim.hand import Collision, SimHand
+from handretarget.sim.objects import ObjectSpec, spawn_object
+from handretarget.sim.params import SimParams
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 import pybullet as pb
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 PALM_COLOUR = (0.30, 0.34, 0.40)
 # Fingers in the order of their first joint in joint_names (Allegro and LEAP: index, middle, ring, thumb)

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.sim.contacts import Contact
-from app.sim.params import GraspCheckParams
+from handretarget.sim.contacts import Contact
+from handretarget.sim.params import GraspCheckParams
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 

@@ -12,11 +12,11 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from app.errors import ConfigError
-from app.robot.urdf import links_without_inertial, mimic_couplings, read_urdf
-from app.sim.loadable_urdf import loadable_urdf
-from app.sim.params import SimParams
-from app.sim.pybullet_output import c_output_to_stderr, pybullet_cause
+from handretarget.errors import ConfigError
+from handretarget.robot.urdf import links_without_inertial, mimic_couplings, read_urdf
+from handretarget.sim.loadable_urdf import loadable_urdf
+from handretarget.sim.params import SimParams
+from handretarget.sim.pybullet_output import c_output_to_stderr, pybullet_cause
 
 log = logging.getLogger(__name__)
 

@@ -27,8 +27,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.errors import ConfigError, StorageError
-from app.robot.urdf import resolve_mesh
+from handretarget.errors import ConfigError, StorageError
+from handretarget.robot.urdf import resolve_mesh
 
 log = logging.getLogger(__name__)
 

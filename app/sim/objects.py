@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
 """Settings of the PyBullet check environment (a ``sim:`` section in a robot config), and of the grasp check
-(``app.sim.grasp_check``; a ``grasp:`` section in a five-to-three config)."""
+(``handretarget.sim.grasp_check``; a ``grasp:`` section in a five-to-three config)."""
 
 from __future__ import annotations
 

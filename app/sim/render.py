@@ -19,13 +19,13 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from app.errors import ConfigError, InvalidInput
-from app.human.keypoints import BONES, image_to_metric
-from app.human.wrist_frame import estimate_R_world_wrist
-from app.robot.urdf import rpy_xyz_matrix
-from app.sim.colours import COLOUR_MODES, link_colours
-from app.sim.hand import SimHand
-from app.sim.params import SimParams
+from handretarget.errors import ConfigError, InvalidInput
+from handretarget.human.keypoints import BONES, image_to_metric
+from handretarget.human.wrist_frame import estimate_R_world_wrist
+from handretarget.robot.urdf import rpy_xyz_matrix
+from handretarget.sim.colours import COLOUR_MODES, link_colours
+from handretarget.sim.hand import SimHand
+from handretarget.sim.params import SimParams
 
 FOV_DEG = 35.0
 MARGIN = 1.08  # the hand's box at q = 0 fills 1/MARGIN of the picture's height or width

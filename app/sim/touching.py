@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from app.robot.urdf import read_urdf, read_urdf_limits, rigid_links
-from app.sim.hand import SimHand
+from handretarget.robot.urdf import read_urdf, read_urdf_limits, rigid_links
+from handretarget.sim.hand import SimHand
 
 SAMPLES = 200  # random postures within the limits, besides the zero pose
 ALWAYS_SHARE = 0.95  # a pair touching in this share of them is always in contact

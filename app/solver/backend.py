@@ -18,14 +18,14 @@ import numba as nb
 import numpy as np
 import torch
 
-from app.errors import InvalidInput
-from app.objective.cost import VectorObjective
-from app.objective.params import ObjectiveParams
-from app.objective.targets import Targets, build_targets
-from app.solver.compiled import pack, solve_compiled
-from app.solver.compiled_targets import TargetBuilder
-from app.solver.lm import solve
-from app.solver.params import SolverParams
+from handretarget.errors import InvalidInput
+from handretarget.objective.cost import VectorObjective
+from handretarget.objective.params import ObjectiveParams
+from handretarget.objective.targets import Targets, build_targets
+from handretarget.solver.compiled import pack, solve_compiled
+from handretarget.solver.compiled_targets import TargetBuilder
+from handretarget.solver.lm import solve
+from handretarget.solver.params import SolverParams
 
 log = logging.getLogger(__name__)
 
@@ -131,7 +131,7 @@ class Backend(ABC):
 
 
 class TorchBackend(Backend):
-    """The batched tensor solver (``app.solver.lm``): the reference, and the path for GPUs."""
+    """The batched tensor solver (``handretarget.solver.lm``): the reference, and the path for GPUs."""
 
     name = "torch"
 
@@ -174,7 +174,7 @@ class TorchBackend(Backend):
 
 
 class CompiledBackend(Backend):
-    """The numba kernels of ``app.solver.compiled``: the same arithmetic, CPU and float64 only."""
+    """The numba kernels of ``handretarget.solver.compiled``: the same arithmetic, CPU and float64 only."""
 
     name = "compiled"
 

@@ -1,4 +1,4 @@
-"""The same objective and solver as ``app.objective.cost`` + ``app.solver.lm``, compiled for the CPU.
+"""The same objective and solver as ``handretarget.objective.cost`` + ``handretarget.solver.lm``, compiled for the CPU.
 
 torch pays a fixed dispatch cost on every op, and one Newton step of this objective is a few hundred ops on
 16×16 matrices: a single frame costs far more in torch than its arithmetic. These numba loops do the
@@ -15,10 +15,10 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from app.objective.params import ObjectiveParams
-from app.objective.targets import Targets, VectorSet
-from app.robot.kinematics import KinematicModel
-from app.solver.params import SolverParams
+from handretarget.objective.params import ObjectiveParams
+from handretarget.objective.targets import Targets, VectorSet
+from handretarget.robot.kinematics import KinematicModel
+from handretarget.solver.params import SolverParams
 
 _TINY = 1e-12
 
@@ -26,7 +26,7 @@ _TINY = 1e-12
 class KernelModel(NamedTuple):
     """A KinematicModel and VectorSet as flat float64/int64 arrays (qpos order where it says so): the one record
     the kernels take for the robot and its vector set. N joints (qpos), S slots (N plus the mimic joints, see
-    ``app.robot.kinematics``), P points, V vectors."""
+    ``handretarget.robot.kinematics``), P points, V vectors."""
 
     slot_q: np.ndarray  # (S,) qpos column driving each slot
     slot_mult: np.ndarray  # (S,) θ_s = slot_mult·q[slot_q] + slot_offset
@@ -53,7 +53,7 @@ class KernelModel(NamedTuple):
 
 
 class FrameTargets(NamedTuple):
-    """What one frame matches (``app.objective.targets.Targets``' arrays), or B frames with a leading axis."""
+    """What one frame matches (``handretarget.objective.targets.Targets``' arrays), or B frames with a leading axis."""
 
     target: np.ndarray  # (V, 3) m, robot wrist frame
     weight: np.ndarray  # (V,)
@@ -408,7 +408,7 @@ def _cholesky_solve(A, g, step):
 
 @nb.njit(cache=True, nogil=True)
 def _solve_frame(q0, m, f, gamma, st, q_out):
-    """One frame of the projected Levenberg–Marquardt of ``app.solver.lm.solve`` from q0 (N,): the robot ``m``
+    """One frame of the projected Levenberg–Marquardt of ``handretarget.solver.lm.solve`` from q0 (N,): the robot ``m``
     (KernelModel), the frame's targets ``f`` (FrameTargets), ``st`` (Settings); returns (cost, iters, ok)."""
     lower, upper = m.lower, m.upper
     delta, mu0, mu_max, xtol, ftol, gtol, max_iters = st
@@ -492,7 +492,7 @@ def _solve_runs(q0, bounds, smooth, m, tg, gamma, st, q_out, cost_out, iters_out
     """Runs ``bounds[r] .. bounds[r+1]`` in parallel; within a run each frame starts from the previous
     frame's answer (the first from its q0 row) and is pulled toward it by ``smooth``·‖q − previous‖²,
     carried as γ' = γ + smooth, q_ref' = (γ·q_ref + smooth·previous) / γ': the streaming session's arithmetic
-    (``app.solver.backend.Backend.follow``), frame for frame."""
+    (``handretarget.solver.backend.Backend.follow``), frame for frame."""
     g_next = gamma + smooth
     for r in nb.prange(bounds.shape[0] - 1):
         start = q0[bounds[r]]

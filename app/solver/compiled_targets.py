@@ -1,4 +1,4 @@
-"""``build_targets`` compiled, for the compiled backend: the same arithmetic as ``app.objective.targets``
+"""``build_targets`` compiled, for the compiled backend: the same arithmetic as ``handretarget.objective.targets``
 (which stays the definition, and the torch backend's path), without numpy's per-call cost — about thirty
 small array operations, which on one streamed frame took longer than its warm-started solve. Streamed frames
 and batches go through this one kernel, so a batch of runs is still exactly a streaming session per run."""
@@ -10,8 +10,8 @@ import math
 import numba as nb
 import numpy as np
 
-from app.objective.params import ObjectiveParams
-from app.objective.targets import Targets, VectorSet
+from handretarget.objective.params import ObjectiveParams
+from handretarget.objective.targets import Targets, VectorSet
 
 
 @nb.njit(cache=True, nogil=True)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import torch
 
-from app.solver.params import SolverParams
+from handretarget.solver.params import SolverParams
 
 Evaluate = Callable[[torch.Tensor], tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]]
 

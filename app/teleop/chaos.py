@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 # Numerical Recipes' 32-bit "quick and dirty" generator (Press et al., 2nd ed., §7.1). Full period 2^32 by the
 # Hull–Dobell theorem: c is odd and a − 1 is a multiple of 4.

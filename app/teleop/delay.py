@@ -23,8 +23,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from scipy.optimize import brentq
 from scipy.special import betaln
 
-from app.errors import InvalidInput
-from app.teleop.chaos import LCG_M, LogisticTable, to_uniform
+from handretarget.errors import InvalidInput
+from handretarget.teleop.chaos import LCG_M, LogisticTable, to_uniform
 
 Distribution = Literal["arcsine", "uniform"]
 

@@ -1,5 +1,6 @@
-"""The exoskeleton over UDP: the relay — frames in on one port (``app.human.exoskeleton.udp_input``'s layouts), the
-operator's joint angles out to another address at a steady rate (``app.teleop.udp``'s layouts, the human
+"""The exoskeleton over UDP: the relay — frames in on one port
+(``handretarget.human.exoskeleton.udp_input``'s layouts), the
+operator's joint angles out to another address at a steady rate (``handretarget.teleop.udp``'s layouts, the human
 hand's 20 joint names), what drives a virtual hand at 200 Hz, or with a mapper the robot's joint commands
 (its config's joint names) — and the recorder of a calibration motion.
 
@@ -16,13 +17,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.calibration import TRACKED, arcs_of
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.udp_input import ExoFrame, decode_frame
-from app.human.hand_model import JOINT_NAMES
-from app.retarget.base import Mapper
-from app.teleop.udp import Format, UdpSender
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.calibration import TRACKED, arcs_of
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.udp_input import ExoFrame, decode_frame
+from handretarget.human.hand_model import JOINT_NAMES
+from handretarget.retarget.base import Mapper
+from handretarget.teleop.udp import Format, UdpSender
 
 log = logging.getLogger(__name__)
 

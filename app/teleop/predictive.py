@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
-from app.teleop.delay import DelayLine, DelaySource, Delivered
-from app.teleop.scene import Command, SceneState, TeleopScene
+from handretarget.teleop.delay import DelayLine, DelaySource, Delivered
+from handretarget.teleop.scene import Command, SceneState, TeleopScene
 
 
 @dataclass

@@ -2,7 +2,7 @@
 
 The master (the operator's predictive display) and the slave (the remote hand) are two such scenes; a
 command is applied for one control period (``SimParams.frame_rate``) and the scene answers its state:
-joints, the object's lift, the contacts by finger, and the grasp check (``app.sim.grasp_check``).
+joints, the object's lift, the contacts by finger, and the grasp check (``handretarget.sim.grasp_check``).
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from app.sim.contacts import contacts_between
-from app.sim.grasp_check import GraspCheck, check_grasp
-from app.sim.hand import SimHand
-from app.sim.objects import ObjectSpec, Part, spawn_object
-from app.sim.params import GraspCheckParams, SimParams
+from handretarget.sim.contacts import contacts_between
+from handretarget.sim.grasp_check import GraspCheck, check_grasp
+from handretarget.sim.hand import SimHand
+from handretarget.sim.objects import ObjectSpec, Part, spawn_object
+from handretarget.sim.params import GraspCheckParams, SimParams
 
 # Palm down: the palm frame's z (its normal, the side the fingers close toward) points at the table.
 R_WORLD_PALM = np.diag([1.0, -1.0, -1.0])

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.retarget.base import RetargetResult
-from app.teleop.delay import DelayGenerator, DelayParams
-from app.teleop.predictive import Teleop
-from app.teleop.scene import Command, SceneState, workspace
-from app.teleop.udp import UdpSender
+from handretarget.errors import InvalidInput
+from handretarget.retarget.base import RetargetResult
+from handretarget.teleop.delay import DelayGenerator, DelayParams
+from handretarget.teleop.predictive import Teleop
+from handretarget.teleop.scene import Command, SceneState, workspace
+from handretarget.teleop.udp import UdpSender
 
 MAX_BASE_OFFSET_M = 0.3  # how far a client may move the hand's base from its start, per axis
 

@@ -23,7 +23,7 @@ from typing import Literal
 
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 log = logging.getLogger(__name__)
 

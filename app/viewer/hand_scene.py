@@ -14,12 +14,17 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 import trimesh
-import viser
 from scipy.spatial.transform import Rotation
 
-from app.sim.colours import link_colours
-from app.sim.hand import SimHand
-from app.sim.render import config_R_robot_human, human_axes_on_robot
+from handretarget.extras import missing_extra
+from handretarget.sim.colours import link_colours
+from handretarget.sim.hand import SimHand
+from handretarget.sim.render import config_R_robot_human, human_axes_on_robot
+
+try:
+    import viser
+except ImportError as exc:
+    raise missing_extra("viewer", exc) from exc
 
 COLLIDING = (0.90, 0.10, 0.10)
 

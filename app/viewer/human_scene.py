@@ -4,11 +4,16 @@ metres, beside the robot. Keypoints come in any frame the service takes them in 
 from __future__ import annotations
 
 import numpy as np
-import viser
 
-from app.errors import InvalidInput
-from app.human.keypoints import BONES, image_to_metric
-from app.human.wrist_frame import to_wrist_frame
+from handretarget.errors import InvalidInput
+from handretarget.extras import missing_extra
+from handretarget.human.keypoints import BONES, image_to_metric
+from handretarget.human.wrist_frame import to_wrist_frame
+
+try:
+    import viser
+except ImportError as exc:
+    raise missing_extra("viewer", exc) from exc
 
 JOINT_COLOUR, BONE_COLOUR = (45, 45, 55), (120, 130, 150)  # dark and grey: red marks collisions
 POINT_SIZE_M = 0.008

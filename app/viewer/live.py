@@ -9,9 +9,9 @@ import threading
 import time
 from collections.abc import Callable
 
-from app.record import FrameRecord
-from app.viewer.human_scene import wrist_keypoints
-from app.viewer.viewer import Viewer, ViewFrame, decode_jpeg
+from handretarget.record import FrameRecord
+from handretarget.viewer.human_scene import wrist_keypoints
+from handretarget.viewer.viewer import Viewer, ViewFrame, decode_jpeg
 
 log = logging.getLogger(__name__)
 

@@ -14,9 +14,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.errors import InvalidInput
-from app.viewer.human_scene import wrist_keypoints
-from app.viewer.viewer import Viewer, ViewFrame, panel_image
+from handretarget.errors import InvalidInput
+from handretarget.viewer.human_scene import wrist_keypoints
+from handretarget.viewer.viewer import Viewer, ViewFrame, panel_image
 
 DEFAULT_FPS = 30.0
 

@@ -16,12 +16,17 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import viser
 
-from app.errors import InvalidInput
-from app.network import is_loopback
-from app.viewer.hand_scene import HandScene
-from app.viewer.human_scene import HumanHand
+from handretarget.errors import InvalidInput
+from handretarget.extras import missing_extra
+from handretarget.network import is_loopback
+from handretarget.viewer.hand_scene import HandScene
+from handretarget.viewer.human_scene import HumanHand
+
+try:
+    import viser
+except ImportError as exc:
+    raise missing_extra("viewer", exc) from exc
 
 log = logging.getLogger(__name__)
 IMAGE_WIDTH = 320  # the camera image in the panel is shown at this width (pixels)

@@ -1,6 +1,6 @@
 """Images → hand keypoints. ``make_detector`` builds a detector by name; model libraries load only then."""
 
-from app.vision.detector import Detection, HandDetector
-from app.vision.factory import detector_kinds, make_detector
+from handretarget.vision.detector import Detection, HandDetector
+from handretarget.vision.factory import detector_kinds, make_detector
 
 __all__ = ["Detection", "HandDetector", "detector_kinds", "make_detector"]

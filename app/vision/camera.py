@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 
 class Camera:

@@ -1,7 +1,7 @@
 """What a hand detector gives the rest of the package, whichever model runs underneath.
 
 Callers use only ``HandDetector`` and ``Detection``; MediaPipe Hands is one implementation
-(``app.vision.mediapipe_hands``), and another (say the Tasks API with a model file in ``models/``) is another
+(``handretarget.vision.mediapipe_hands``), and another (say the Tasks API with a model file in ``models/``) is another
 subclass, not a change to callers.
 """
 

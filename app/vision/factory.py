@@ -5,11 +5,11 @@ from __future__ import annotations
 import importlib
 import inspect
 
-from app.errors import InvalidInput
-from app.vision.detector import HandDetector
+from handretarget.errors import InvalidInput
+from handretarget.vision.detector import HandDetector
 
 # kind → (module, class); the module is imported only when that kind is asked for (mediapipe takes ~1 s).
-_KINDS = {"mediapipe": ("app.vision.mediapipe_hands", "MediaPipeHands")}
+_KINDS = {"mediapipe": ("handretarget.vision.mediapipe_hands", "MediaPipeHands")}
 
 
 def detector_kinds() -> list[str]:

@@ -7,7 +7,7 @@ import struct
 import cv2
 import numpy as np
 
-from app.errors import InvalidImage
+from handretarget.errors import InvalidImage
 
 MAX_PIXELS = 4096 * 4096  # larger frames are refused before decoding the pixels
 

@@ -9,15 +9,15 @@ it names a right hand "Left" — on the shared recording, in every frame. Hence:
   geometry is flipped back to the physical hand: ``p_image`` x → 1 − x, ``p_world`` x → −x.
 
 Either way a right hand comes out with right-hand geometry, which the human wrist frame relies on
-(``app.human.wrist_frame``: a mirror image cannot be rotated onto a right hand).
+(``handretarget.human.wrist_frame``: a mirror image cannot be rotated onto a right hand).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.errors import InvalidImage, InvalidInput
-from app.vision.detector import Detection, HandDetector
+from handretarget.errors import InvalidImage, InvalidInput
+from handretarget.vision.detector import Detection, HandDetector
 
 # The landmark models by name → MediaPipe's ``model_complexity``: lite is faster and less accurate
 # (docs/benchmarks.md, "Camera and keypoint latency").

@@ -11,7 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 READ_AHEAD = 4  # frames decoded ahead of the consumer: enough to hide a slow decode, a few MB of memory
 _POLL_S = 0.05  # how often a reader blocked on a full queue looks whether it was told to stop

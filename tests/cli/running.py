@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 
-from app.cli.main import main
+from handretarget.cli.main import main
 
 
 def run_main(*args) -> tuple[int, str, str]:

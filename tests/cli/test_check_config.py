@@ -13,8 +13,8 @@ import matplotlib.image
 import numpy as np
 import yaml
 
-from app.cli.main import main
-from app.config import MODELS_DIR
+from handretarget.cli.main import main
+from handretarget.config import MODELS_DIR
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 URDF = REPO_ROOT / "urdf" / "allegro_hand_right.urdf"
@@ -36,7 +36,7 @@ def _broken(tmp_path: Path) -> Path:
 def test_a_real_process_prints_only_json_and_draws_the_picture(tmp_path) -> None:
     out = tmp_path / "hand.png"
     proc = subprocess.run(
-        [sys.executable, "-m", "app.cli.main", "check-config", "allegro_right", "-o", str(out)],
+        [sys.executable, "-m", "handretarget.cli.main", "check-config", "allegro_right", "-o", str(out)],
         cwd=REPO_ROOT, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import torch
 
-from app import Retargeter
-from app.cli import demo_cmd, io, runs
-from app.cli.io import KeypointInput
-from app.cli.main import main
+from handretarget import Retargeter
+from handretarget.cli import demo_cmd, io, runs
+from handretarget.cli.io import KeypointInput
+from handretarget.cli.main import main
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = REPO_ROOT / "fixtures" / "synthetic_sequences.npz"
@@ -142,7 +142,7 @@ def test_usage_error_exits_2(capsys, small_npz, tmp_path):
 
 def test_subprocess_retarget_and_error(tmp_path, small_npz):
     out = tmp_path / "out.npz"
-    cmd = [sys.executable, "-m", "app.cli.main", "retarget"]
+    cmd = [sys.executable, "-m", "handretarget.cli.main", "retarget"]
     ok = subprocess.run([*cmd, str(small_npz), "-o", str(out)], cwd=REPO_ROOT, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert np.load(out)["qpos"].shape == (N_FRAMES, 16)

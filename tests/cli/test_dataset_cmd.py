@@ -92,4 +92,4 @@ def test_bad_inputs_exit_2_with_the_reason(tmp_path, case):
 def test_ray_not_importable_exits_2(videos, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)
     code, _, err = run_cli("dataset", videos, "-o", tmp_path / "out", "--ray", "auto")
-    assert code == 2 and "ray cannot be imported" in err
+    assert code == 2 and "it comes with the 'ray' extra" in err

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app.cli import dataset_cmd, live_cmd, record_cmd, video_cmd
+from handretarget.cli import dataset_cmd, live_cmd, record_cmd, video_cmd
 from tests.cli.running import run_main
 from tests.fakes import NoHand
 

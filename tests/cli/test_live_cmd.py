@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.record import RecordingStore
-from app.teleop.udp import decode_binary
+from handretarget.record import RecordingStore
+from handretarget.teleop.udp import decode_binary
 from tests.cli.running import run_main
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
@@ -135,7 +135,7 @@ def test_json_packets_decode_as_documented(tmp_path):
 def test_ctrl_c_closes_the_episode_at_the_last_frame(tmp_path, monkeypatch):
     if not VIDEO.is_file():
         pytest.skip(f"shared video absent: {VIDEO}")
-    from app.vision.camera import Camera
+    from handretarget.vision.camera import Camera
 
     frames = Camera.frames
 

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app.record import RecordingStore
+from handretarget.record import RecordingStore
 from tests.cli.running import run_main
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"

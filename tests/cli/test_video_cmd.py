@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app.cli.main import main
+from handretarget.cli.main import main
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 N_FRAMES = 40
@@ -133,7 +133,7 @@ def test_a_lost_hand_holds_the_last_command(shared_video, tmp_path):
 
 def test_a_hand_of_the_other_side_is_detected_not_retargeted(shared_video, tmp_path, caplog):
     out = tmp_path / "out.npz"
-    with caplog.at_level(logging.WARNING, logger="app.cli.video_cmd"):
+    with caplog.at_level(logging.WARNING, logger="handretarget.cli.video_cmd"):
         code, _ = _video(shared_video, "-o", out, "--max-frames", 10, "--config", "allegro_left")
     assert code == 0
     data = np.load(out)

@@ -9,7 +9,7 @@ from pathlib import Path
 import cv2
 import pytest
 
-from app.cli.main import main
+from handretarget.cli.main import main
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 FRAMES = 16

@@ -8,11 +8,11 @@ import sys
 import numpy as np
 import pytest
 
-from app.dataset.executors import PoolExecutor, RayExecutor
-from app.dataset.run import run_dataset
-from app.dataset.tasks import VideoTask, make_tasks
-from app.dataset.worker import result
-from app.errors import InvalidInput
+from handretarget.dataset.executors import PoolExecutor, RayExecutor
+from handretarget.dataset.run import run_dataset
+from handretarget.dataset.tasks import VideoTask, make_tasks
+from handretarget.dataset.worker import result
+from handretarget.errors import MissingExtra
 
 
 def die_on_dead(task: VideoTask) -> dict:
@@ -38,7 +38,7 @@ def test_a_dead_worker_fails_its_video_and_the_pool_goes_on(tmp_path):
 
 def test_ray_missing_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray → ImportError
-    with pytest.raises(InvalidInput, match="ray cannot be imported.*drop --ray"):
+    with pytest.raises(MissingExtra, match=r"ray is not installed.*handretarget\[ray\]"):
         RayExecutor("auto")
 
 

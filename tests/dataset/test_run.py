@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.dataset.executors import Executor, PoolExecutor
-from app.dataset.run import run_dataset
-from app.dataset.tasks import make_tasks
-from app.dataset.worker import process_video
+from handretarget.dataset.executors import Executor, PoolExecutor
+from handretarget.dataset.run import run_dataset
+from handretarget.dataset.tasks import make_tasks
+from handretarget.dataset.worker import process_video
 
 COMPARED = ("qpos", "keypoints_world", "keypoints_image", "detected", "retargeted", "handedness", "joint_names")
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from app.dataset.tasks import leftover_partials, list_videos, make_tasks, output_name
-from app.errors import InvalidInput
+from handretarget.dataset.tasks import leftover_partials, list_videos, make_tasks, output_name
+from handretarget.errors import InvalidInput
 
 
 def _touch(path: Path) -> Path:

@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
-from app.dataset import worker
-from app.dataset.tasks import make_tasks
+from handretarget.dataset import worker
+from handretarget.dataset.tasks import make_tasks
 from tests.fakes import NoHand
 
 N_FRAMES = 5

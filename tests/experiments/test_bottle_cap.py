@@ -7,9 +7,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from app.experiments import bottle_cap
-from app.experiments.bottle_cap_plots import plot_bottle_cap
-from app.sim.bottle import Bottle, BottleSpec
+from handretarget.experiments import bottle_cap
+from handretarget.experiments.bottle_cap_plots import plot_bottle_cap
+from handretarget.sim.bottle import Bottle, BottleSpec
 
 MAPPINGS = list(bottle_cap.MAPPINGS)
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from app.errors import InvalidInput
-from app.experiments.delay import DelayTrial, run_delay_trial, summarise_delay
-from app.retarget.mappers import load_mapper
+from handretarget.errors import InvalidInput
+from handretarget.experiments.delay import DelayTrial, run_delay_trial, summarise_delay
+from handretarget.retarget.mappers import load_mapper
 
 
 @pytest.fixture(scope="module")

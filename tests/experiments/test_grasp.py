@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from app.cli.main import main
-from app.errors import InvalidInput
-from app.experiments.grasp import (
+from handretarget.cli.main import main
+from handretarget.errors import InvalidInput
+from handretarget.experiments.grasp import (
     PALM_FACE_X,
     TABLE_CLEARANCE_M,
     TASKS,
@@ -15,10 +15,10 @@ from app.experiments.grasp import (
     summarise,
     task_of,
 )
-from app.human.grasp_demo import synergy
-from app.human.hand_model import HandShape, HumanHandModel
-from app.sim.hand import SimHand, _mesh_pad
-from app.sim.objects import OBJECTS, ObjectSpec, Part
+from handretarget.human.grasp_demo import synergy
+from handretarget.human.hand_model import HandShape, HumanHandModel
+from handretarget.sim.hand import SimHand, _mesh_pad
+from handretarget.sim.objects import OBJECTS, ObjectSpec, Part
 from tests.conftest import shared_path
 
 

@@ -3,7 +3,7 @@ flexion joint, and the error grows with the noise."""
 
 import numpy as np
 
-from app.experiments.reconstruction import JOINTS, Condition, rms_deg, run
+from handretarget.experiments.reconstruction import JOINTS, Condition, rms_deg, run
 
 
 def test_arc_fitting_beats_the_manual_baseline_on_every_flexion_joint() -> None:

@@ -8,12 +8,12 @@ import json
 import numpy as np
 import pytest
 
-from app.experiments import mappings, tapping
-from app.experiments.exo_operator import REACH_RANGES, ExoOperator
-from app.human.exoskeleton.calibration import TRACKED
-from app.human.exoskeleton.finger import couple, forward
-from app.human.exoskeleton.simulated import RANGES
-from app.human.hand_model import FINGERS
+from handretarget.experiments import mappings, tapping
+from handretarget.experiments.exo_operator import REACH_RANGES, ExoOperator
+from handretarget.human.exoskeleton.calibration import TRACKED
+from handretarget.human.exoskeleton.finger import couple, forward
+from handretarget.human.exoskeleton.simulated import RANGES
+from handretarget.human.hand_model import FINGERS
 
 MAPPINGS = list(tapping.MAPPINGS)
 
@@ -98,7 +98,7 @@ def test_one_trial_per_mapping(mapping) -> None:
 
 
 def test_the_command_prints_a_row_per_mapping_and_writes_plots(capsys, tmp_path, monkeypatch) -> None:
-    from app.cli.main import main
+    from handretarget.cli.main import main
 
     mappings = tuple(tapping.MAPPINGS)
     monkeypatch.setattr(tapping, "TIME_LIMIT_S", 0.2)

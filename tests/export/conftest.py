@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.record import RecordingStore
+from handretarget.record import RecordingStore
 from tests.export.recording import Recorded, make_recording
 
 

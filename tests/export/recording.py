@@ -12,8 +12,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.cli.main import main
-from app.record import FrameRecord, HumanInput, RecordingMeta, RecordingStore, SolverStatus, config_json
+from handretarget.cli.main import main
+from handretarget.record import FrameRecord, HumanInput, RecordingMeta, RecordingStore, SolverStatus, config_json
 
 JOINTS = [f"joint_{i}.0" for i in range(16)]
 WIDTH, HEIGHT = 64, 48

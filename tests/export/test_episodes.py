@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.export.episodes import DEFAULT_FPS, ExportEpisode, estimate_fps
+from handretarget.export.episodes import DEFAULT_FPS, ExportEpisode, estimate_fps
 
 
 def _episode(timestamp, t=None) -> ExportEpisode:

@@ -11,8 +11,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from app.export.video import read_video
-from app.record import RecordingStore
+from handretarget.export.video import read_video
+from handretarget.record import RecordingStore
 from tests.export.recording import JOINTS, LENGTHS, NO_COMMAND, TASKS, commanded, decode, make_recording, run_cli
 
 VIDEO = "observation.images.camera"

@@ -10,8 +10,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from app.export.video import read_video
-from app.record import RecordingStore
+from handretarget.export.video import read_video
+from handretarget.record import RecordingStore
 from tests.conftest import shared_path
 from tests.export.recording import decode, run_cli
 

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput, UnknownRecording
-from app.export import export_recording
-from app.record import FrameRecord, RecordingMeta, RecordingStore
+from handretarget.errors import InvalidInput, UnknownRecording
+from handretarget.export import export_recording
+from handretarget.record import FrameRecord, RecordingMeta, RecordingStore
 from tests.export.recording import JOINTS, make_recording, run_cli
 
 
@@ -94,7 +94,7 @@ def test_a_failed_export_leaves_nothing(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("app.export.lerobot._write_tasks", broken)
+    monkeypatch.setattr("handretarget.export.lerobot._write_tasks", broken)
     with pytest.raises(OSError, match="disk full"):
         export_recording(store, rec.id, "lerobot", tmp_path / "out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["recordings"]

@@ -10,9 +10,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from app.errors import InvalidInput
-from app.export import export_recordings
-from app.record import RecordingMeta, RecordingStore, config_json
+from handretarget.errors import InvalidInput
+from handretarget.export import export_recordings
+from handretarget.record import RecordingMeta, RecordingStore, config_json
 from tests.export.recording import JOINTS, LENGTHS, TASKS, commanded, decode, make_recording
 
 

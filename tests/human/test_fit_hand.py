@@ -4,10 +4,10 @@ the state completion mappers rely on."""
 import numpy as np
 import pytest
 
-from app.human.derive import complete
-from app.human.fit_hand import fit_joint_angles
-from app.human.hand_model import HandShape, HumanHandModel
-from app.human.state import HandState
+from handretarget.human.derive import complete
+from handretarget.human.fit_hand import fit_joint_angles
+from handretarget.human.hand_model import HandShape, HumanHandModel
+from handretarget.human.state import HandState
 
 
 @pytest.mark.parametrize("side", ["right", "left"])

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.config import available_configs
-from app.errors import ConfigError, InvalidInput
-from app.human.glove import GLOVES_DIR, N_SENSORS, SENSORS, UNUSED_SENSORS, Glove, GloveCalibration
-from app.human.hand_model import JOINT_NAMES, TIP_KEYPOINTS, HandShape, HumanHandModel
+from handretarget.config import available_configs
+from handretarget.errors import ConfigError, InvalidInput
+from handretarget.human.glove import GLOVES_DIR, N_SENSORS, SENSORS, UNUSED_SENSORS, Glove, GloveCalibration
+from handretarget.human.hand_model import JOINT_NAMES, TIP_KEYPOINTS, HandShape, HumanHandModel
 
 DEG = np.pi / 180.0
 J = {name: i for i, name in enumerate(JOINT_NAMES)}

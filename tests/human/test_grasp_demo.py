@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.human.grasp_demo import GRASPS, LIFT_M, REACH_M, grasp_demonstration, synergy
-from app.human.hand_model import TIP_KEYPOINTS, HandShape, HumanHandModel
+from handretarget.errors import InvalidInput
+from handretarget.human.grasp_demo import GRASPS, LIFT_M, REACH_M, grasp_demonstration, synergy
+from handretarget.human.hand_model import TIP_KEYPOINTS, HandShape, HumanHandModel
 
 WORKING = {"power": [1, 2, 3, 4], "tripod": [1, 2], "pinch": [1]}
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.errors import RetargetError
-from app.human.hand_model import (
+from handretarget.errors import RetargetError
+from handretarget.human.hand_model import (
     JOINT_NAMES,
     POSE_KINDS,
     SEGMENT_RATIOS,

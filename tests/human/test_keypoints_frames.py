@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from app.errors import InvalidInput
-from app.human.hand_model import HandShape, HumanHandModel
-from app.human.keypoints import REFERENCE_PALM_LENGTH, as_keypoints, image_to_metric
-from app.human.wrist_frame import estimate_R_world_wrist, to_wrist_frame
+from handretarget.errors import InvalidInput
+from handretarget.human.hand_model import HandShape, HumanHandModel
+from handretarget.human.keypoints import REFERENCE_PALM_LENGTH, as_keypoints, image_to_metric
+from handretarget.human.wrist_frame import estimate_R_world_wrist, to_wrist_frame
 
 FINGERTIPS = [8, 12, 16, 20]
 

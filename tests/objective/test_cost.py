@@ -10,9 +10,9 @@ import pytest
 import torch
 from torch.autograd.functional import hessian
 
-from app.objective.cost import VectorObjective
-from app.objective.targets import build_targets
-from app.robot.kinematics import forward_points
+from handretarget.objective.cost import VectorObjective
+from handretarget.objective.targets import build_targets
+from handretarget.robot.kinematics import forward_points
 
 # Frames of the synthetic fixture: open hand, fist, mid-pinch (thumb–index s1 active), a wave.
 FRAMES = [("open_close", 0), ("open_close", 60), ("pinch", 58), ("pinch", 45), ("wave", 30)]

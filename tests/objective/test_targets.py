@@ -9,9 +9,9 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from app.human.hand_model import HumanHandModel
-from app.objective.params import ObjectiveParams
-from app.objective.targets import VectorSet, build_targets, sigmoid_scale
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.objective.params import ObjectiveParams
+from handretarget.objective.targets import VectorSet, build_targets, sigmoid_scale
 
 PARAMS = ObjectiveParams(tip_weight=1.0, pair_weight=1.0, w_s1=200.0, w_s2=400.0, smoothness=0.03)  # the paper's
 THUMB, INDEX, MIDDLE, RING = 4, 8, 12, 16

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.record import FrameRecord, HumanInput, RecordingMeta, RecordingStore, SolverStatus, config_json
+from handretarget.record import FrameRecord, HumanInput, RecordingMeta, RecordingStore, SolverStatus, config_json
 
 JOINTS = [f"joint_{i}.0" for i in range(16)]
 

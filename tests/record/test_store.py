@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput, StorageError, UnknownRecording
-from app.record import FrameRecord, RecordingStore, StoredFrame, resolve_under
-from app.record.database import DB_NAME
+from handretarget.errors import InvalidInput, StorageError, UnknownRecording
+from handretarget.record import FrameRecord, RecordingStore, StoredFrame, resolve_under
+from handretarget.record.database import DB_NAME
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -143,7 +143,7 @@ def test_an_empty_open_episode_is_recovered_at_its_start(store, meta):
 WRITER = """
 import sys, time
 import numpy as np
-from app.record import FrameRecord, RecordingMeta, RecordingStore
+from handretarget.record import FrameRecord, RecordingMeta, RecordingStore
 w = RecordingStore(sys.argv[1]).create(RecordingMeta(robot="r", joint_names=["a"], config="{}"))
 w.begin_episode("until killed")
 print(w.id, flush=True)

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput, MissingInput
-from app.human.glove import Glove, GloveCalibration
-from app.human.hand_model import HumanHandModel
-from app.human.state import HandState
-from app.human.tip_poses import tip_poses as tip_poses_in_aux
-from app.retarget.filters import FilterParams
+from handretarget.errors import InvalidInput, MissingInput
+from handretarget.human.glove import Glove, GloveCalibration
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.human.tip_poses import tip_poses as tip_poses_in_aux
+from handretarget.retarget.filters import FilterParams
 
 
 def test_a_new_mapper_streams_batches_and_runs_sequences(tip_mapper, tips) -> None:
@@ -37,7 +37,7 @@ def test_a_mapper_refuses_an_input_without_the_part_it_needs(tip_mapper) -> None
 
 
 def test_keypoints_and_a_glove_reach_a_mapper_of_fingertip_poses(tip_mapper) -> None:
-    """Fingertip poses are derived from keypoints (app.human.derive): a camera's or a glove's."""
+    """Fingertip poses are derived from keypoints (handretarget.human.derive): a camera's or a glove's."""
     model = HumanHandModel()
     q = model.rest_pose()
     expected = np.clip(tip_poses_in_aux(model.keypoints(q)[None], q[None], "right")[0, :3, 2, 3], 0.0, 0.1)

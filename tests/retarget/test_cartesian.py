@@ -6,17 +6,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.config import MODELS_DIR
-from app.errors import ConfigError, InvalidInput, MissingInput
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.human.glove import Glove, GloveCalibration
-from app.human.hand_model import HandShape, HumanHandModel, pinch_pose
-from app.human.state import HandState
-from app.human.tip_poses import pose, tip_poses
-from app.retarget.cartesian import CartesianObjective
-from app.retarget.mappers import MAPPERS, load_mapper, load_mapper_config
+from handretarget.config import MODELS_DIR
+from handretarget.errors import ConfigError, InvalidInput, MissingInput
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.human.glove import Glove, GloveCalibration
+from handretarget.human.hand_model import HandShape, HumanHandModel, pinch_pose
+from handretarget.human.state import HandState
+from handretarget.human.tip_poses import pose, tip_poses
+from handretarget.retarget.cartesian import CartesianObjective
+from handretarget.retarget.mappers import MAPPERS, load_mapper, load_mapper_config
 
 ROT_Z_90 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import yaml
 
-from app.cli.main import main
-from app.config import MODELS_DIR, read_config
-from app.errors import ConfigError
-from app.retarget.config_check import check_config, read_vector_config, retarget_fist
-from app.retarget.mappers import load_mapper_config
+from handretarget.cli.main import main
+from handretarget.config import MODELS_DIR, read_config
+from handretarget.errors import ConfigError
+from handretarget.retarget.config_check import check_config, read_vector_config, retarget_fist
+from handretarget.retarget.mappers import load_mapper_config
 from tests.conftest import shipped_configs
 
 URDF = MODELS_DIR.parent / "urdf" / "allegro_hand_right.urdf"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.retarget.filters import FilterParams, JointFilter
+from handretarget.retarget.filters import FilterParams, JointFilter
 
 
 def jitter(q: np.ndarray) -> float:

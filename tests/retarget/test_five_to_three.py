@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from app.errors import ConfigError, InvalidInput
-from app.human.hand_model import JOINT_NAMES, HumanHandModel
-from app.retarget.five_to_three import FiveToThree
-from app.retarget.mappers import load_mapper
-from app.retarget.vector import Retargeter
-from app.robot import three_finger as tf
+from handretarget.errors import ConfigError, InvalidInput
+from handretarget.human.hand_model import JOINT_NAMES, HumanHandModel
+from handretarget.retarget.five_to_three import FiveToThree
+from handretarget.retarget.mappers import load_mapper
+from handretarget.retarget.vector import Retargeter
+from handretarget.robot import three_finger as tf
 
 MODEL = HumanHandModel()
 FLEXION = np.array([not n.endswith("abd") for n in JOINT_NAMES])

@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 import yaml
 
-from app.config import MODELS_DIR
-from app.errors import ConfigError, MissingInput
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.human.glove import Glove, GloveCalibration
-from app.human.hand_model import JOINT_NAMES, HandShape, HumanHandModel
-from app.human.state import HandState
-from app.retarget.mappers import load_mapper
+from handretarget.config import MODELS_DIR
+from handretarget.errors import ConfigError, MissingInput
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.human.glove import Glove, GloveCalibration
+from handretarget.human.hand_model import JOINT_NAMES, HandShape, HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.retarget.mappers import load_mapper
 
 URDF = (MODELS_DIR / "../urdf/allegro_hand_right.urdf").resolve()
 NAMES = [f"joint_{i}.0" for i in range(16)]
@@ -92,7 +92,7 @@ def test_the_left_config_turns_toward_its_own_thumb() -> None:
 
 
 def test_keypoints_drive_it_through_the_fitted_hand() -> None:
-    """A camera's keypoints carry no joint angles: they are fitted (app.human.fit_hand) — on the parametric
+    """A camera's keypoints carry no joint angles: they are fitted (handretarget.human.fit_hand) — on the parametric
     hand's own keypoints, any size, exactly its angles."""
     m = load_mapper("allegro_right_joint")
     model = HumanHandModel(HandShape(hand_length=0.17))

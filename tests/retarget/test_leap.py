@@ -11,10 +11,10 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from app.config import load_config
-from app.retarget.vector import Retargeter
-from app.retarget.vector_config import VectorConfig
-from app.robot.kinematics import forward_points
+from handretarget.config import load_config
+from handretarget.retarget.vector import Retargeter
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.robot.kinematics import forward_points
 from tests.conftest import shared_path
 
 REFERENCE = shared_path("reference", "leap_hand", "leap_hand_right.urdf")
@@ -51,7 +51,7 @@ def tip_distance(r: Retargeter, qpos: np.ndarray, a: str, b: str) -> np.ndarray:
 
 
 def test_configs_load_as_a_right_and_a_left_hand(right, left, caplog) -> None:
-    with caplog.at_level(logging.WARNING, logger="app.retarget.vector"):
+    with caplog.at_level(logging.WARNING, logger="handretarget.retarget.vector"):
         Retargeter.load("leap_right")
         Retargeter.load("leap_left")
     assert "from the human wrist frame" not in caplog.text

@@ -8,12 +8,12 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from app.config import load_config
-from app.errors import ConfigError, InvalidInput, UnknownRobot
-from app.human.hand_model import pose_sequence
-from app.retarget.vector import Retargeter
-from app.retarget.vector_config import VectorConfig
-from app.robot.kinematics import forward_points
+from handretarget.config import load_config
+from handretarget.errors import ConfigError, InvalidInput, UnknownRobot
+from handretarget.human.hand_model import pose_sequence
+from handretarget.retarget.vector import Retargeter
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.robot.kinematics import forward_points
 
 MIRROR_X = np.array([-1.0, 1.0, 1.0])
 N_CONSISTENCY = 200

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.retarget.vector import Retargeter
+from handretarget.errors import InvalidInput
+from handretarget.retarget.vector import Retargeter
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-from app.config import MODELS_DIR, load_config
-from app.errors import ConfigError
-from app.objective.params import ObjectiveParams
-from app.retarget.vector import Retargeter
-from app.retarget.vector_config import VECTOR_FILTER, KeepApartGroups, VectorConfig
-from app.solver.params import SolverParams
+from handretarget.config import MODELS_DIR, load_config
+from handretarget.errors import ConfigError
+from handretarget.objective.params import ObjectiveParams
+from handretarget.retarget.vector import Retargeter
+from handretarget.retarget.vector_config import VECTOR_FILTER, KeepApartGroups, VectorConfig
+from handretarget.solver.params import SolverParams
 
 # The Allegro configs as they were written out by hand (88 explicit keep-apart pairs each, keypoint indices):
 # the group form and the names must expand to exactly this, in this order (the objective's rows follow it).

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from app.cli.main import main
-from app.config import MODELS_DIR, URDF_DIR_VAR
-from app.retarget.mappers import load_mapper_config
-from app.retarget.vector_config import VectorConfig
+from handretarget.cli.main import main
+from handretarget.config import MODELS_DIR, URDF_DIR_VAR
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.retarget.vector_config import VectorConfig
 from tests.conftest import BROUGHT_CONFIGS, BROUGHT_URDFS
 
 FOLDER = os.environ.get("HANDRETARGET_TEST_URDF_DIR")

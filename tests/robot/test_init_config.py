@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import yaml
 
-from app.cli.main import main
-from app.config import MODELS_DIR
-from app.retarget.mappers import load_mapper, load_mapper_config
-from app.retarget.vector import Retargeter
+from handretarget.cli.main import main
+from handretarget.config import MODELS_DIR
+from handretarget.retarget.mappers import load_mapper, load_mapper_config
+from handretarget.retarget.vector import Retargeter
 from tests.conftest import shared_path
 from tests.hands import Finger, HandSpec, hand_urdf
 

@@ -11,9 +11,9 @@ import pytest
 import pytorch_kinematics as pk
 import torch
 
-from app.errors import ConfigError
-from app.robot.kinematics import forward_points
-from app.robot.urdf import load_kinematic_model
+from handretarget.errors import ConfigError
+from handretarget.robot.kinematics import forward_points
+from handretarget.robot.urdf import load_kinematic_model
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 URDF = REPO_ROOT / "urdf" / "allegro_hand_right.urdf"

@@ -13,7 +13,7 @@ import numpy as np
 import pybullet
 import pytest
 
-from app.robot.urdf import read_urdf, rpy_xyz_matrix
+from handretarget.robot.urdf import read_urdf, rpy_xyz_matrix
 from tests.conftest import shared_path
 
 REPO_ROOT = Path(__file__).resolve().parents[2]

@@ -12,10 +12,10 @@ import pytest
 import torch
 from torch.autograd.functional import hessian, jacobian
 
-from app.errors import ConfigError
-from app.robot.kinematics import forward_points
-from app.robot.urdf import full_joint_values, load_kinematic_model, mimic_couplings, read_urdf
-from app.solver.compiled import FrameTargets, _evaluate, pack
+from handretarget.errors import ConfigError
+from handretarget.robot.kinematics import forward_points
+from handretarget.robot.urdf import full_joint_values, load_kinematic_model, mimic_couplings, read_urdf
+from handretarget.solver.compiled import FrameTargets, _evaluate, pack
 
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 FULL_URDF = URDF_DIR / "allegro_hand_right.urdf"
@@ -147,8 +147,8 @@ def test_a_mimic_cannot_be_driven_itself(tmp_path) -> None:
 
 
 def test_init_config_on_a_coupled_hand_drives_only_the_actuated_joints(tmp_path, synthetic_sequences) -> None:
-    from app.cli.main import main
-    from app.retarget.mappers import load_mapper
+    from handretarget.cli.main import main
+    from handretarget.retarget.mappers import load_mapper
 
     out = tmp_path / "hand.yaml"
     assert main(["init-config", str(COUPLED_URDF), "-o", str(out)]) == 0
@@ -161,7 +161,7 @@ def test_init_config_on_a_coupled_hand_drives_only_the_actuated_joints(tmp_path,
 def test_the_check_moves_mimic_joints_with_their_joint(coupled) -> None:
     import pybullet as pb
 
-    from app.sim.hand import SimHand
+    from handretarget.sim.hand import SimHand
 
     q = random_q(coupled, 1, seed=4)[0].numpy()
     names, values = full_joint_values(mimic_couplings(read_urdf(COUPLED_URDF)[2], DRIVEN), DRIVEN, q)

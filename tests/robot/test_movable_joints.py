@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from app.config import MODELS_DIR
-from app.errors import ConfigError
-from app.retarget.mappers import load_mapper, load_mapper_config
+from handretarget.config import MODELS_DIR
+from handretarget.errors import ConfigError
+from handretarget.retarget.mappers import load_mapper, load_mapper_config
 
 URDF = Path(__file__).resolve().parents[2] / "urdf" / "allegro_hand_right.urdf"
 JOINTS = [f"joint_{i}.0" for i in range(16)]

@@ -13,10 +13,10 @@ import pybullet
 import pytest
 import torch
 
-from app.errors import InvalidInput
-from app.robot import three_finger as tf
-from app.robot.kinematics import forward_points
-from app.robot.urdf import load_kinematic_model, read_urdf_limits
+from handretarget.errors import InvalidInput
+from handretarget.robot import three_finger as tf
+from handretarget.robot.kinematics import forward_points
+from handretarget.robot.urdf import load_kinematic_model, read_urdf_limits
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 URDF = REPO_ROOT / "urdf" / "three_finger_hand.urdf"

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from app.server.app import create_app
-from app.server.registry import RobotRegistry
-from app.server.schemas import EXAMPLE_HAND
-from app.server.settings import Settings
-from app.vision.detector import Detection, HandDetector
+from handretarget.server.app import create_app
+from handretarget.server.registry import RobotRegistry
+from handretarget.server.schemas import EXAMPLE_HAND
+from handretarget.server.settings import Settings
+from handretarget.vision.detector import Detection, HandDetector
 from tests.conftest import shipped_configs
 
 HAND = np.asarray(EXAMPLE_HAND)  # (21, 3) a right hand, open, metres, human wrist frame

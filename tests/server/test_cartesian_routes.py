@@ -4,9 +4,9 @@ exoskeleton route (its fingertip poses in {B3} from the calibration)."""
 import numpy as np
 import pytest
 
-from app.human.exoskeleton.calibration import TRACKED
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.retarget.mappers import load_mapper
+from handretarget.human.exoskeleton.calibration import TRACKED
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.retarget.mappers import load_mapper
 
 
 @pytest.mark.parametrize("robot", ["allegro_right_cartesian", "allegro_right_hybrid"])

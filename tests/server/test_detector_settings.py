@@ -6,21 +6,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import app.vision
-from app.server.app import DEFAULT
+import handretarget.vision
+from handretarget.server.app import DEFAULT
 from tests.server.conftest import FakeDetector, encode
 
 
 @pytest.fixture
 def made(monkeypatch) -> list[tuple[str, dict]]:
-    """What ``app.vision.make_detector`` was asked for, by the server's default factory; fakes, not MediaPipe."""
+    """What ``handretarget.vision.make_detector`` was asked for, by the server's default
+    factory; fakes, not MediaPipe."""
     calls = []
 
     def make_detector(kind, **options):
         calls.append((kind, options))
         return FakeDetector(static_image_mode=options["static_image_mode"], mirrored=options["mirrored"])
 
-    monkeypatch.setattr(app.vision, "make_detector", make_detector)
+    monkeypatch.setattr(handretarget.vision, "make_detector", make_detector)
     return calls
 
 

@@ -14,8 +14,8 @@ import pytest
 from fastapi.exceptions import RequestValidationError
 from starlette.exceptions import HTTPException
 
-from app.errors import ConfigError, InvalidImage, InvalidInput, RetargetError, UnknownRobot
-from app.server.errors import TooManySessions, describe
+from handretarget.errors import ConfigError, InvalidImage, InvalidInput, RetargetError, UnknownRobot
+from handretarget.server.errors import TooManySessions, describe
 
 
 def error_of(r, status: int) -> dict:

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from starlette.testclient import WebSocketDenialResponse
 
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.teleop.udp import decode_binary
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.teleop.udp import decode_binary
 
 
 @pytest.fixture(scope="module")

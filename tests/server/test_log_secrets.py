@@ -9,8 +9,6 @@ import json
 import logging
 import os
 import secrets
-import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -21,10 +19,10 @@ from starlette.testclient import WebSocketDenialResponse
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
-from app.server.app import create_app
-from app.server.logs import REDACTED, SUBPROTOCOL, redact
-from app.server.settings import Settings
-from tests.conftest import stop_server
+from handretarget.server.app import create_app
+from handretarget.server.logs import REDACTED, SUBPROTOCOL, redact
+from handretarget.server.settings import Settings
+from tests.conftest import free_port, start_server, stop_server
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SECRET = "s3cret-" + secrets.token_urlsafe(24)
@@ -32,37 +30,19 @@ WRONG = "wrong-" + secrets.token_urlsafe(16)
 ID = "0123456789abcdef0123456789abcdef"  # well formed, never created
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
     """(address "127.0.0.1:PORT", the log file holding the server's stdout and stderr, its data directory)."""
     tmp = tmp_path_factory.mktemp("served")
-    port, data, log_path = _free_port(), tmp / "data", tmp / "server.log"
+    port, data, log_path = free_port(), tmp / "data", tmp / "server.log"
     env = {k: v for k, v in os.environ.items() if not k.startswith("HANDRETARGET_")}
     env.update(HANDRETARGET_TOKEN=SECRET, HANDRETARGET_DATA_DIR=str(data), HANDRETARGET_PRELOAD="",
                PYTHONUNBUFFERED="1")  # fmt: skip
-    command = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--log-level", "debug"]
+    command = [sys.executable, "-m", "handretarget.cli.main", "serve", "--port", str(port), "--log-level", "debug"]
     with open(log_path, "wb") as log:
-        proc = subprocess.Popen(command, cwd=REPO_ROOT, env=env, stdout=log, stderr=log)
-    address, deadline = f"127.0.0.1:{port}", time.monotonic() + 180
+        proc = start_server(command, log, env=env, cwd=REPO_ROOT, port=port)
     try:
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"the server exited ({proc.returncode}): {log_path.read_text()[-2000:]}")
-            try:
-                if httpx.get(f"http://{address}/health", timeout=2).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail("the server did not answer /health")
-            time.sleep(0.2)
-        yield address, log_path, data
+        yield f"127.0.0.1:{port}", log_path, data
     finally:
         stop_server(proc)
 
@@ -200,7 +180,7 @@ def test_redact_removes_token_values_and_keeps_the_rest():
 
 def test_our_own_log_records_and_their_exceptions_are_cleaned(caplog):
     create_app(Settings(token=SECRET, preload=()))
-    log = logging.getLogger("app.server.test_log_secrets")
+    log = logging.getLogger("handretarget.server.test_log_secrets")
     with caplog.at_level(logging.INFO, logger=log.name):
         log.info("connected %s as %r", f"/v1/teleop?token={WRONG}", SECRET)
         try:

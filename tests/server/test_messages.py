@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from app.errors import InvalidInput, UnknownRobot
-from app.server.errors import BadMessage
-from app.server.messages import (
+from handretarget.errors import InvalidInput, UnknownRobot
+from handretarget.server.errors import BadMessage
+from handretarget.server.messages import (
     INCOMING,
     ErrorMessage,
     FrameResultMessage,
@@ -18,8 +18,8 @@ from app.server.messages import (
     TeleopCommandMessage,
     error_reply,
 )
-from app.server.schemas import EXAMPLE_HAND
-from app.server.transport import Decoder
+from handretarget.server.schemas import EXAMPLE_HAND
+from handretarget.server.transport import Decoder
 
 
 def decode(text: str):

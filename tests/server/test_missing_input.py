@@ -1,10 +1,10 @@
 """Every request carries, or lets the service derive, every part a mapper needs: keypoints give joint angles
-and fingertip poses (app.human.derive). What cannot be derived is refused in the Python API
+and fingertip poses (handretarget.human.derive). What cannot be derived is refused in the Python API
 (tests/retarget/test_base.py)."""
 
 import numpy as np
 
-from app.server.registry import RobotRegistry
+from handretarget.server.registry import RobotRegistry
 
 
 def test_keypoints_reach_a_mapper_of_fingertip_poses(make_client, tip_mapper, hand) -> None:
@@ -22,8 +22,8 @@ def test_keypoints_reach_a_mapper_of_fingertip_poses(make_client, tip_mapper, ha
 
 def test_the_joint_mapper_over_the_service(client, hand) -> None:
     """Keypoints to a joint config: its joints through the fitted hand; exoskeleton frames: the same."""
-    from app.human.exoskeleton.calibration import TRACKED
-    from app.human.exoskeleton.simulated import SimulatedOperator
+    from handretarget.human.exoskeleton.calibration import TRACKED
+    from handretarget.human.exoskeleton.simulated import SimulatedOperator
 
     r = client.post("/v1/retarget", json={"robot": "allegro_right_joint", "keypoints": hand.tolist(), "frame": "wrist"})
     assert r.status_code == 200 and len(r.json()["qpos"]) == 16

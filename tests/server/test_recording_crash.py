@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -16,44 +15,23 @@ from pathlib import Path
 
 import httpx
 import numpy as np
-import pytest
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from app.record import RecordingStore
-from tests.conftest import stop_server
+from handretarget.record import RecordingStore
+from tests.conftest import free_port, start_server, stop_server
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 KILL_AFTER = 40  # answers received before the kill
 MAX_FRAMES = 2000  # the sender's bound, should the kill never come
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _serve(data_dir: Path, log) -> tuple[subprocess.Popen, str]:
-    port = _free_port()
+    port = free_port()
     env = {k: v for k, v in os.environ.items() if not k.startswith("HANDRETARGET_")}
     env["HANDRETARGET_DATA_DIR"] = str(data_dir)
-    command = [sys.executable, "-m", "app.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
-    proc = subprocess.Popen(command, cwd=REPO_ROOT, env=env, stdout=log, stderr=log)
-    base = f"127.0.0.1:{port}"
-    deadline = time.monotonic() + 180  # a fresh clone compiles the solver kernels at start-up
-    while True:
-        if proc.poll() is not None:
-            pytest.fail(f"the server exited ({proc.returncode}); its log: {log.name}")
-        try:
-            if httpx.get(f"http://{base}/health", timeout=2).status_code == 200:
-                return proc, base
-        except httpx.HTTPError:
-            pass
-        if time.monotonic() > deadline:
-            proc.kill()
-            pytest.fail("the server did not answer /health")
-        time.sleep(0.2)
+    command = [sys.executable, "-m", "handretarget.cli.main", "serve", "--port", str(port), "--log-level", "warning"]
+    return start_server(command, log, env=env, cwd=REPO_ROOT, port=port), f"127.0.0.1:{port}"
 
 
 _stop = stop_server

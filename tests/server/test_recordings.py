@@ -9,8 +9,8 @@ import os
 import numpy as np
 import pytest
 
-from app.record import RecordingStore, config_json
-from app.server.schemas import EXAMPLE_HAND
+from handretarget.record import RecordingStore, config_json
+from handretarget.server.schemas import EXAMPLE_HAND
 
 ID = "0" * 32
 
@@ -155,8 +155,8 @@ def test_ending_the_session_stops_its_recording(client, hand):
 def test_a_server_shutting_down_closes_its_recordings_as_stopped(robots, factory, tmp_path, hand):
     from fastapi.testclient import TestClient
 
-    from app.server.app import create_app
-    from app.server.settings import Settings
+    from handretarget.server.app import create_app
+    from handretarget.server.settings import Settings
 
     app = create_app(Settings(preload=(), data_dir=tmp_path / "data"), robots=robots, detector_factory=factory)
     with TestClient(app) as client:
@@ -272,8 +272,8 @@ def test_every_recordings_route_needs_the_token_off_loopback(make_client, token)
 
 
 def test_exoskeleton_frames_on_a_recorded_session_are_recorded_with_their_poses(client):
-    from app.human.exoskeleton.calibration import TRACKED
-    from app.human.exoskeleton.simulated import SimulatedOperator
+    from handretarget.human.exoskeleton.calibration import TRACKED
+    from handretarget.human.exoskeleton.simulated import SimulatedOperator
 
     operator = SimulatedOperator(3)
     arcs = {d: operator.sweep(d, 90.0, n=60).tolist() for d in TRACKED}
@@ -296,7 +296,7 @@ def test_exoskeleton_frames_on_a_recorded_session_are_recorded_with_their_poses(
 
 
 def test_teleop_frames_on_a_recorded_session_keypoints_and_glove_are_recorded(client):
-    from app.human.glove import GloveCalibration
+    from handretarget.human.glove import GloveCalibration
 
     session = client.post("/v1/sessions", json={"robot": "three_finger"}).json()["session"]
     rec = client.post("/v1/recordings", json={"session": session, "task": "teleop"}).json()

@@ -7,8 +7,8 @@ import time
 import numpy as np
 import pytest
 
-from app.retarget.mappers import load_mapper
-from app.server.schemas import EXAMPLE_HAND
+from handretarget.retarget.mappers import load_mapper
+from handretarget.server.schemas import EXAMPLE_HAND
 from tests.conftest import BROUGHT_CONFIGS
 
 HAND = np.asarray(EXAMPLE_HAND)

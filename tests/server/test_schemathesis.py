@@ -17,10 +17,10 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, settings
 from schemathesis.checks import not_a_server_error
 
-from app.server.app import create_app
-from app.server.schemas import EXAMPLE_HAND
-from app.server.settings import Settings
-from app.vision.detector import Detection, HandDetector
+from handretarget.server.app import create_app
+from handretarget.server.schemas import EXAMPLE_HAND
+from handretarget.server.settings import Settings
+from handretarget.vision.detector import Detection, HandDetector
 
 
 class _Detector(HandDetector):

@@ -6,9 +6,9 @@ import re
 
 import pytest
 
-from app.cli.main import main
-from app.network import is_loopback
-from app.server.settings import Settings, SettingsError
+from handretarget.cli.main import main
+from handretarget.network import is_loopback
+from handretarget.server.settings import Settings, SettingsError
 
 
 def test_defaults_bind_loopback_without_a_token():
@@ -74,10 +74,10 @@ def served(monkeypatch) -> list:
     """The settings ``handretarget serve`` would start uvicorn with (uvicorn itself is not started)."""
     import uvicorn
 
-    import app.server.app
+    import handretarget.server.app
 
     seen = []
-    monkeypatch.setattr(app.server.app, "create_app", lambda settings: seen.append(settings) or settings)
+    monkeypatch.setattr(handretarget.server.app, "create_app", lambda settings: seen.append(settings) or settings)
 
     class Server:
         started = True

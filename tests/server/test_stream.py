@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from starlette.testclient import WebSocketDenialResponse
 
-from app.config import load_config
-from app.retarget.vector import Retargeter
-from app.retarget.vector_config import VectorConfig
-from app.server.registry import RobotRegistry
+from handretarget.config import load_config
+from handretarget.retarget.vector import Retargeter
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.server.registry import RobotRegistry
 
 
 def eventually(predicate, timeout: float = 5.0) -> bool:

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from starlette.testclient import WebSocketDenialResponse
 
-from app.human.glove import GloveCalibration
-from app.server.schemas import EXAMPLE_HAND
+from handretarget.human.glove import GloveCalibration
+from handretarget.server.schemas import EXAMPLE_HAND
 
 HAND = np.asarray(EXAMPLE_HAND)  # an open right hand, wrist frame
 

@@ -10,8 +10,8 @@ import anyio
 import pytest
 from pydantic import ConfigDict, StrictFloat, StrictInt
 
-from app.server.errors import BadMessage, PayloadTooLarge
-from app.server.transport import Binary, Decoder, Header, LatestSlot, Message, pump
+from handretarget.server.errors import BadMessage, PayloadTooLarge
+from handretarget.server.transport import Binary, Decoder, Header, LatestSlot, Message, pump
 
 STRICT = ConfigDict(extra="forbid")
 

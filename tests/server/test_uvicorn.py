@@ -13,8 +13,8 @@ import uvicorn
 from websockets.exceptions import ConnectionClosedError, InvalidStatus
 from websockets.sync.client import connect
 
-from app.server.app import create_app
-from app.server.settings import Settings
+from handretarget.server.app import create_app
+from handretarget.server.settings import Settings
 
 MAX_BODY = 64 * 1024
 
@@ -87,8 +87,8 @@ def test_websocket_over_a_real_server(live, hand, hand_jpeg):
 def test_exoskeleton_over_a_real_server(live):
     """Calibrate over HTTP, then stream exoskeleton frames over the WebSocket, on a real uvicorn."""
 
-    from app.human.exoskeleton.calibration import TRACKED
-    from app.human.exoskeleton.simulated import SimulatedOperator
+    from handretarget.human.exoskeleton.calibration import TRACKED
+    from handretarget.human.exoskeleton.simulated import SimulatedOperator
 
     address, token = live
     operator = SimulatedOperator(5)

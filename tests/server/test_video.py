@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from app.server.app import create_app, default_detector_factory
-from app.server.settings import Settings
+from handretarget.server.app import create_app, default_detector_factory
+from handretarget.server.settings import Settings
 
 STEP = 10  # every 10th frame of the 621
 
@@ -21,7 +21,7 @@ def jpeg_frames(video_path) -> list[bytes]:
     if not video_path.is_file():
         pytest.skip(f"shared video absent: {video_path}")
     if default_detector_factory()[0] is None:
-        pytest.skip(f"no MediaPipe factory in app.vision yet: {default_detector_factory()[1]}")
+        pytest.skip(f"no MediaPipe factory in handretarget.vision yet: {default_detector_factory()[1]}")
     cap = cv2.VideoCapture(str(video_path))
     frames, i = [], 0
     while True:

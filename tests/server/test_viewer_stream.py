@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from app.cli.serve_cmd import add_parser
+from handretarget.cli.serve_cmd import add_parser
 from tests.browser import changed_fraction, wait_for
 
 

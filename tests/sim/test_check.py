@@ -6,11 +6,11 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from app import Retargeter
-from app.cli.main import main
-from app.errors import InvalidInput
-from app.sim.check import check_trajectory
-from app.sim.hand import SimHand
+from handretarget import Retargeter
+from handretarget.cli.main import main
+from handretarget.errors import InvalidInput
+from handretarget.sim.check import check_trajectory
+from handretarget.sim.hand import SimHand
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +93,7 @@ def test_check_command_refuses_other_joints(robot, tmp_path, capsys):
 def test_contacts_with_an_object_and_their_normal_forces(robot):
     """The index closes onto a block fixed under its fingertip's path: the report names the frames that touch
     it and a normal force that the motor's torque limit bounds."""
-    from app.sim.objects import object_spec
+    from handretarget.sim.objects import object_spec
 
     q0 = robot.q_rest[0].copy()
     q0[1:4] = 0.0
@@ -158,7 +158,7 @@ def test_a_held_wrist_stays_at_zero_through_the_check(wrist_hand, monkeypatch):
             seen.append(_palm_top(self))
             return reached
 
-    monkeypatch.setattr("app.sim.check.SimHand", Watched)
+    monkeypatch.setattr("handretarget.sim.check.SimHand", Watched)
     q = _thumb_motion()
     report = check_trajectory(wrist_hand, ["cmc", "mcp"], q, np.full(2, -1.5), np.full(2, 1.5), held=["wrist"])
     assert len(report.frames) == len(seen) == len(q)

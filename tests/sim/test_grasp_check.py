@@ -6,9 +6,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from app.sim.contacts import Contact, contacts_between
-from app.sim.grasp_check import check_grasp, virtual_force
-from app.sim.params import GraspCheckParams
+from handretarget.sim.contacts import Contact, contacts_between
+from handretarget.sim.grasp_check import check_grasp, virtual_force
+from handretarget.sim.params import GraspCheckParams
 
 NO_FRICTION = GraspCheckParams(friction=False)
 

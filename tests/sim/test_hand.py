@@ -10,10 +10,10 @@ import pybullet as pb
 import pytest
 from pydantic import ValidationError
 
-from app.errors import ConfigError
-from app.retarget.mappers import load_mapper_config
-from app.sim.hand import SimHand
-from app.sim.params import SimParams
+from handretarget.errors import ConfigError
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.sim.hand import SimHand
+from handretarget.sim.params import SimParams
 
 ALLEGRO = Path(__file__).resolve().parents[2] / "urdf" / "allegro_hand_right.urdf"
 ALLEGRO_JOINTS = [f"joint_{i}.0" for i in range(16)]
@@ -105,7 +105,7 @@ def test_pybullets_printing_goes_to_stderr_not_stdout(urdf_writer, capfd, caplog
     its warning, a line per link, gives way to SimHand's one, which says the mass given instead."""
     w = urdf_writer
     path = w.write(w.link("palm", collision=w.box()), w.link("tip", mass=None), w.joint("j", "palm", "tip"))
-    with caplog.at_level(logging.WARNING, logger="app.sim.hand"), SimHand(path, ["j"]):
+    with caplog.at_level(logging.WARNING, logger="handretarget.sim.hand"), SimHand(path, ["j"]):
         pass
     out, err = capfd.readouterr()
     assert out == "" and "No inertial data for link" not in err
@@ -114,7 +114,7 @@ def test_pybullets_printing_goes_to_stderr_not_stdout(urdf_writer, capfd, caplog
 
 def test_unquoted_numeric_link_names_in_ignore_collisions_are_read_as_names():
     """YAML reads `[[0, palm]]` with a number; the link is named "0", as joint_names' numbers are names."""
-    from app.sim.params import SimParams
+    from handretarget.sim.params import SimParams
 
     pairs = SimParams.model_validate({"ignore_collisions": [[0, "palm"], ["tip", 12]]}).ignore_collisions
     assert pairs == (("0", "palm"), ("tip", "12"))

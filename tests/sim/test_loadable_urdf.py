@@ -13,10 +13,10 @@ import pybullet as pb
 import pytest
 import trimesh
 
-from app.errors import ConfigError
-from app.robot.urdf import read_urdf
-from app.sim.hand import SimHand
-from app.sim.loadable_urdf import cache_dir, loadable_urdf
+from handretarget.errors import ConfigError
+from handretarget.robot.urdf import read_urdf
+from handretarget.sim.hand import SimHand
+from handretarget.sim.loadable_urdf import cache_dir, loadable_urdf
 
 
 @pytest.fixture

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from app import Retargeter
-from app.sim.hand import SimHand
+from handretarget import Retargeter
+from handretarget.sim.hand import SimHand
 
 
 @pytest.fixture(scope="module")

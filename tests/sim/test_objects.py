@@ -4,9 +4,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from app.errors import InvalidInput
-from app.sim.contacts import contacts_between
-from app.sim.objects import OBJECTS, object_spec, spawn_object
+from handretarget.errors import InvalidInput
+from handretarget.sim.contacts import contacts_between
+from handretarget.sim.objects import OBJECTS, object_spec, spawn_object
 
 
 @pytest.fixture

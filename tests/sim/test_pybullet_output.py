@@ -1,6 +1,6 @@
 """Reading PyBullet's printed output for the reason it refused a URDF."""
 
-from app.sim.pybullet_output import pybullet_cause
+from handretarget.sim.pybullet_output import pybullet_cause
 
 # What PyBullet 3.2.7 prints for a .glb visual, and for a joint whose parent link is not in the URDF
 GLB = (

@@ -4,9 +4,9 @@ import cv2
 import numpy as np
 import pytest
 
-from app import Retargeter
-from app.cli.main import main
-from app.sim.render import HandRenderer
+from handretarget import Retargeter
+from handretarget.cli.main import main
+from handretarget.sim.render import HandRenderer
 
 
 @pytest.fixture(scope="module")

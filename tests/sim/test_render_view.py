@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from app.config import load_config
-from app.human.hand_model import HumanHandModel
-from app.human.wrist_frame import estimate_R_world_wrist
-from app.retarget.vector_config import VectorConfig
-from app.sim.render import (
+from handretarget.config import load_config
+from handretarget.human.hand_model import HumanHandModel
+from handretarget.human.wrist_frame import estimate_R_world_wrist
+from handretarget.retarget.vector_config import VectorConfig
+from handretarget.sim.render import (
     DEFAULT_R_CAM_WRIST,
     HandRenderer,
     SideBySideWriter,
@@ -160,7 +160,7 @@ def test_a_config_s_wrist_frame_turns_the_view(config):
     shows the palm, thumb on the right, fingers up."""
     if not REFERENCE_LEAP.is_file():
         pytest.skip(f"reference URDF absent: {REFERENCE_LEAP}")
-    from app.robot.init_config import init_config
+    from handretarget.robot.init_config import init_config
 
     leap = VectorConfig.model_validate(init_config(REFERENCE_LEAP, "right", "leap").config)
     with HandRenderer.from_config(leap, 96, 96, supersample=1) as renderer:

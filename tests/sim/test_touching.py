@@ -1,9 +1,9 @@
-"""The link pairs always in contact, as init-config samples them (``app.sim.touching``)."""
+"""The link pairs always in contact, as init-config samples them (``handretarget.sim.touching``)."""
 
 from __future__ import annotations
 
-from app.robot.hand_structure import read_hand
-from app.sim.touching import always_touching
+from handretarget.robot.hand_structure import read_hand
+from handretarget.sim.touching import always_touching
 from tests.hands import HandSpec, hand_urdf
 
 

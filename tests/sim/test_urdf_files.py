@@ -11,10 +11,10 @@ from pathlib import Path
 import pybullet as pb
 import pytest
 
-from app.errors import ConfigError
-from app.robot.urdf import links_without_inertial, missing_meshes
-from app.sim.hand import SimHand
-from app.sim.params import SimParams
+from handretarget.errors import ConfigError
+from handretarget.robot.urdf import links_without_inertial, missing_meshes
+from handretarget.sim.hand import SimHand
+from handretarget.sim.params import SimParams
 from tests.conftest import shared_path
 
 LEAP = shared_path("reference", "leap_hand", "leap_hand_right.urdf")
@@ -51,7 +51,7 @@ def test_pybullet_warnings_go_to_stderr_not_into_json_stdout() -> None:
     """PyBullet prints 'No inertial data for link' for the LEAP URDF from C, on stdout; loading it through
     SimHand must leave stdout to the caller's JSON, and say it once on stderr instead of once a link."""
     script = (
-        "import json; from app.sim.hand import SimHand\n"
+        "import json; from handretarget.sim.hand import SimHand\n"
         f"with SimHand({str(LEAP)!r}, [str(i) for i in range(16)]): pass\n"
         "print(json.dumps({'ok': True}))"
     )

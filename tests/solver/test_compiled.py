@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from app import Retargeter
-from app.solver.compiled import FrameTargets, _evaluate, pack
+from handretarget import Retargeter
+from handretarget.solver.compiled import FrameTargets, _evaluate, pack
 
 FIXTURE = Path(__file__).resolve().parents[2] / "fixtures" / "synthetic_sequences.npz"
 
@@ -73,7 +73,7 @@ def test_compiled_solves_leave_torch_threads_alone():
 
     code = (
         "import numpy as np, torch; torch.set_num_threads(1)\n"
-        "from app.retarget.vector import Retargeter\n"
+        "from handretarget.retarget.vector import Retargeter\n"
         "r = Retargeter.load('allegro_right')\n"
         "kp = np.load('fixtures/synthetic_sequences.npz')['pinch'][:8]\n"
         "r.retarget_batch(kp, frame='wrist', sequence=True); r.retarget_batch(kp, frame='wrist')\n"

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.objective.targets import build_targets
-from app.solver.compiled_targets import TargetBuilder
+from handretarget.objective.targets import build_targets
+from handretarget.solver.compiled_targets import TargetBuilder
 
 
 @pytest.mark.parametrize("name", ["allegro_right", "leap_right", "allegro_left"])

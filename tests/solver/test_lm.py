@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import torch
 
-from app.solver.lm import solve
-from app.solver.params import SolverParams
+from handretarget.solver.lm import solve
+from handretarget.solver.params import SolverParams
 
 N = 6
 B = 8

@@ -13,9 +13,9 @@ from pydantic import ValidationError
 from scipy import stats
 from scipy.special import gamma
 
-from app.errors import InvalidInput
-from app.teleop.chaos import LCG_A, LCG_C, LCG_M, Lcg, LogisticTable
-from app.teleop.delay import DelayGenerator, DelayLine, DelayParams, solve_exponent
+from handretarget.errors import InvalidInput
+from handretarget.teleop.chaos import LCG_A, LCG_C, LCG_M, Lcg, LogisticTable
+from handretarget.teleop.delay import DelayGenerator, DelayLine, DelayParams, solve_exponent
 
 N = 20_000
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -40,7 +40,7 @@ def test_same_seed_same_sequence_different_seed_different():
 
 def test_same_seed_same_sequence_in_another_process():
     code = (
-        "from app.teleop.delay import DelayGenerator, DelayParams\n"
+        "from handretarget.teleop.delay import DelayGenerator, DelayParams\n"
         "g = DelayGenerator(DelayParams(seed=12345, distribution='uniform'))\n"
         "print(repr([g.next() for _ in range(50)]))\n"
     )

@@ -10,14 +10,14 @@ import time
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.calibration import TRACKED, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.human.exoskeleton.udp_input import PACKET, decode_frame, encode_frame
-from app.retarget.mappers import load_mapper
-from app.teleop.exo_relay import FrameListener, SweepRecorder, UdpRelay
-from app.teleop.udp import decode_binary
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.calibration import TRACKED, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.human.exoskeleton.udp_input import PACKET, decode_frame, encode_frame
+from handretarget.retarget.mappers import load_mapper
+from handretarget.teleop.exo_relay import FrameListener, SweepRecorder, UdpRelay
+from handretarget.teleop.udp import decode_binary
 
 
 def as_quaternions(T: np.ndarray) -> np.ndarray:
@@ -117,7 +117,7 @@ def test_the_exo_command_relays_until_its_time_is_up(calibration, frame, listene
     cal.write_text(json.dumps(calibration.to_json()))
     port = listener.getsockname()[1]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli.main", "exo", str(cal), "--listen", "127.0.0.1:0", "--udp",
+        [sys.executable, "-m", "handretarget.cli.main", "exo", str(cal), "--listen", "127.0.0.1:0", "--udp",
          f"127.0.0.1:{port}", "--seconds", "3"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

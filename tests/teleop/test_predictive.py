@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.retarget.mappers import load_mapper
-from app.teleop.delay import DelayGenerator, DelayParams
-from app.teleop.predictive import Teleop
-from app.teleop.scene import PALM_HEIGHT_M, Command, TeleopScene, workspace
+from handretarget.retarget.mappers import load_mapper
+from handretarget.teleop.delay import DelayGenerator, DelayParams
+from handretarget.teleop.predictive import Teleop
+from handretarget.teleop.scene import PALM_HEIGHT_M, Command, TeleopScene, workspace
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.teleop.udp import UdpSender, decode_binary, encode
+from handretarget.errors import InvalidInput
+from handretarget.teleop.udp import UdpSender, decode_binary, encode
 
 NAMES = [f"j{i}" for i in range(9)]
 

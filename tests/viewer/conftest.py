@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from app.retarget.mappers import load_mapper_config
-from app.viewer.viewer import Viewer
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.viewer.viewer import Viewer
 
 
 @pytest.fixture(scope="module")

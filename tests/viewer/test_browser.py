@@ -8,8 +8,8 @@ import time
 import cv2
 import numpy as np
 
-from app.record import FrameRecord, HumanInput, SolverStatus
-from app.viewer.live import LiveViewer
+from handretarget.record import FrameRecord, HumanInput, SolverStatus
+from handretarget.viewer.live import LiveViewer
 from tests.browser import changed_fraction, stable, wait_for
 
 

@@ -8,12 +8,12 @@ import pybullet as pb
 import pytest
 from scipy.spatial.transform import Rotation
 
-from app.errors import InvalidInput
-from app.human.wrist_frame import to_wrist_frame
-from app.retarget.mappers import load_mapper_config
-from app.viewer.hand_scene import COLLIDING, HandScene, _rgb255
-from app.viewer.human_scene import wrist_keypoints
-from app.viewer.viewer import Viewer
+from handretarget.errors import InvalidInput
+from handretarget.human.wrist_frame import to_wrist_frame
+from handretarget.retarget.mappers import load_mapper_config
+from handretarget.viewer.hand_scene import COLLIDING, HandScene, _rgb255
+from handretarget.viewer.human_scene import wrist_keypoints
+from handretarget.viewer.viewer import Viewer
 from tests.conftest import shared_path
 
 REFERENCE_LEAP = shared_path("reference", "leap_hand", "leap_hand_right.urdf")

@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from app.cli.main import main
-from app.errors import InvalidInput
-from app.viewer.playback import Playback, read_trajectory
+from handretarget.cli.main import main
+from handretarget.errors import InvalidInput
+from handretarget.viewer.playback import Playback, read_trajectory
 from tests.browser import changed_fraction, wait_for
 
 
@@ -86,7 +86,7 @@ def test_view_command_errors(tmp_path, capsys):
 
 def test_view_command_in_chromium(browser, blank_scene, trajectory):
     path, _ = trajectory
-    cmd = [sys.executable, "-m", "app.cli.main", "view", str(path), "--port", "0", "--max-seconds", "120"]
+    cmd = [sys.executable, "-m", "handretarget.cli.main", "view", str(path), "--port", "0", "--max-seconds", "120"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = proc.stdout.readline()

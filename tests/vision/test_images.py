@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from app.errors import InvalidImage
-from app.vision.images import decode_image
+from handretarget.errors import InvalidImage
+from handretarget.vision.images import decode_image
 
 
 @pytest.fixture(scope="module")

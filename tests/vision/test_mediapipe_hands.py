@@ -9,11 +9,11 @@ import cv2
 import numpy as np
 import pytest
 
-from app.errors import InvalidImage, InvalidInput
-from app.human.keypoints import MIDDLE_MCP, WRIST
-from app.human.wrist_frame import to_wrist_frame
-from app.vision import make_detector
-from app.vision.mediapipe_hands import MODELS, MediaPipeHands, model_complexity
+from handretarget.errors import InvalidImage, InvalidInput
+from handretarget.human.keypoints import MIDDLE_MCP, WRIST
+from handretarget.human.wrist_frame import to_wrist_frame
+from handretarget.vision import make_detector
+from handretarget.vision.mediapipe_hands import MODELS, MediaPipeHands, model_complexity
 
 VIDEO = Path(__file__).resolve().parents[2] / ".." / "shared" / "fixtures" / "human_hand_video.mp4"
 N_FRAMES = 60

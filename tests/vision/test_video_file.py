@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app.vision.video_file import open_video, read_frames
+from handretarget.vision.video_file import open_video, read_frames
 
 N_FRAMES = 12
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 STEEP_DEG = 80.0  # a plane steeper than this is fitted by SVD (the z-form's residuals are then near-horizontal)
 MIN_POINTS = 5

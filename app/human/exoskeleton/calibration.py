@@ -1,7 +1,7 @@
 """Calibrating the exoskeleton to an operator: one arc-fitting sweep per tracked finger → each finger's base
 frame ^W T_B in the device frame {W} and its phalanges.
 
-Base frame (the convention of ``app.human.exoskeleton.finger``): origin the fitted base P; y_B the arc plane's
+Base frame (the convention of ``handretarget.human.exoskeleton.finger``): origin the fitted base P; y_B the arc plane's
 normal (the flexion axis), signed so that the sweep is a positive turn about it, i.e. flexion (the sweep must
 flex the finger; one whose tip rose toward the device's +z, the back of the hand it is worn on, is warned
 about); x_B the
@@ -9,7 +9,7 @@ finger's straight direction at the start of the sweep (the first sample, project
 θ2 = 0 is the pose the sweep began in and θ1 = 0 the sweep's plane; z_B = x_B × y_B.
 
 Phalanges: d_j = L · d̂_j / (d̂1 + d̂2 + d̂3), with d̂ the nominal proportions of the parametric hand
-(``app.human.hand_model.SEGMENT_RATIOS``: Buryanov & Kotiuk 2010, docs/exoskeleton.md).
+(``handretarget.human.hand_model.SEGMENT_RATIOS``: Buryanov & Kotiuk 2010, docs/exoskeleton.md).
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.arc_fit import ArcFit, Plane, check_points, fit_points
-from app.human.exoskeleton.finger import COUPLING, FingerLengths
-from app.human.hand_model import FINGERS, SEGMENT_RATIOS
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.arc_fit import ArcFit, Plane, check_points, fit_points
+from handretarget.human.exoskeleton.finger import COUPLING, FingerLengths
+from handretarget.human.hand_model import FINGERS, SEGMENT_RATIOS
 
 TRACKED = ("thumb", "index", "middle")
 MIN_SPAN_DEG = 30.0  # a shorter arc leaves its centre poorly determined along the chord's normal

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from app.errors import InvalidInput
+from handretarget.errors import InvalidInput
 
 COUPLING = {"thumb": 0.6, "index": 0.32, "middle": 0.36, "ring": 0.16, "little": 0.25}  # κ = θ4 / θ3
 NEAR_AXIS = 0.25  # a tip nearer the abduction axis than this share of the finger's length: θ1 from y_EE

@@ -1,7 +1,7 @@
 """Exoskeleton frames → the operator's joint angles: the fingertip poses in the device frame {W}, through each
 finger's calibrated base frame, into the finger IK; ring and little (not tracked) follow another finger.
 The fingertip poses go on in the auxiliary frame {B3}, the calibrated middle finger's base
-(``app.human.tip_poses``); ring and little there are the parametric hand's, at the angles they follow, sized
+(``handretarget.human.tip_poses``); ring and little there are the parametric hand's, at the angles they follow, sized
 by the calibrated middle finger.
 
 A frame is three fingertip poses ^W T_EE (thumb, index, middle), as 4×4 matrices or as position + quaternion
@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.calibration import TRACKED, Calibration
-from app.human.exoskeleton.finger import FingerLengths, NoiseModel, inverse
-from app.human.hand_model import FINGERS, HandShape, HumanHandModel
-from app.human.state import HandState
-from app.human.tip_poses import tip_poses
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.calibration import TRACKED, Calibration
+from handretarget.human.exoskeleton.finger import FingerLengths, NoiseModel, inverse
+from handretarget.human.hand_model import FINGERS, HandShape, HumanHandModel
+from handretarget.human.state import HandState
+from handretarget.human.tip_poses import tip_poses
 
 ROTATION_TOL = 1e-3  # max |RᵀR − I| of a measured rotation: a pose off by more is not a rotation
 MAX_COORDINATE_M = 10.0
@@ -117,7 +117,7 @@ def _first_problem(p: np.ndarray, max_coordinate: float, tol: float) -> tuple[in
 class Reconstruction:
     """T frames of the operator's joint angles and what the IK said of each tracked finger."""
 
-    joint_angles: np.ndarray  # (T, 20) rad, app.human.hand_model.JOINT_NAMES order
+    joint_angles: np.ndarray  # (T, 20) rad, handretarget.human.hand_model.JOINT_NAMES order
     reachable: np.ndarray  # (T, 3) bool, thumb / index / middle
     error_m: np.ndarray  # (T, 3)
     consistent: np.ndarray  # (T, 3) bool: the fused IK's two PIP estimates agreed (finger.FingerIK)
@@ -125,7 +125,7 @@ class Reconstruction:
 
 class Reconstructor:
     """One operator's calibration and what the untracked fingers follow (a tracked digit, or "rest": zeros).
-    ``noise``: the measurement model of the fused IK (``app.human.exoskeleton.finger.inverse``); None gives
+    ``noise``: the measurement model of the fused IK (``handretarget.human.exoskeleton.finger.inverse``); None gives
     the closed form alone."""
 
     def __init__(

@@ -3,7 +3,7 @@
 Each operator (one seed) has a hand of random size (hand length U(0.165, 0.195) m) whose phalanges vary
 ±10 % around the nominal proportions, distal joints that do not follow κ·PIP exactly (κ × U(0.8, 1.2)), and
 finger bases misplaced from the nominal mounting (``NOMINAL_T_W_B``) by N(0, 3 mm) per axis and a rotation of
-N(0, 3°) about a random axis. The fingers move as ``app.human.exoskeleton.finger`` says — the same model the
+N(0, 3°) about a random axis. The fingers move as ``handretarget.human.exoskeleton.finger`` says — the same model the
 reconstruction inverts, which is what a simulation can and cannot show (docs/exoskeleton.md). Measured poses
 get N(0, σ) position noise per axis and a rotation of N(0, σ_rot) about a random axis.
 """
@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.human.exoskeleton.calibration import TRACKED, Calibration, FingerCalibration
-from app.human.exoskeleton.finger import COUPLING, FingerLengths, forward
-from app.human.hand_model import FINGERS, SEGMENT_RATIOS, HumanHandModel
-from app.human.tip_poses import MODEL_TO_FINGER, R_wrist_aux, pose
+from handretarget.human.exoskeleton.calibration import TRACKED, Calibration, FingerCalibration
+from handretarget.human.exoskeleton.finger import COUPLING, FingerLengths, forward
+from handretarget.human.hand_model import FINGERS, SEGMENT_RATIOS, HumanHandModel
+from handretarget.human.tip_poses import MODEL_TO_FINGER, R_wrist_aux, pose
 
 NOMINAL_HAND_LENGTH_M = 0.18
 

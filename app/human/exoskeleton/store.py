@@ -14,8 +14,8 @@ import secrets
 import threading
 from pathlib import Path
 
-from app.errors import InvalidInput, StorageError, UnknownCalibration
-from app.human.exoskeleton.calibration import Calibration
+from handretarget.errors import InvalidInput, StorageError, UnknownCalibration
+from handretarget.human.exoskeleton.calibration import Calibration
 
 _ID = re.compile(r"^[A-Za-z0-9_.-]{1,80}$")
 _OPERATOR = re.compile(r"^[A-Za-z0-9_.-]{0,40}$")

@@ -1,4 +1,4 @@
-"""Exoskeleton frames over UDP: one datagram a frame, JSON or binary (``app.teleop.exo_relay`` listens for
+"""Exoskeleton frames over UDP: one datagram a frame, JSON or binary (``handretarget.teleop.exo_relay`` listens for
 them and streams the operator's joint angles on; ``handretarget exo`` runs it).
 
 Layouts (one frame per datagram; the fingertips in the order thumb, index, middle; metres, {W}):
@@ -20,8 +20,8 @@ from typing import Literal
 
 import numpy as np
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.reconstruct import read_poses
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.reconstruct import read_poses
 
 MAGIC = b"HREX"
 PACKET = struct.Struct("<4sId21d")

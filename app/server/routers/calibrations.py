@@ -6,9 +6,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path, Query
 
-from app.human.exoskeleton.calibration import calibrate
-from app.server.deps import CalibrationsDep
-from app.server.exo_schemas import (
+from handretarget.human.exoskeleton.calibration import calibrate
+from handretarget.server.deps import CalibrationsDep
+from handretarget.server.exo_schemas import (
     CalibrationCreate,
     CalibrationDeleted,
     CalibrationId,
@@ -16,7 +16,7 @@ from app.server.exo_schemas import (
     CalibrationResponse,
     Operator,
 )
-from app.server.schemas import error_responses
+from handretarget.server.schemas import error_responses
 
 router = APIRouter(prefix="/v1", tags=["exoskeleton"])
 

@@ -6,9 +6,9 @@ import numpy as np
 from fastapi import APIRouter
 from starlette.concurrency import run_in_threadpool
 
-from app.errors import InvalidInput
-from app.server.deps import RobotsDep
-from app.server.schemas import (
+from handretarget.errors import InvalidInput
+from handretarget.server.deps import RobotsDep
+from handretarget.server.schemas import (
     DEFAULT_ROBOT,
     CheckRequest,
     CheckResponse,
@@ -22,8 +22,8 @@ router = APIRouter(prefix="/v1", tags=["check"])
 
 @router.post("/check", response_model=CheckResponse, responses=error_responses(401, 404, 413, 422))
 async def check(body: CheckRequest, robots: RobotsDep) -> CheckResponse:
-    from app.sim.check import check_trajectory  # pybullet prints a banner on import: only when used
-    from app.sim.objects import object_spec
+    from handretarget.sim.check import check_trajectory  # pybullet prints a banner on import: only when used
+    from handretarget.sim.objects import object_spec
 
     name = body.robot or DEFAULT_ROBOT
     r = robots.get(name)

@@ -20,16 +20,23 @@ import numpy as np
 from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
-from app.errors import InvalidInput, RetargetError
-from app.human.exoskeleton.calibration import arcs_of, calibrate
-from app.human.exoskeleton.reconstruct import Reconstructor, read_poses
-from app.human.hand_model import JOINT_NAMES
-from app.record import HumanInput
-from app.server import pipeline
-from app.server.deps import CalibrationsDep, RobotsDep, SessionsDep, SettingsDep, accepted_subprotocol, check_token
-from app.server.errors import BadMessage, error_response
-from app.server.exo_schemas import MAX_SWEEP_POINTS
-from app.server.messages import (
+from handretarget.errors import InvalidInput, RetargetError
+from handretarget.human.exoskeleton.calibration import arcs_of, calibrate
+from handretarget.human.exoskeleton.reconstruct import Reconstructor, read_poses
+from handretarget.human.hand_model import JOINT_NAMES
+from handretarget.record import HumanInput
+from handretarget.server import pipeline
+from handretarget.server.deps import (
+    CalibrationsDep,
+    RobotsDep,
+    SessionsDep,
+    SettingsDep,
+    accepted_subprotocol,
+    check_token,
+)
+from handretarget.server.errors import BadMessage, error_response
+from handretarget.server.exo_schemas import MAX_SWEEP_POINTS
+from handretarget.server.messages import (
     CalibrationMessage,
     ExoCalibrateMessage,
     ExoMessage,
@@ -37,9 +44,9 @@ from app.server.messages import (
     RecordedMessage,
     serve,
 )
-from app.server.queries import ExoQuery, parse_query
-from app.server.transport import Message
-from app.teleop.udp import UdpSender
+from handretarget.server.queries import ExoQuery, parse_query
+from handretarget.server.transport import Message
+from handretarget.teleop.udp import UdpSender
 
 router = APIRouter()
 

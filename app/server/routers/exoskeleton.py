@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.human.exoskeleton.reconstruct import Reconstructor
-from app.human.hand_model import JOINT_NAMES
-from app.server.deps import CalibrationsDep, RobotsDep
-from app.server.exo_schemas import ExoFrames, ExoJoints
-from app.server.schemas import error_responses
+from handretarget.human.exoskeleton.reconstruct import Reconstructor
+from handretarget.human.hand_model import JOINT_NAMES
+from handretarget.server.deps import CalibrationsDep, RobotsDep
+from handretarget.server.exo_schemas import ExoFrames, ExoJoints
+from handretarget.server.schemas import error_responses
 
 router = APIRouter(prefix="/v1", tags=["exoskeleton"])
 

@@ -12,11 +12,11 @@ from fastapi import APIRouter, Query, Request
 from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 
-from app.errors import InvalidImage
-from app.server import pipeline
-from app.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep
-from app.server.errors import UnsupportedMediaType
-from app.server.schemas import FrameResponse, error_responses
+from handretarget.errors import InvalidImage
+from handretarget.server import pipeline
+from handretarget.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep
+from handretarget.server.errors import UnsupportedMediaType
+from handretarget.server.schemas import FrameResponse, error_responses
 
 router = APIRouter(prefix="/v1", tags=["frames"])
 

@@ -6,7 +6,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from fastapi import APIRouter
 
-from app.server.schemas import HealthResponse
+from handretarget.server.schemas import HealthResponse
 
 router = APIRouter(tags=["health"])
 

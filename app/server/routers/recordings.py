@@ -1,4 +1,4 @@
-"""``/v1/recordings``: record an HTTP session's frames into episodes, crash-safe (``app.record``).
+"""``/v1/recordings``: record an HTTP session's frames into episodes, crash-safe (``handretarget.record``).
 
 Start a recording on a session (``POST /v1/sessions``), open an episode per task, and stream on that
 session (``/v1/stream?session=``, ``/v1/frames?session=``, ``/v1/retarget`` with ``session``): each frame
@@ -11,9 +11,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path
 
-from app.errors import UnknownRecording
-from app.server.deps import CalibrationsDep, RecordingsDep
-from app.server.record_schemas import (
+from handretarget.errors import UnknownRecording
+from handretarget.server.deps import CalibrationsDep, RecordingsDep
+from handretarget.server.record_schemas import (
     EpisodeCreate,
     EpisodeResponse,
     RecordingCreate,
@@ -22,8 +22,8 @@ from app.server.record_schemas import (
     RecordingList,
     RecordingResponse,
 )
-from app.server.recordings import Recordings, RecordingView
-from app.server.schemas import error_responses
+from handretarget.server.recordings import Recordings, RecordingView
+from handretarget.server.schemas import error_responses
 
 router = APIRouter(prefix="/v1", tags=["recordings"])
 IdPath = Annotated[RecordingId, Path()]

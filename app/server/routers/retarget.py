@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.server import pipeline
-from app.server.deps import RobotsDep, SessionsDep, SettingsDep
-from app.server.schemas import RetargetRequest, RetargetResponse, error_responses
+from handretarget.server import pipeline
+from handretarget.server.deps import RobotsDep, SessionsDep, SettingsDep
+from handretarget.server.schemas import RetargetRequest, RetargetResponse, error_responses
 
 router = APIRouter(prefix="/v1", tags=["retarget"])
 

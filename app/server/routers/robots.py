@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.errors import ConfigError
-from app.server.deps import RobotsDep
-from app.server.schemas import DEFAULT_ROBOT, JointInfo, RobotInfo, RobotsResponse, error_responses
+from handretarget.errors import ConfigError
+from handretarget.server.deps import RobotsDep
+from handretarget.server.schemas import DEFAULT_ROBOT, JointInfo, RobotInfo, RobotsResponse, error_responses
 
 router = APIRouter(prefix="/v1", tags=["robots"])
 

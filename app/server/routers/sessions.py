@@ -6,8 +6,8 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path
 
-from app.server.deps import SessionsDep
-from app.server.schemas import SessionCreate, SessionDeleted, SessionResponse, error_responses
+from handretarget.server.deps import SessionsDep
+from handretarget.server.schemas import SessionCreate, SessionDeleted, SessionResponse, error_responses
 
 router = APIRouter(prefix="/v1", tags=["sessions"])
 

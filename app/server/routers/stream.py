@@ -2,8 +2,8 @@
 
 Each connection has its own streaming state (warm start, filter, tracking detector), or uses an HTTP
 session's with ``?session=``, and then, while the session records (``POST /v1/recordings``), each solved
-frame is written to the recording before its result is sent. The messages are ``app.server.messages``; the
-plumbing (latest-wins, threads, stamping) is ``app.server.transport``.
+frame is written to the recording before its result is sent. The messages are ``handretarget.server.messages``; the
+plumbing (latest-wins, threads, stamping) is ``handretarget.server.transport``.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import numpy as np
 from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
-from app.errors import InvalidInput, RetargetError
-from app.server import pipeline
-from app.server.deps import (
+from handretarget.errors import InvalidInput, RetargetError
+from handretarget.server import pipeline
+from handretarget.server.deps import (
     DetectorsDep,
     RobotsDep,
     SessionsDep,
@@ -26,17 +26,17 @@ from app.server.deps import (
     accepted_subprotocol,
     check_token,
 )
-from app.server.errors import BadMessage, SessionConflict, error_response
-from app.server.messages import (
+from handretarget.server.errors import BadMessage, SessionConflict, error_response
+from handretarget.server.messages import (
     FrameResultMessage,
     ImageMessage,
     KeypointsMessage,
     ResultMessage,
     serve,
 )
-from app.server.queries import StreamQuery, parse_query
-from app.server.sessions import StreamState
-from app.server.transport import Message
+from handretarget.server.queries import StreamQuery, parse_query
+from handretarget.server.sessions import StreamState
+from handretarget.server.transport import Message
 
 log = logging.getLogger(__name__)
 router = APIRouter()

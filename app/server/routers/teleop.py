@@ -18,12 +18,12 @@ import numpy as np
 from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
-from app.errors import InvalidInput, RetargetError
-from app.human.glove import Glove, GloveCalibration
-from app.human.hand_model import HandShape, HumanHandModel
-from app.record import HumanInput
-from app.record.build import hand_frame
-from app.server.deps import (
+from handretarget.errors import InvalidInput, RetargetError
+from handretarget.human.glove import Glove, GloveCalibration
+from handretarget.human.hand_model import HandShape, HumanHandModel
+from handretarget.record import HumanInput
+from handretarget.record.build import hand_frame
+from handretarget.server.deps import (
     DetectorsDep,
     RobotsDep,
     SessionsDep,
@@ -32,14 +32,14 @@ from app.server.deps import (
     accepted_subprotocol,
     check_token,
 )
-from app.server.errors import BadMessage, error_response
-from app.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
-from app.server.queries import TeleopQuery, parse_query
-from app.server.sessions import StreamState
-from app.server.transport import Message
-from app.teleop.delay import DelayParams
-from app.teleop.session import TeleopSession, state_json
-from app.teleop.udp import UdpSender
+from handretarget.server.errors import BadMessage, error_response
+from handretarget.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
+from handretarget.server.queries import TeleopQuery, parse_query
+from handretarget.server.sessions import StreamState
+from handretarget.server.transport import Message
+from handretarget.teleop.delay import DelayParams
+from handretarget.teleop.session import TeleopSession, state_json
+from handretarget.teleop.udp import UdpSender
 
 log = logging.getLogger(__name__)
 router = APIRouter()

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.arc_fit import fit_arc, fit_plane, fit_sphere_on_plane
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.arc_fit import fit_arc, fit_plane, fit_sphere_on_plane
 
 CENTRE, RADIUS = np.array([0.07, 0.012, -0.017]), 0.092
 

@@ -4,11 +4,11 @@ reconstruction of joint angles through it."""
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.calibration import TRACKED, Calibration, calibrate, nominal_lengths
-from app.human.exoskeleton.reconstruct import Reconstructor, read_poses
-from app.human.exoskeleton.simulated import SimulatedOperator
-from app.human.hand_model import FINGERS, JOINT_NAMES
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.calibration import TRACKED, Calibration, calibrate, nominal_lengths
+from handretarget.human.exoskeleton.reconstruct import Reconstructor, read_poses
+from handretarget.human.exoskeleton.simulated import SimulatedOperator
+from handretarget.human.hand_model import FINGERS, JOINT_NAMES
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ a tip curled behind its base and unreachable poses behave as the docstring says.
 import numpy as np
 import pytest
 
-from app.errors import InvalidInput
-from app.human.exoskeleton.finger import FingerLengths, NoiseModel, couple, forward, inverse
+from handretarget.errors import InvalidInput
+from handretarget.human.exoskeleton.finger import FingerLengths, NoiseModel, couple, forward, inverse
 
 F = FingerLengths(0.045, 0.026, 0.021, 0.36)
 
