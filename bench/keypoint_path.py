@@ -18,7 +18,7 @@ import torch
 from handretarget.server import messages, pipeline
 from handretarget.server.detectors import Detectors
 from handretarget.server.registry import RobotRegistry
-from handretarget.server.sessions import StreamState
+from handretarget.server.sessions import server_stream
 from handretarget.server.transport import Decoder, _in_worker
 from handretarget.solver import backend
 
@@ -57,7 +57,7 @@ def main() -> None:
                          "t": k / 60, "frame": "wrist"}) for k in range(N)]  # fmt: skip
     robots = RobotRegistry()
     robots.warm_up(ROBOT)
-    stream = StreamState(robots, Detectors(None, reason="not used"))
+    stream = server_stream(robots, Detectors(None, reason="not used"), label="bench")
     decoded = [decoder.decode({"text": t}) for t in texts]
 
     def solve(k: int) -> str:

@@ -17,7 +17,7 @@ import torch
 from handretarget.server import pipeline
 from handretarget.server.detectors import Detectors
 from handretarget.server.registry import RobotRegistry
-from handretarget.server.sessions import StreamState
+from handretarget.server.sessions import server_stream
 from handretarget.viewer.live import LiveViewer
 from handretarget.viewer.viewer import Viewer
 
@@ -25,7 +25,7 @@ ROBOT = "allegro_right"
 
 
 def block(robots, detectors, hands, viewer) -> list[float]:
-    stream = StreamState(robots, detectors, viewer=viewer, label="bench")
+    stream = server_stream(robots, detectors, viewer=viewer, label="bench")
     ms = []
     for k, p in enumerate(hands):
         start = time.perf_counter()

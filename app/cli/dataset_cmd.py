@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from handretarget.cli.options import add_config, add_detector_model, positive_int
+from handretarget.cli.options import add_config, add_video_options, positive_int
 from handretarget.dataset.executors import PoolExecutor, RayExecutor
 from handretarget.dataset.run import run_dataset
 from handretarget.dataset.summary import json_summary, table
@@ -41,9 +41,7 @@ def add_parser(sub) -> None:
     p.add_argument("--ray", metavar="ADDRESS|auto",
                    help="run on a Ray cluster: its address, or auto (a running one, else a new local one)")  # fmt: skip
     p.add_argument("--retries", type=int, default=1, metavar="N", help="retries of a failed video (default 1)")
-    p.add_argument("--mirrored", action="store_true", help="the videos are mirrored (selfie) views")
-    add_detector_model(p)
-    p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop each video after its first N frames")
+    add_video_options(p, "the videos")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
 

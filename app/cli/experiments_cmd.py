@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from handretarget.cli.options import positive_int, seed_int
+from handretarget.cli.options import add_trials
 
 
 def add_parser(sub) -> None:
@@ -26,8 +26,7 @@ def add_parser(sub) -> None:
         "streaming retargeting → the simulated Allegro on a moving base. Success: the object ends ≥ 5 cm up and "
         "stays up for the last 2 s. Trials use seeds SEED … SEED+N−1, so a table is reproducible.",
     )
-    g.add_argument("--trials", type=positive_int, default=20, help="trials per object (default 20)")
-    g.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    add_trials(g, "trials per object")
     g.add_argument("--objects", help="comma-separated subset (default: all eight)")
     g.add_argument(
         "--urdf",
@@ -45,8 +44,7 @@ def add_parser(sub) -> None:
         "wait) or on the predictive display (a local simulation, the remote ball's place off by N(0, 5 mm)). "
         "Success: the remote ball stays ≥ 5 cm up for 2 s. Trials use seeds SEED … SEED+N−1.",
     )
-    d.add_argument("--trials", type=positive_int, default=20, help="trials per mode (default 20)")
-    d.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    add_trials(d, "trials per mode")
     d.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
     d.set_defaults(run=run_delay)
     r = which.add_parser(
@@ -58,8 +56,7 @@ def add_parser(sub) -> None:
         "with the nominal mounting and hand. Prints RMS and max error per joint, then how the RMS moves with "
         "the sweep's arc and the noise. Trials use seeds SEED … SEED+N−1.",
     )
-    r.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
-    r.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    add_trials(r, "simulated operators")
     r.add_argument("--span", type=float, default=90.0, help="calibration sweep, degrees (default 90)")
     r.add_argument("--noise-mm", type=float, default=0.5, help="position noise σ per axis, mm (default 0.5)")
     r.add_argument("--noise-deg", type=float, default=0.5, help="rotation noise σ, degrees (default 0.5)")
@@ -75,8 +72,7 @@ def add_parser(sub) -> None:
         "tip's mean error at the tap per target, the mean time per tap and the taps within 3 mm. Trials use "
         "seeds SEED … SEED+N−1, the same operators for every mapping.",
     )
-    t.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
-    t.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    add_trials(t, "simulated operators")
     t.add_argument("--json", action="store_true", help="print the rows as JSON instead")
     t.add_argument("--plots", metavar="DIR", help="write the first trial's trajectories per mapping as PNGs here")
     t.set_defaults(run=run_tapping)
@@ -89,8 +85,7 @@ def add_parser(sub) -> None:
         "trials and the mean turn, beside the exoskeleton paper's figures (7 volunteers). Trials use seeds "
         "SEED … SEED+N−1.",
     )
-    b.add_argument("--trials", type=positive_int, default=20, help="simulated operators (default 20)")
-    b.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+    add_trials(b, "simulated operators")
     b.add_argument("--json", action="store_true", help="print the rows as JSON instead")
     b.add_argument("--plots", metavar="DIR", help="write the first trial's trajectories per mapping as PNGs here")
     b.set_defaults(run=run_bottle_cap)

@@ -1,9 +1,10 @@
 """``handretarget live --camera 0|URL|FILE``: what a teleoperator runs at the robot — camera → MediaPipe →
 the config's streaming retargeter → joint commands over UDP, optionally recorded.
 
-Detection and retargeting are ``handretarget video``'s (``handretarget.dataset.trajectory.track``), a frame's record
-is ``handretarget record``'s, and the UDP output is the server's (``handretarget.teleop.udp.UdpSender``: the newest
-command repeated at a steady rate, so a hand that leaves the view holds the last command). Runs until the
+Frames run on a stream (``handretarget.stream.Stream``, through ``handretarget.dataset.trajectory.track``, as
+in ``video``, ``record`` and the server): its outputs are the recording and the viewer, its command output
+the UDP sender (``handretarget.teleop.udp.UdpSender``: the newest command repeated at a steady rate, so a hand
+that leaves the view holds the last command). Runs until the
 source ends, --max-frames, or Ctrl-C; the recording's episode is closed on each of these, and a crash leaves
 it for the next open to recover.
 """
@@ -17,15 +18,14 @@ import sys
 import time
 from pathlib import Path
 
-from handretarget.cli.options import add_config, add_detector_model, detector_options, host_port, port_int, positive_int
-from handretarget.dataset.recorded import frame_record
+from handretarget.cli.options import add_config, add_video_options, host_port, port_int, tracking_detector
 from handretarget.dataset.trajectory import track
 from handretarget.errors import StorageError
-from handretarget.record import RecordingMeta, RecordingStore, config_json
+from handretarget.record import RecordingMeta, RecordingStore
 from handretarget.retarget.mappers import load_mapper
+from handretarget.stream import Shown, Stream, Written
 from handretarget.teleop.udp import UdpSender
 from handretarget.vision.camera import Camera
-from handretarget.vision.factory import make_detector
 
 log = logging.getLogger(__name__)
 PROGRESS_EVERY_S = 5.0
@@ -50,9 +50,7 @@ def add_parser(sub) -> None:
     p.add_argument("--record", metavar="DIR", help="record into a new recording in DIR (made if absent)")
     p.add_argument("--task", help="the episode's task text (default: the camera source)")
     p.add_argument("--operator", default="", help="who operated (recorded)")
-    p.add_argument("--mirrored", action="store_true", help="the camera gives a mirrored (selfie) view")
-    add_detector_model(p)
-    p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after N frames")
+    add_video_options(p, "the camera")
     p.add_argument(
         "--view", type=port_int, nargs="?", const=VIEW_PORT, metavar="PORT",
         help=f"show the browser viewer on http://127.0.0.1:PORT/ (default {VIEW_PORT}; loopback only)",
@@ -62,7 +60,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     camera = Camera(args.camera)  # before loading the robot, so a bad camera fails fast
-    udp = writer = viewer = None
+    udp = writer = viewer = stream = None
     counts = {"frames": 0, "detected": 0, "retargeted": 0}
     stopped_by = "end"
     try:
@@ -71,42 +69,33 @@ def run(args: argparse.Namespace) -> int:
         if args.udp is not None:
             udp = UdpSender(list(r.joint_names), args.udp[0], args.udp[1], args.udp_rate, args.udp_format)
         if args.record is not None:
-            meta = RecordingMeta(robot=r.config.name, joint_names=list(r.joint_names), config=config_json(r.config),
-                                 operator=args.operator, source=f"camera {_source(args.camera)}")  # fmt: skip
-            store = RecordingStore(args.record)
-            writer = store.create(meta)
+            meta = RecordingMeta.of(r.config, operator=args.operator, source=f"camera {_source(args.camera)}")
+            writer = RecordingStore(args.record).create(meta)
             writer.begin_episode(args.task or args.camera)
         if args.view is not None:
             from handretarget.viewer.live import LiveViewer  # viser only when asked for
             from handretarget.viewer.viewer import Viewer
 
             viewer = LiveViewer(Viewer(port=args.view), lambda _: r.config)
+        outputs = [*([] if viewer is None else [Shown(viewer, f"camera {args.camera}")]),
+                   *([] if writer is None else [Written(writer)])]  # fmt: skip
+        stream = Stream.of(r, detector=tracking_detector(args), outputs=outputs,
+                           commands=[] if udp is None else [udp], label=f"camera {args.camera}")  # fmt: skip
         print(f"handretarget live: {camera.kind} {args.camera} ({fps:g} fps), robot {r.config.name}"
               + (f", udp to {args.udp[0]}:{args.udp[1]}" if udp else "")
               + (f", recording {writer.id}" if writer else "")
               + (f", viewer {viewer.viewer.url}" if viewer else ""), file=sys.stderr, flush=True)  # fmt: skip
         start = last_report = time.perf_counter()
         try:
-            with make_detector("mediapipe", static_image_mode=False, **detector_options(args)) as detector:
-                for f in track(camera.frames(args.max_frames), detector, r, fps):
-                    counts["frames"] += 1
-                    counts["detected"] += f.detection is not None
-                    if f.result is not None:
-                        counts["retargeted"] += 1
-                        if udp is not None:
-                            t = f.index / fps if fps > 0 else time.perf_counter() - start
-                            udp.update(f.index, t, f.result.qpos)
-                    if writer is not None or viewer is not None:
-                        record = frame_record(f, r, fps)
-                        if viewer is not None:
-                            viewer.publish(r.config.name, record, f"camera {args.camera}")
-                        if writer is not None:
-                            writer.append([record])
-                    now = time.perf_counter()
-                    if now - last_report >= PROGRESS_EVERY_S:
-                        last_report = now
-                        print(f"handretarget live: {counts['frames']} frames, {counts['retargeted']} retargeted, "
-                              f"{counts['frames'] / (now - start):.1f} fps", file=sys.stderr, flush=True)  # fmt: skip
+            for f in track(camera.frames(args.max_frames), stream, r.config.name, fps):
+                counts["frames"] += 1
+                counts["detected"] += f.seen.detection is not None
+                counts["retargeted"] += f.seen.result is not None
+                now = time.perf_counter()
+                if now - last_report >= PROGRESS_EVERY_S:
+                    last_report = now
+                    print(f"handretarget live: {counts['frames']} frames, {counts['retargeted']} retargeted, "
+                          f"{counts['frames'] / (now - start):.1f} fps", file=sys.stderr, flush=True)  # fmt: skip
             if args.max_frames is not None and counts["frames"] == args.max_frames:
                 stopped_by = "max-frames"
         except KeyboardInterrupt:
@@ -117,12 +106,9 @@ def run(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - start
     finally:
         camera.close()
-        if udp is not None:
-            udp.close()
-        if writer is not None:
-            writer.close()
-        if viewer is not None:
-            viewer.close()
+        for part in (stream, udp, writer, viewer):
+            if part is not None:
+                part.close()
     if counts["frames"] == 0 and stopped_by == "end":
         log.warning("camera %r: no frame could be read", args.camera)
     summary = {

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 
 from handretarget.config import available_configs
+from handretarget.vision.detector import HandDetector
+from handretarget.vision.factory import make_detector
 from handretarget.vision.mediapipe_hands import DEFAULT_MODEL, MODELS, model_complexity
 
 
@@ -36,9 +39,27 @@ def add_detector_model(parser: argparse.ArgumentParser, default: str | None = DE
     )  # fmt: skip
 
 
+def add_video_options(parser: argparse.ArgumentParser, source: str = "the video") -> None:
+    """What every command that reads frames takes: ``--mirrored``, ``--detector-model``, ``--max-frames``."""
+    parser.add_argument("--mirrored", action="store_true", help=f"{source} is a mirrored (selfie) view")
+    add_detector_model(parser)
+    parser.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after the first N frames")
+
+
+def add_trials(parser: argparse.ArgumentParser, what: str, default: int = 20) -> None:
+    """An experiment's ``--trials`` and ``--seed`` (the first seed; each trial takes the next)."""
+    parser.add_argument("--trials", type=positive_int, default=default, help=f"{what} (default {default})")
+    parser.add_argument("--seed", type=seed_int, default=0, help="first seed (default 0)")
+
+
 def detector_options(args: argparse.Namespace) -> dict:
     """The keyword arguments of ``make_detector("mediapipe", ...)`` that the command line chose."""
     return {"mirrored": args.mirrored, "model_complexity": model_complexity(args.detector_model)}
+
+
+def tracking_detector(args: argparse.Namespace) -> Callable[[], HandDetector]:
+    """What makes the stream's tracking detector, as the command line chose it (built on the first frame)."""
+    return lambda: make_detector("mediapipe", static_image_mode=False, **detector_options(args))
 
 
 def add_keypoint_options(parser: argparse.ArgumentParser, frame_default: str | None = "world") -> None:

@@ -16,13 +16,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from handretarget.cli.options import add_config, add_detector_model, detector_options, positive_int
-from handretarget.dataset.recorded import frame_record
+from handretarget.cli.options import add_config, add_video_options, tracking_detector
 from handretarget.dataset.trajectory import track
 from handretarget.errors import InvalidInput, StorageError
-from handretarget.record import RecordingMeta, RecordingStore, config_json
+from handretarget.record import RecordingMeta, RecordingStore
 from handretarget.retarget.mappers import load_mapper
-from handretarget.vision.factory import make_detector
+from handretarget.stream import Stream, Written
 from handretarget.vision.video_file import open_video, read_frames
 
 
@@ -38,9 +37,7 @@ def add_parser(sub) -> None:
     add_config(p)
     p.add_argument("--task", help="the episode's task text (default: the video's file name)")
     p.add_argument("--operator", default="", help="who operated")
-    p.add_argument("--mirrored", action="store_true", help="the video is a mirrored (selfie) view")
-    add_detector_model(p)
-    p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after the first N frames")
+    add_video_options(p, "the video")
     p.set_defaults(run=run)
 
 
@@ -48,19 +45,18 @@ def run(args: argparse.Namespace) -> int:
     cap, fps, n_stated = open_video(args.input)  # before loading the robot, so a bad file fails fast
     try:
         r = load_mapper(args.config)
-        meta = RecordingMeta(robot=r.config.name, joint_names=list(r.joint_names), config=config_json(r.config),
-                             operator=args.operator, source=f"video {Path(args.input).resolve()}")  # fmt: skip
+        meta = RecordingMeta.of(r.config, operator=args.operator, source=f"video {Path(args.input).resolve()}")
         store = RecordingStore(args.output)
         writer = store.create(meta)
         try:
             writer.begin_episode(args.task or Path(args.input).name)
             total = min(n_stated, args.max_frames or n_stated) or None
             with (
-                make_detector("mediapipe", static_image_mode=False, **detector_options(args)) as detector,
+                closing(Stream.of(r, detector=tracking_detector(args), outputs=[Written(writer)])) as stream,
                 closing(read_frames(cap, args.max_frames)) as source,  # its reader thread ends before cap.release()
             ):
-                for f in track(tqdm(source, total=total, unit="frame", desc="record"), detector, r, fps):
-                    writer.append([frame_record(f, r, fps)])
+                for _ in track(tqdm(source, total=total, unit="frame", desc="record"), stream, r.config.name, fps):
+                    pass  # each frame is in the recording when the stream has seen it
         except StorageError:
             writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame
             raise

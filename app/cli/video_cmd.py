@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from handretarget.cli.options import add_config, add_detector_model, detector_options, positive_int
+from handretarget.cli.options import add_config, add_video_options, tracking_detector
 from handretarget.dataset.trajectory import process_frames, stack_rows
 from handretarget.errors import InvalidInput
 from handretarget.retarget.mappers import load_mapper
-from handretarget.vision.factory import make_detector
+from handretarget.stream import Stream
 from handretarget.vision.video_file import open_video, read_frames
 
 
@@ -36,10 +36,8 @@ def add_parser(sub) -> None:
     p.add_argument("input", metavar="IN", help="a video file cv2 can read (e.g. .mp4)")
     p.add_argument("-o", "--output", required=True, metavar="OUT.npz", help="where to write the arrays")
     add_config(p)
-    p.add_argument("--mirrored", action="store_true", help="the video is a mirrored (selfie) view")
-    add_detector_model(p)
     p.add_argument("--keypoints-only", action="store_true", help="detect only; no retargeting, no qpos")
-    p.add_argument("--max-frames", type=positive_int, metavar="N", help="stop after the first N frames")
+    add_video_options(p, "the video")
     p.add_argument(
         "--render", metavar="OUT.mp4", help="also write each frame with its keypoints beside the robot hand"
     )
@@ -58,12 +56,11 @@ def run(args: argparse.Namespace) -> int:
             from handretarget.sim.render import HandRenderer, SideBySideWriter  # pybullet only when asked for
 
             side = SideBySideWriter(args.render, HandRenderer.from_config(r.config), fps)
-        with (
-            make_detector("mediapipe", static_image_mode=False, **detector_options(args)) as detector,
-            closing(read_frames(cap, args.max_frames)) as source,  # its reader thread ends before cap.release()
-        ):
+        detector = tracking_detector(args)
+        stream = Stream(None, detector=detector) if r is None else Stream.of(r, detector=detector)
+        with closing(stream), closing(read_frames(cap, args.max_frames)) as source:  # reader ends before release
             frames = tqdm(source, total=total, unit="frame", desc="video")
-            rows = process_frames(frames, detector, r, fps, side)
+            rows = process_frames(frames, stream, None if r is None else r.config.name, fps, side)
     finally:
         cap.release()
         if side is not None:

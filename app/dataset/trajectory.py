@@ -1,9 +1,10 @@
 """A video's frames → the hand MediaPipe saw in each and the robot's answer, and those rows as the arrays
 ``handretarget video`` writes (``handretarget record``, ``live`` and ``dataset`` share ``track``).
 
-Every frame keeps its row, hand or not, so row t is frame t of the video. Frames are retargeted on the
-streaming path (warm-started, as a live camera would be); where no usable hand is seen, ``qpos`` holds the
-last command (NaN before the first detection: there is nothing to hold yet).
+Every frame keeps its row, hand or not, so row t is frame t of the video. Frames are retargeted on a stream
+(``handretarget.stream.Stream``: warm-started, as a live camera would be, and published to its outputs);
+where no usable hand is seen, ``qpos`` holds the last command (NaN before the first detection: there is
+nothing to hold yet).
 """
 
 from __future__ import annotations
@@ -15,65 +16,57 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handretarget.errors import InvalidInput
-from handretarget.retarget.base import RetargetResult
 from handretarget.retarget.mappers import Mapper
-from handretarget.vision.detector import Detection, HandDetector
+from handretarget.stream import NO_HAND, Seen, Stream
+from handretarget.vision.images import encode_jpeg
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
 class Tracked:
-    """One video frame: the hand seen in it and, where it suits the config, the robot's answer."""
+    """One video frame and what the stream made of it."""
 
     index: int
     rgb: np.ndarray  # (H, W, 3) uint8
-    detection: Detection | None
-    detect_ms: float
-    result: RetargetResult | None  # None: no hand, another side's hand, or one that could not be retargeted
-    retarget_ms: float  # NaN where not retargeted
+    seen: Seen
 
 
-def track(frames, detector: HandDetector, r: Mapper | None, fps: float) -> Iterator[Tracked]:
-    """Detect in every frame and retarget, on the streaming path, where the hand suits the config (``r`` None:
-    detect only). A hand of the other side is warned about once."""
-    if r is not None:
-        r.reset()
+def track(frames, stream: Stream, robot: str | None, fps: float) -> Iterator[Tracked]:
+    """Detect in every frame and retarget ``robot`` on ``stream`` where the hand suits it (``robot`` None:
+    detect only, nothing published). A hand of the other side is warned about once, a hand that could not be
+    retargeted each time."""
+    stream.reset()
+    follows = None if robot is None else stream.mapper(robot).config.hand
     warned_side = False
-    for t, rgb in enumerate(frames):
-        start = time.perf_counter()
-        det = detector.detect(rgb)
-        detect_ms = (time.perf_counter() - start) * 1e3
-        res, ms = None, np.nan
-        if det is not None and r is not None:
-            if det.handedness != r.config.hand:
-                if not warned_side:
-                    log.warning(
-                        "frame %d: a %s hand, but config %r follows a %s hand; such frames are not retargeted",
-                        t, det.handedness, r.config.name, r.config.hand,
-                    )
-                    warned_side = True
-            else:
-                start = time.perf_counter()
-                try:
-                    res = r.retarget(det.p_world, frame="world", timestamp=t / fps if fps > 0 else None)
-                    ms = (time.perf_counter() - start) * 1e3
-                except InvalidInput as exc:  # a degenerate palm from the detector: skip the frame, say so
-                    log.warning("frame %d: not retargeted: %s", t, exc)
-        yield Tracked(t, rgb, det, detect_ms, res, ms)
+    for index, rgb in enumerate(frames):
+        if robot is None:
+            start = time.perf_counter()
+            found = stream.detector().detect(rgb)
+            seen = Seen(found, None, NO_HAND if found is None else None, (time.perf_counter() - start) * 1e3)
+        else:
+            seen = stream.see(robot, rgb, image=lambda rgb=rgb: encode_jpeg(rgb), t=index / fps if fps > 0 else None,
+                              seq=index)  # fmt: skip
+            det = seen.detection
+            if det is not None and det.handedness != follows and not warned_side:
+                log.warning("frame %d: a %s hand, but config %r follows a %s hand; such frames are not retargeted",
+                            index, det.handedness, robot, follows)  # fmt: skip
+                warned_side = True
+            elif seen.result is None and det is not None and det.handedness == follows:
+                log.warning("frame %d: not retargeted: %s", index, seen.reason)
+        yield Tracked(index, rgb, seen)
 
 
-def process_frames(frames, detector: HandDetector, r: Mapper | None, fps: float, side=None) -> dict[str, list]:
+def process_frames(frames, stream: Stream, robot: str | None, fps: float, side=None) -> dict[str, list]:
     """``track`` every frame into one entry per frame in each list. ``side``: a SideBySideWriter that gets
     every frame with its keypoints and the command (held if none)."""
     keys = ("detected", "world", "image", "hand", "score", "detect_ms", "size")
     keys += ("retargeted", "qpos", "cost", "iterations", "converged", "retarget_ms")
     rows: dict[str, list] = {k: [] for k in keys}
     held = None
-    for f in track(frames, detector, r, fps):
-        det, res = f.detection, f.result
-        rows["detect_ms"].append(f.detect_ms)
+    for f in track(frames, stream, robot, fps):
+        det, res = f.seen.detection, f.seen.result
+        rows["detect_ms"].append(f.seen.detect_ms)
         rows["size"].append(f.rgb.shape[1::-1])  # (width, height)
         rows["detected"].append(det is not None)
         rows["world"].append(None if det is None else det.p_world)
@@ -81,7 +74,7 @@ def process_frames(frames, detector: HandDetector, r: Mapper | None, fps: float,
         rows["hand"].append("" if det is None else det.handedness)
         rows["score"].append(np.nan if det is None else det.score)
         rows["retargeted"].append(res is not None)
-        rows["retarget_ms"].append(f.retarget_ms)
+        rows["retarget_ms"].append(f.seen.solve_ms)
         rows["qpos"].append(None if res is None else res.qpos)
         rows["cost"].append(np.nan if res is None else res.cost)
         rows["iterations"].append(0 if res is None else res.iterations)

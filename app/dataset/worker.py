@@ -22,12 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from handretarget.dataset.recorded import frame_record
 from handretarget.dataset.tasks import PARTIAL, VideoTask
 from handretarget.dataset.trajectory import process_frames, stack_rows, track
 from handretarget.errors import InvalidInput, RetargetError
-from handretarget.record import RecordingMeta, RecordingStore, config_json
+from handretarget.record import RecordingMeta, RecordingStore
 from handretarget.retarget.mappers import Mapper, load_mapper
+from handretarget.stream import Stream, Written
 from handretarget.vision.detector import HandDetector
 from handretarget.vision.factory import make_detector
 from handretarget.vision.mediapipe_hands import model_complexity
@@ -102,8 +102,8 @@ def _detector(task: VideoTask) -> HandDetector:
 
 
 def _write_npz(task: VideoTask, frames, r: Mapper, fps: float) -> dict:
-    with _detector(task) as detector:
-        rows = process_frames(frames, detector, r, fps)
+    with closing(Stream.of(r, detector=lambda: _detector(task))) as stream:
+        rows = process_frames(frames, stream, r.config.name, fps)
     if not rows["detected"]:
         raise InvalidInput(f"{task.video}: no frames could be read")
     arrays = stack_rows(rows, fps, r)
@@ -129,23 +129,17 @@ def _write_recording(task: VideoTask, frames, r: Mapper, fps: float) -> dict:
     staging = _partial(final)
     counts = {"frames": 0, "detected": 0, "retargeted": 0}
     try:
-        meta = RecordingMeta(robot=r.config.name, joint_names=list(r.joint_names), config=config_json(r.config),
-                             source=f"video {task.video}")  # fmt: skip
+        meta = RecordingMeta.of(r.config, source=f"video {task.video}")
         writer = RecordingStore(staging, synchronous="NORMAL").create(meta)
         try:
             writer.begin_episode(Path(task.video).name)
-            batch = []
-            with _detector(task) as detector:
-                for f in track(frames, detector, r, fps):
-                    batch.append(frame_record(f, r, fps))
+            written = Written(writer, every=APPEND_EVERY)
+            with closing(Stream.of(r, detector=lambda: _detector(task), outputs=[written])) as stream:
+                for f in track(frames, stream, r.config.name, fps):
                     counts["frames"] += 1
-                    counts["detected"] += f.detection is not None
-                    counts["retargeted"] += f.result is not None
-                    if len(batch) == APPEND_EVERY:
-                        writer.append(batch)
-                        batch = []
-            if batch:
-                writer.append(batch)
+                    counts["detected"] += f.seen.detection is not None
+                    counts["retargeted"] += f.seen.result is not None
+            written.flush()
         finally:
             writer.close()
         if counts["frames"] == 0:

@@ -37,6 +37,13 @@ class RecordingMeta:
     calibration: str | None = None  # the exoskeleton calibration id, when one drives the stream
     source: str = ""  # where the frames come from: "session <id>", "video <path>"
 
+    @classmethod
+    def of(cls, config, *, robot: str | None = None, **fields) -> RecordingMeta:
+        """The recording of a robot ``config`` (its name, joint order and resolved fields; ``robot``: the
+        name the server knows it by, where that is the file's and not the config's); ``fields`` the rest."""
+        return cls(robot=robot or config.name, joint_names=list(config.joint_names), config=config_json(config),
+                   **fields)  # fmt: skip
+
 
 @dataclass(frozen=True, kw_only=True)
 class EpisodeInfo:

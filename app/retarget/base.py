@@ -65,7 +65,7 @@ class Mapper(Protocol):
     @property
     def joint_names(self) -> list[str]: ...
 
-    def new_session(self, filter: FilterParams | None = None) -> Session: ...
+    def new_session(self, filter: FilterParams | None = None, *, warm_start: bool = True) -> Session: ...
 
     def retarget(self, hand, **kwargs) -> RetargetResult: ...
 
@@ -75,11 +75,11 @@ class Mapper(Protocol):
 
 
 class Session:
-    """Streaming state of one stream: the mapper's warm start (whatever its ``step`` carries) and the output
-    filter (the config's, or ``filter``). ``reset`` forgets both."""
+    """A mapper's streaming state: its warm start (whatever its ``step`` carries; with ``warm_start`` False each
+    frame starts afresh) and the output filter (the config's, or ``filter``). ``reset`` forgets both."""
 
-    def __init__(self, mapper: MapperBase, filter: FilterParams | None = None):
-        self._mapper = mapper
+    def __init__(self, mapper: MapperBase, filter: FilterParams | None = None, *, warm_start: bool = True):
+        self._mapper, self._warm_start = mapper, warm_start
         self._filter = JointFilter(mapper.config.filter if filter is None else filter)
         self.reset()
 
@@ -102,10 +102,15 @@ class Session:
         if not state.single:
             got = state.p_wrist_keypoints.shape if state.p_wrist_keypoints is not None else f"{len(state)} frames"
             raise InvalidInput(f"keypoints: the streaming path takes one hand (21, 3), got {got}")
-        step, self._previous = self._mapper.step(state, self._previous)
+        step, previous = self._mapper.step(state, self._previous if self._warm_start else None)
+        self._previous = previous
         q_raw = step.q.copy()
+        q = self._filter(q_raw, timestamp)
+        if not np.isfinite(q).all():  # odd timestamps can blow up one_euro's speed estimate: restart it
+            self._filter.reset()
+            q = self._filter(q_raw, timestamp)
         return RetargetResult(
-            qpos=self._filter(q_raw, timestamp),
+            qpos=q,
             cost=float(step.cost),
             iterations=int(step.iterations),
             converged=bool(step.converged),
@@ -189,9 +194,9 @@ class MapperBase(ABC):
         state = self.read(keypoints, frame=frame, landmarks=landmarks, image_size=image_size)
         return state.p_wrist_keypoints, state.single
 
-    def new_session(self, filter: FilterParams | None = None) -> Session:
+    def new_session(self, filter: FilterParams | None = None, *, warm_start: bool = True) -> Session:
         """A stream of its own: warm start and output filter (the config's unless ``filter`` is given)."""
-        return Session(self, filter)
+        return Session(self, filter, warm_start=warm_start)
 
     def reset(self) -> None:
         """Forget the default session's warm start and filter state."""

@@ -1,30 +1,26 @@
 """The work behind the routes and the WebSocket: image → hand → joints. CPU-bound; callers run it in a thread.
 
 Stateless calls are cold-started and independent (the batch path); a stream's calls are solved in order on
-its warm start and filter, under its lock.
+its warm start and filter (``handretarget.stream.Stream``).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from handretarget.errors import InvalidInput
 from handretarget.human.keypoints import as_keypoints
-from handretarget.record import HumanInput
-from handretarget.record.build import hand_frame, image_frame, keypoint_frames
 from handretarget.retarget.base import RetargetResult
 from handretarget.server.detectors import Detectors
 from handretarget.server.errors import PayloadTooLarge
 from handretarget.server.registry import RobotRegistry
-from handretarget.server.sessions import StreamState
+from handretarget.stream import Seen, Stream, no_command_reason
+from handretarget.stream.seen import unsolvable_reason
 from handretarget.vision.detector import Detection
 from handretarget.vision.images import declared_size, decode_image
-
-NO_HAND = "no hand detected"
 
 
 @dataclass(frozen=True)
@@ -67,7 +63,7 @@ def _finite(x) -> float | None:
 
 def retarget_keypoints(
     robots: RobotRegistry,
-    stream: StreamState | None,
+    stream: Stream | None,
     robot: str,
     keypoints,
     *,
@@ -90,15 +86,7 @@ def retarget_keypoints(
         b = r.retarget_batch(p, **kw)
         qpos, cost, converged, iterations = b.qpos, b.cost, b.converged, b.iterations
     else:
-        t_each = t if single else None
-        with stream.lock:
-            rs = stream.robot(robot)
-            out, ms = [], []
-            for k in p:
-                start = time.perf_counter()
-                out.append(rs.step(k, t=t_each, **kw))
-                ms.append((time.perf_counter() - start) * 1e3)
-            stream.publish(robot, lambda: keypoint_frames(p, out, ms, t=t_each, seq=seq, **kw))
+        out = stream.solve_many(robot, list(p), t=t, seq=seq, **kw)
         qpos = np.stack([o.qpos for o in out])
         cost, converged, iterations = ([getattr(o, f) for o in out] for f in ("cost", "converged", "iterations"))
     cost = [_finite(c) for c in cost]
@@ -106,19 +94,6 @@ def retarget_keypoints(
     if single:
         return Joints(robot, r.joint_names, qpos[0].tolist(), cost[0], converged[0], iterations[0])
     return Joints(robot, r.joint_names, qpos.tolist(), cost, converged, iterations)
-
-
-def solve_on_stream(
-    stream: StreamState, robot: str, hand, human: HumanInput, *, t: float | None = None, seq: int | None = None
-) -> RetargetResult:
-    """One hand (a one-frame HandState, or keypoints) on the stream's warm start and filter; written to the
-    stream's recording, if it has one, with ``human`` as its input, before this returns."""
-    with stream.lock:
-        start = time.perf_counter()
-        res = stream.robot(robot).step(hand, t=t)
-        ms = (time.perf_counter() - start) * 1e3
-        stream.publish(robot, lambda: [hand_frame(human, res, ms, t=t, seq=seq)])
-    return res
 
 
 def read_image(data: bytes, max_pixels: int, min_side: int) -> tuple[np.ndarray, tuple[int, int]]:
@@ -142,21 +117,22 @@ def hand_out(d: Detection) -> dict:
     }
 
 
-def _frame_result(robots: RobotRegistry, robot: str, detection: Detection | None, solve) -> FrameResult:
-    names = robots.get(robot).joint_names
-    if detection is None:
-        return FrameResult(robot, names, None, NO_HAND, None)
-    if not (np.isfinite(detection.p_world).all() and np.isfinite(detection.p_image).all()):
-        return FrameResult(robot, names, None, "the detector returned non-finite keypoints", None)
-    hand = hand_out(detection)
-    follows = robots.get(robot).config.hand
-    if detection.handedness != follows:  # a mirror image cannot be rotated onto the other hand's wrist frame
-        return FrameResult(robot, names, hand, f"a {detection.handedness} hand; {robot} follows a {follows} hand", None)
-    try:
-        joints = solve(detection.p_world)
-    except InvalidInput as exc:  # a hand seen, but not one the retargeter can use (e.g. a degenerate palm)
-        return FrameResult(robot, names, hand, f"the detected hand could not be retargeted: {exc}", None)
-    return FrameResult(robot, names, hand, None, joints)
+def joints(robots: RobotRegistry, robot: str, res: RetargetResult) -> Joints:
+    """One streamed answer as the service's ``Joints``."""
+    return Joints(robot, robots.get(robot).joint_names, res.qpos.tolist(), _finite(res.cost), bool(res.converged),
+                  int(res.iterations))  # fmt: skip
+
+
+def frame_result(robots: RobotRegistry, robot: str, detection: Detection | None, reason: str | None,
+                 answer: Joints | None) -> FrameResult:  # fmt: skip
+    usable = detection is not None and np.isfinite(detection.p_world).all() and np.isfinite(detection.p_image).all()
+    hand = hand_out(detection) if usable and detection is not None else None
+    return FrameResult(robot, robots.get(robot).joint_names, hand, reason, answer)
+
+
+def _seen_result(robots: RobotRegistry, robot: str, seen: Seen) -> FrameResult:
+    answer = None if seen.result is None else joints(robots, robot, seen.result)
+    return frame_result(robots, robot, seen.detection, seen.reason, answer)
 
 
 def process_frame(
@@ -164,7 +140,7 @@ def process_frame(
     *,
     robots: RobotRegistry,
     detectors: Detectors,
-    stream: StreamState | None,
+    stream: Stream | None,
     robot: str,
     max_pixels: int,
     decode_min_side: int,
@@ -175,29 +151,16 @@ def process_frame(
     """One encoded image → the hand in it and the robot's joints; no hand is an answer, not an error. On a
     stream with a recording the frame, image included, is written before this returns."""
     rgb, size = read_image(data, max_pixels, decode_min_side)
-
-    def detect(detector):  # report the image's own size, not the reduced decode's
+    if stream is not None:
+        return _seen_result(robots, robot, stream.see(robot, rgb, image=lambda: data, size=size, t=t, seq=seq))
+    with detectors.borrowed(mirrored=mirrored) as detector:
         found = detector.detect(rgb)
-        return None if found is None else replace(found, image_size=size)
-
-    if stream is None:
-        with detectors.borrowed(mirrored=mirrored) as detector:
-            detection = detect(detector)
-        return _frame_result(robots, robot, detection, lambda p: retarget_keypoints(robots, None, robot, p))
-    with stream.lock:
-        detection = detect(stream.detector())
-        solve_ms = []
-
-        def solve(p):
-            start = time.perf_counter()
-            res = stream.robot(robot).step(p, t=t)
-            solve_ms.append((time.perf_counter() - start) * 1e3)
-            names = robots.get(robot).joint_names
-            return Joints(robot, names, res.qpos.tolist(), _finite(res.cost), bool(res.converged), int(res.iterations))
-
-        result = _frame_result(robots, robot, detection, solve)
-        ms = solve_ms[0] if solve_ms else None
-        stream.publish(
-            robot, lambda: [image_frame(data, size, detection, result.joints, ms, result.reason, t=t, seq=seq)]
-        )
-        return result
+    detection = None if found is None else replace(found, image_size=size)  # the image's own size
+    reason = no_command_reason(detection, robot, robots.get(robot).config.hand)
+    answer = None
+    if reason is None and detection is not None:
+        try:
+            answer = retarget_keypoints(robots, None, robot, detection.p_world)
+        except InvalidInput as exc:
+            reason = unsolvable_reason(exc)
+    return frame_result(robots, robot, detection, reason, answer)

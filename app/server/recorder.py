@@ -28,6 +28,10 @@ class Recorder:
     def active(self) -> bool:
         return not self.writer.closed
 
+    def publish(self, robot: str, frames: list[FrameRecord]) -> None:
+        """As a stream's output (``handretarget.stream.Recording``): ``write``."""
+        self.write(frames)
+
     def write(self, frames: list[FrameRecord]) -> None:
         """On disk when this returns; nothing while no episode is open; RecordingStopped when it cannot be."""
         with self._lock:

@@ -13,7 +13,7 @@ import threading
 from dataclasses import dataclass
 
 from handretarget.errors import StorageError, UnknownRecording
-from handretarget.record import RecordingInfo, RecordingMeta, RecordingStore, check_id, config_json
+from handretarget.record import RecordingInfo, RecordingMeta, RecordingStore, check_id
 from handretarget.server.errors import RecordingConflict
 from handretarget.server.recorder import Recorder
 from handretarget.server.registry import RobotRegistry
@@ -43,14 +43,12 @@ class Recordings:
         """Record the session's frames from now on; with ``task``, in a first episode opened at once."""
         session = self._sessions.get(session_id)
         mapper = self._robots.get(session.robot_name)
-        meta = RecordingMeta(
-            robot=session.robot_name, joint_names=list(mapper.joint_names), config=config_json(mapper.config),
-            operator=operator, calibration=calibration, source=f"session {session_id}",
-        )  # fmt: skip
+        meta = RecordingMeta.of(mapper.config, robot=session.robot_name, operator=operator, calibration=calibration,
+                                source=f"session {session_id}")  # fmt: skip
         with self._lock:
-            if session.recorder is not None and session.recorder.active:
+            if session.stream.recorder is not None and session.stream.recorder.active:
                 raise RecordingConflict(
-                    f"session: {session_id!r} already records into {session.recorder.id}; stop that one first"
+                    f"session: {session_id!r} already records into {session.stream.recorder.id}; stop that one first"
                 )
             writer = self.store.create(meta)
             recorder = Recorder(writer, session_id)
@@ -61,7 +59,7 @@ class Recordings:
                     writer.abandon()
                     self.store.delete(writer.id)
                     raise
-            session.recorder = self._recorders[writer.id] = recorder
+            session.stream.recorder = self._recorders[writer.id] = recorder
         return self.view(writer.id)
 
     def recorder(self, recording_id: str) -> Recorder | None:

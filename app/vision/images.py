@@ -77,3 +77,15 @@ def decode_image(data: bytes, max_pixels: int = MAX_PIXELS, min_side: int | None
     if bgr.shape[0] * bgr.shape[1] > max_pixels:  # the header lied
         raise InvalidImage(f"image: {bgr.shape[1]}×{bgr.shape[0]} is larger than {max_pixels} pixels")
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+JPEG_QUALITY = 90  # what a camera streaming to the server would typically send
+
+
+def encode_jpeg(rgb: np.ndarray, quality: int = JPEG_QUALITY) -> bytes:
+    """(H, W, 3) uint8 RGB → JPEG bytes, as a recording keeps a frame the command line read from a camera or
+    video; InvalidImage if OpenCV cannot encode it."""
+    ok, data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise InvalidImage(f"an image of shape {rgb.shape} could not be encoded as JPEG")
+    return data.tobytes()

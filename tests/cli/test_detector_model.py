@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from handretarget.cli import dataset_cmd, live_cmd, record_cmd, video_cmd
+from handretarget.cli import dataset_cmd, options
 from tests.cli.running import run_main
 from tests.fakes import NoHand
 
@@ -37,8 +37,7 @@ def made(monkeypatch) -> list[dict]:
         calls.append(options)
         return NoHand(mirrored=options["mirrored"])
 
-    for module in (video_cmd, record_cmd, live_cmd):
-        monkeypatch.setattr(module, "make_detector", make_detector)
+    monkeypatch.setattr(options, "make_detector", make_detector)  # every command's stream detector comes from here
     return calls
 
 

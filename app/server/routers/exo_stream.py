@@ -25,12 +25,13 @@ from handretarget.human.exoskeleton.calibration import arcs_of, calibrate
 from handretarget.human.exoskeleton.reconstruct import Reconstructor, read_poses
 from handretarget.human.hand_model import JOINT_NAMES
 from handretarget.record import HumanInput
-from handretarget.server import pipeline
 from handretarget.server.deps import (
     CalibrationsDep,
+    DetectorsDep,
     RobotsDep,
     SessionsDep,
     SettingsDep,
+    ViewerDep,
     accepted_subprotocol,
     check_token,
 )
@@ -45,6 +46,7 @@ from handretarget.server.messages import (
     serve,
 )
 from handretarget.server.queries import ExoQuery, parse_query
+from handretarget.server.sessions import server_stream
 from handretarget.server.transport import Message
 from handretarget.teleop.udp import UdpSender
 
@@ -53,7 +55,13 @@ router = APIRouter()
 
 @router.websocket("/v1/exoskeleton")
 async def exo_stream(
-    websocket: WebSocket, settings: SettingsDep, robots: RobotsDep, store: CalibrationsDep, sessions: SessionsDep
+    websocket: WebSocket,
+    settings: SettingsDep,
+    robots: RobotsDep,
+    store: CalibrationsDep,
+    sessions: SessionsDep,
+    detectors: DetectorsDep,
+    viewer: ViewerDep,
 ) -> None:
     try:
         check_token(settings, websocket, allow_query=True)
@@ -71,7 +79,11 @@ async def exo_stream(
     reconstructor = None if calibration is None else Reconstructor(calibration, follow=follow, side=side)
     state = {"id": q.calibration, "reconstructor": reconstructor}  # changed by exo_calibrate
     recorded: list[np.ndarray] = []
-    session = None if mapper is None or bound is not None else mapper.new_session()
+    stream = None  # the robot's: the bound session's, or one of this connection's own
+    if mapper is not None:
+        stream = bound.stream if bound is not None else server_stream(
+            robots, detectors, viewer=viewer, label=f"exoskeleton {id(websocket) % 10**6:06d}"
+        )
     udp = None
     if settings.udp_port is not None:
         udp = UdpSender(list(JOINT_NAMES), settings.udp_host, settings.udp_port, settings.udp_rate_hz,
@@ -113,12 +125,12 @@ async def exo_stream(
         angles = out.joint_angles[0]
         if udp is not None:
             udp.update(message.seq or 0, 0.0 if message.t is None else message.t, angles)
-        if bound is not None:
-            sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
+        robot = None
+        if stream is not None and robot_name is not None:
+            if bound is not None:
+                sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
             poses = HumanInput(kind="fingertip_poses", values=read_poses(message.poses)[0][0], frame="world")
-            robot = pipeline.solve_on_stream(bound, robot_name, hand, poses, t=message.t, seq=message.seq)
-        else:
-            robot = None if session is None else session.retarget(hand, timestamp=message.t)
+            robot = stream.solve(robot_name, hand, human=poses, t=message.t, seq=message.seq)
         return HumanJointsMessage(
             calibration=state["id"], joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
             reachable=out.reachable[0].tolist(), consistent=out.consistent[0].tolist(),
@@ -129,6 +141,8 @@ async def exo_stream(
     try:
         await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
     finally:
-        if udp is not None:
-            with anyio.CancelScope(shield=True):
+        with anyio.CancelScope(shield=True):
+            if udp is not None:
                 await run_in_threadpool(udp.close)
+            if stream is not None and bound is None:
+                await run_in_threadpool(stream.close)

@@ -77,13 +77,13 @@ async def post_frame(
     mirrored: Annotated[bool, Query(description="Without a session: the image is a selfie view.")] = False,
 ) -> FrameResponse:
     data = await read_image_body(request, settings.max_body_bytes)
-    stream, robot_name = await run_in_threadpool(sessions.resolve, session, robot)
+    bound, robot_name = await run_in_threadpool(sessions.resolve, session, robot)
     result = await run_in_threadpool(
         pipeline.process_frame,
         data,
         robots=robots,
         detectors=detectors,
-        stream=stream,
+        stream=None if bound is None else bound.stream,
         robot=robot_name,
         max_pixels=settings.max_image_pixels,
         decode_min_side=settings.decode_min_side,

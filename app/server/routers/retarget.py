@@ -16,10 +16,10 @@ def retarget(
     body: RetargetRequest, robots: RobotsDep, sessions: SessionsDep, settings: SettingsDep
 ) -> RetargetResponse:
     """A sync route: FastAPI runs it in its thread pool, off the event loop (the solver releases the GIL)."""
-    session, robot = sessions.resolve(body.session, body.robot)
+    bound, robot = sessions.resolve(body.session, body.robot)
     joints = pipeline.retarget_keypoints(
         robots,
-        session,
+        None if bound is None else bound.stream,
         robot,
         body.keypoints,
         frame=body.frame,

@@ -32,7 +32,7 @@ def create_session(body: SessionCreate, sessions: SessionsDep) -> SessionRespons
         session=s.id,
         robot=s.robot_name,
         filter=s.filter_params(),
-        warm_start=s.warm_start,
+        warm_start=s.stream.warm_start,
         mirrored=s.mirrored,
         idle_timeout_s=sessions.idle_s,
     )

@@ -35,7 +35,7 @@ from handretarget.server.messages import (
     serve,
 )
 from handretarget.server.queries import StreamQuery, parse_query
-from handretarget.server.sessions import StreamState
+from handretarget.server.sessions import server_stream
 from handretarget.server.transport import Message
 
 log = logging.getLogger(__name__)
@@ -60,8 +60,9 @@ async def stream(
         await websocket.send_denial_response(error_response(exc))
         return
     await websocket.accept(subprotocol=accepted_subprotocol(websocket))
-    state = bound if bound is not None else StreamState(robots, detectors, mirrored=q.mirrored, viewer=viewer,
-                                                        label=f"websocket {id(websocket) % 10**6:06d}")  # fmt: skip
+    state = bound.stream if bound is not None else server_stream(
+        robots, detectors, mirrored=q.mirrored, viewer=viewer, label=f"websocket {id(websocket) % 10**6:06d}"
+    )
 
     def robot_of(message: Message) -> str:
         name = getattr(message, "robot", None) or robot

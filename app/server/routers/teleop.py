@@ -11,7 +11,6 @@ the remote hand executes also go out over UDP. Each command is shown in the view
 from __future__ import annotations
 
 import logging
-import time
 
 import anyio
 import numpy as np
@@ -22,7 +21,6 @@ from handretarget.errors import InvalidInput, RetargetError
 from handretarget.human.glove import Glove, GloveCalibration
 from handretarget.human.hand_model import HandShape, HumanHandModel
 from handretarget.record import HumanInput
-from handretarget.record.build import hand_frame
 from handretarget.server.deps import (
     DetectorsDep,
     RobotsDep,
@@ -35,10 +33,10 @@ from handretarget.server.deps import (
 from handretarget.server.errors import BadMessage, error_response
 from handretarget.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
 from handretarget.server.queries import TeleopQuery, parse_query
-from handretarget.server.sessions import StreamState
+from handretarget.server.sessions import server_stream
 from handretarget.server.transport import Message
 from handretarget.teleop.delay import DelayParams
-from handretarget.teleop.session import TeleopSession, state_json
+from handretarget.teleop.link import TeleopLink, state_json
 from handretarget.teleop.udp import UdpSender
 
 log = logging.getLogger(__name__)
@@ -46,8 +44,8 @@ router = APIRouter()
 DEFAULT_TELEOP_ROBOT = "three_finger"
 
 
-def _session(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopSession, Glove]:
-    """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a robot the scenes cannot
+def _link(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopLink, Glove]:
+    """Build the link (PyBullet scenes: in a worker thread); InvalidInput for a robot the scenes cannot
     hold. What was built is closed again if a later part fails."""
     mapper = robots.get(name)
     if getattr(mapper.config, "grasp", None) is None:  # the scenes' contact forces and stability thresholds
@@ -63,7 +61,7 @@ def _session(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopSes
             mapper.joint_names, settings.udp_host, settings.udp_port, settings.udp_rate_hz, settings.udp_format
         )
     try:
-        return TeleopSession(mapper, delay, display=query.display, udp=udp), glove
+        return TeleopLink(mapper, delay, display=query.display, udp=udp), glove
     except BaseException:
         if udp is not None:
             udp.close()
@@ -85,18 +83,19 @@ async def teleop(
         bound, name = None, robots.check(query.robot or DEFAULT_TELEOP_ROBOT)
         if query.session is not None:
             bound, name = await run_in_threadpool(sessions.resolve, query.session, query.robot)
-        session, glove = await run_in_threadpool(_session, settings, robots, query, name)
+        link, glove = await run_in_threadpool(_link, settings, robots, query, name)
     except RetargetError as exc:
         await websocket.send_denial_response(error_response(exc))
         return
-    # the bound session's recording and viewer; or, unbound, a stream of its own for the viewer
-    stream = bound if bound is not None else StreamState(robots, detectors, viewer=viewer,
-                                                         label=f"teleop {id(websocket) % 10**6:06d}")  # fmt: skip
+    # the bound session's stream (its recording); or, unbound, a stream of its own
+    stream = bound.stream if bound is not None else server_stream(
+        robots, detectors, viewer=viewer, label=f"teleop {id(websocket) % 10**6:06d}"
+    )
     try:
         await websocket.accept(subprotocol=accepted_subprotocol(websocket))
     except BaseException:
         with anyio.CancelScope(shield=True):
-            await run_in_threadpool(session.close)
+            await run_in_threadpool(link.close)
         raise
 
     def prepare(message: Message):
@@ -118,12 +117,11 @@ async def teleop(
         if bound is not None:
             sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
         with stream.lock:
-            start = time.perf_counter()
-            step = session.step(hand, frame=frame, t=message.t, base=message.base)
-            ms = (time.perf_counter() - start) * 1e3
-            stream.publish(name, lambda: [hand_frame(human, step.result, ms, t=message.t, seq=message.seq)])
+            t, offset = link.clock(message.t, message.base)
+            result = stream.solve(name, hand, human=human, frame=frame, t=message.t, seq=message.seq, clock=t)
+            step = link.send(result, t, offset)
         return TeleopStateMessage(
-            robot=name, joint_names=session.mapper.joint_names, qpos=[float(x) for x in step.qpos],
+            robot=name, joint_names=link.mapper.joint_names, qpos=[float(x) for x in step.qpos],
             master=state_json(step.master), slave=state_json(step.slave), feedback=state_json(step.feedback),
             in_flight=step.in_flight, clock_s=step.t,
         )  # fmt: skip
@@ -132,4 +130,6 @@ async def teleop(
         await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
     finally:
         with anyio.CancelScope(shield=True):
-            await run_in_threadpool(session.close)
+            await run_in_threadpool(link.close)
+            if bound is None:
+                await run_in_threadpool(stream.close)

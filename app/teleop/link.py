@@ -1,8 +1,9 @@
-"""One live teleoperation session: a human hand in, the mapper, the predictive display (master), the delayed
-remote hand (slave), and optionally the UDP output of the commands the slave executes.
+"""One live teleoperation link: a stream's commands in, the predictive display (master), the delayed remote
+hand (slave), and optionally the UDP output of the commands the slave executes. The hand is solved on the
+stream (``handretarget.stream.Stream``), as on every route; the link holds only what the delay holds.
 
 Used by the WebSocket ``/v1/teleop``; the clock is the caller's ``t`` (seconds, never backwards), or the
-seconds since the session began.
+seconds since the link began.
 """
 
 from __future__ import annotations
@@ -34,10 +35,9 @@ class TeleopStep:
     result: RetargetResult  # the solve that gave the command (its cost, iterations, convergence)
 
 
-class TeleopSession:
+class TeleopLink:
     def __init__(self, mapper, delay: DelayParams, *, display: bool = True, udp: UdpSender | None = None):
         self.mapper, self.udp = mapper, udp
-        self._stream = mapper.new_session()
         up = DelayGenerator(delay)
         down = DelayGenerator(delay.model_copy(update={"seed": (delay.seed + 1) % 2**32}))
         master = workspace(mapper) if display else None
@@ -52,16 +52,19 @@ class TeleopSession:
         self._seq, self._t = 0, None
         self._feedback: SceneState | None = None
 
-    def step(self, hand, *, frame: str = "world", t: float | None = None, base=None) -> TeleopStep:
-        """One hand — keypoints (21, 3) or a one-frame HandState — → the command, sent; ``base`` (3,) m moves
-        the hand's base from its start."""
+    def clock(self, t: float | None = None, base=None) -> tuple[float, np.ndarray]:
+        """The next command's time (``t``, or seconds since the link began) and base offset, checked before
+        the hand is solved: ``base`` (3,) m moves the hand's base from its start."""
         t = time.monotonic() - self._start if t is None else float(t)
         if not np.isfinite(t) or (self._t is not None and t < self._t):
             raise InvalidInput(f"t: {t!r} s; the session clock must be finite and never go back (last {self._t})")
         offset = np.zeros(3) if base is None else np.asarray(base, dtype=np.float64)
         if offset.shape != (3,) or not np.isfinite(offset).all() or np.abs(offset).max() > MAX_BASE_OFFSET_M:
             raise InvalidInput(f"base: expected 3 finite offsets (m) within ±{MAX_BASE_OFFSET_M}, got {base!r}")
-        result = self._stream.retarget(hand, frame=frame, timestamp=t)
+        return t, offset
+
+    def send(self, result: RetargetResult, t: float, offset: np.ndarray) -> TeleopStep:
+        """The command of ``result`` (solved at ``clock``'s ``t``), sent up the delayed link."""
         q = result.qpos
         cmd = Command(self._seq, t, q, self.teleop.slave.p_world_base0 + offset)
         self._seq, self._t = self._seq + 1, t

@@ -1,0 +1,188 @@
+"""``Stream``: one stream's state from input to robot, whatever the device — the mappers' sessions (warm start
+and output filter, per robot), the tracking hand detector its images need, and where its frames go.
+
+Every way in runs on it: the service's WebSockets and sessions, ``handretarget live``, ``record``, ``video``
+and the dataset worker. A device turns what it reads into a hand (keypoints, or a one-frame ``HandState``)
+and the ``HumanInput`` the recording keeps; the stream does the rest: solve on the robot's session, then
+publish (the outputs: viewer, recording; the command outputs: UDP). It keeps one session per robot, so one
+stream can drive two robots (two hands) without a second copy.
+
+Frames are solved one at a time, in order: every call holds ``lock`` (re-entrant, so a caller may hold it
+around several calls).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import Protocol
+
+import numpy as np
+
+from handretarget.errors import InvalidInput
+from handretarget.human.state import HandState
+from handretarget.record import FrameRecord, HumanInput
+from handretarget.record.build import hand_frame, image_frame, keypoint_frames
+from handretarget.retarget.base import Mapper, RetargetResult, Session
+from handretarget.retarget.filters import FilterParams
+from handretarget.stream.outputs import CommandOutput, Output
+from handretarget.stream.seen import Seen, no_command_reason, unsolvable_reason
+from handretarget.vision.detector import HandDetector
+
+
+class Recording(Output, Protocol):
+    """A recording attached to a running stream (an HTTP session's): stopped when the stream ends."""
+
+    def stop(self, reason: str) -> None: ...
+
+
+class Stream:
+    def __init__(
+        self,
+        mappers: Callable[[str], Mapper] | None,
+        *,
+        detector: Callable[[], HandDetector] | None = None,
+        filter: FilterParams | None = None,
+        warm_start: bool = True,
+        outputs: Sequence[Output] = (),
+        commands: Sequence[CommandOutput] = (),
+        label: str = "stream",
+    ):
+        """``mappers``: robot name → its mapper (None: a stream that only detects); ``detector``: makes the
+        tracking detector, on the first image; ``filter``: every session's output filter instead of its
+        config's; ``warm_start`` False: each frame solved from the rest pose; ``label``: the stream's name
+        where it is shown."""
+        self.lock = threading.RLock()
+        self._mappers, self._make_detector = mappers, detector
+        self.filter, self.warm_start, self.label = filter, warm_start, label
+        self.outputs, self.commands = list(outputs), list(commands)
+        self.recorder: Recording | None = None  # attached and detached while the stream runs
+        self._sessions: dict[str, Session] = {}
+        self._detector: HandDetector | None = None
+        self._start, self._count = time.monotonic(), 0
+
+    @classmethod
+    def of(cls, mapper: Mapper, **options) -> Stream:
+        """A stream of one robot, named by its config (``mapper.config.name``); ``options`` as ``Stream``'s."""
+        name = mapper.config.name
+
+        def only(robot: str) -> Mapper:
+            if robot != name:
+                raise InvalidInput(f"robot: {robot!r}; this stream drives {name!r} only")
+            return mapper
+
+        return cls(only, **options)
+
+    def mapper(self, robot: str) -> Mapper:
+        if self._mappers is None:
+            raise InvalidInput(f"robot: {robot!r}; {self.label} drives no robot")
+        return self._mappers(robot)
+
+    def session(self, robot: str) -> Session:
+        with self.lock:
+            if robot not in self._sessions:
+                self._sessions[robot] = self.mapper(robot).new_session(self.filter, warm_start=self.warm_start)
+            return self._sessions[robot]
+
+    def reset(self) -> None:
+        """Forget every session's warm start and filter (a new take, a hand that left the view)."""
+        with self.lock:
+            for s in self._sessions.values():
+                s.reset()
+
+    def solve(self, robot: str, hand, *, human: HumanInput | None = None, frame: str = "world",
+              landmarks: str = "world", image_size=None, t: float | None = None, seq: int | None = None,
+              clock: float | None = None) -> RetargetResult:  # fmt: skip
+        """One hand — keypoints (21, 3) in ``frame`` (``landmarks``, ``image_size`` as the mapper reads them),
+        or a one-frame HandState (then ``human`` is required) — → the command, published before this returns.
+        ``human``: what the device gave, as the recording keeps it (default: the keypoints as given); ``t`` and
+        ``seq``: the client's, as sent; ``clock``: the filter's time where the caller keeps its own (default t)."""
+        return self.solve_many(robot, [hand], human=None if human is None else [human], frame=frame,
+                               landmarks=landmarks, image_size=image_size, t=t, seq=seq, clock=clock)[0]  # fmt: skip
+
+    def solve_many(self, robot: str, hands: Sequence, *, human: Sequence[HumanInput] | None = None,
+                   frame: str = "world", landmarks: str = "world", image_size=None, t: float | None = None,
+                   seq: int | None = None, clock: float | None = None) -> list[RetargetResult]:  # fmt: skip
+        """T hands in time order on the robot's session (``t`` applies to a single hand only), all published."""
+        if human is None and any(isinstance(h, HandState) for h in hands):
+            raise TypeError("Stream.solve_many: a HandState needs its human input, as the recording keeps it")
+        t_each = t if len(hands) == 1 else None
+        clock_each = (t if clock is None else clock) if len(hands) == 1 else None
+        read = {"frame": frame, "landmarks": landmarks, "image_size": image_size}
+        with self.lock:
+            session, results, ms = self.session(robot), [], []
+            for hand in hands:
+                start = time.perf_counter()
+                results.append(session.retarget(hand, timestamp=clock_each, **read))
+                ms.append((time.perf_counter() - start) * 1e3)
+
+            def records() -> list[FrameRecord]:
+                if human is None:
+                    return keypoint_frames(np.asarray(hands, dtype=np.float64), results, ms, t=t_each, seq=seq, **read)
+                return [hand_frame(h, r, m, t=t_each, seq=seq) for h, r, m in zip(human, results, ms, strict=True)]
+
+            self._publish(robot, records, results, t_each, seq)
+        return results
+
+    def see(self, robot: str, rgb: np.ndarray, *, image: Callable[[], bytes], size: tuple[int, int] | None = None,
+            t: float | None = None, seq: int | None = None) -> Seen:  # fmt: skip
+        """One camera image (H, W, 3) uint8 RGB → the hand in it and the robot's command, or why there is none
+        (never an error); published with ``image()`` (the encoded image, asked for only if an output records
+        it). ``size``: the image's own (width, height) where ``rgb`` was decoded smaller."""
+        size = size or (rgb.shape[1], rgb.shape[0])
+        follows = self.mapper(robot).config.hand
+        with self.lock:
+            start = time.perf_counter()
+            found = self.detector().detect(rgb)
+            detect_ms = (time.perf_counter() - start) * 1e3
+            detection = None if found is None else replace(found, image_size=size)
+            reason, result, solve_ms = no_command_reason(detection, robot, follows), None, math.nan
+            if reason is None and detection is not None:
+                start = time.perf_counter()
+                try:
+                    result = self.session(robot).retarget(detection.p_world, frame="world", timestamp=t)
+                    solve_ms = (time.perf_counter() - start) * 1e3
+                except InvalidInput as exc:
+                    reason = unsolvable_reason(exc)
+            seen = Seen(detection, result, reason, detect_ms, solve_ms)
+
+            def records() -> list[FrameRecord]:
+                return [image_frame(image(), size, detection, result, solve_ms, reason, t=t, seq=seq)]
+
+            self._publish(robot, records, [] if result is None else [result], t, seq)
+        return seen
+
+    def detector(self) -> HandDetector:
+        with self.lock:
+            if self._detector is None:
+                if self._make_detector is None:
+                    raise InvalidInput(f"{self.label}: this stream takes no images (it has no hand detector)")
+                self._detector = self._make_detector()
+            return self._detector
+
+    def _publish(self, robot: str, records: Callable[[], list[FrameRecord]], results: list[RetargetResult],
+                 t: float | None, seq: int | None) -> None:  # fmt: skip
+        """Commands to the command outputs; records (built only if taken) to the outputs, the recording last:
+        on disk when this returns, or its error raised."""
+        for r in results:
+            at = t if t is not None else time.monotonic() - self._start
+            for c in self.commands:
+                c.update(self._count if seq is None else seq, at, r.qpos)
+            self._count += 1
+        takers = [*self.outputs, *([] if self.recorder is None else [self.recorder])]
+        if takers:
+            built = records()
+            for output in takers:
+                output.publish(robot, built)
+
+    def close(self, reason: str = "its stream ended") -> None:
+        """Stop the attached recording and release the detector; the stream may not be used afterwards."""
+        with self.lock:
+            if self.recorder is not None:
+                self.recorder.stop(reason)
+            if self._detector is not None:
+                self._detector.close()
+                self._detector = None
