@@ -42,10 +42,9 @@ from handretarget.server.settings import Settings
 
 log = logging.getLogger(__name__)
 
-# routers that need the token when one is set
-PROTECTED_ROUTERS = (
-    robots.router, retarget.router, frames.router, sessions.router, check.router, calibrations.router,
-    exoskeleton.router, recordings.router,
+ROUTERS = (
+    health.router, robots.router, retarget.router, frames.router, sessions.router, check.router,
+    calibrations.router, exoskeleton.router, recordings.router, stream.router, teleop.router, exo_stream.router,
 )  # fmt: skip
 DEFAULT = object()  # "build the default": MediaPipe when handretarget.vision has it
 
@@ -108,7 +107,11 @@ def create_app(
         elif settings.urdf_dir is not None:
             os.environ[URDF_DIR_VAR] = urdf_dir_before
 
+    # dependencies: the token on every route but deps.PUBLIC_PATHS. FastAPI serves its own /openapi.json, /docs,
+    # /docs/oauth2-redirect and /redoc outside the dependencies; they stay open: the schema is the one published
+    # in docs/, with made-up examples, and holds no data of the server's.
     app = FastAPI(
+        dependencies=[Authorized],
         title="handretarget",
         summary="Human hand keypoints or camera images → robot hand joint angles (Allegro).",
         version=health.VERSION,
@@ -118,12 +121,8 @@ def create_app(
     app.state.settings = settings
     errors.install(app)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
-    app.include_router(health.router)
-    for router in PROTECTED_ROUTERS:
-        app.include_router(router, dependencies=[Authorized])
-    app.include_router(stream.router)  # checks the token itself: a WebSocket may carry it as ?token=
-    app.include_router(teleop.router)  # likewise
-    app.include_router(exo_stream.router)  # likewise
+    for router in ROUTERS:
+        app.include_router(router)
     return app
 
 

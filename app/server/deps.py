@@ -91,8 +91,17 @@ def accepted_subprotocol(conn: HTTPConnection) -> str | None:
     return SUBPROTOCOL if SUBPROTOCOL in _offered(conn) else None
 
 
+# What answers without the token: a load balancer or a script probes /health, and holds no secret to send.
+PUBLIC_PATHS = frozenset({"/health"})
+
+
 def require_token(conn: HTTPConnection, settings: SettingsDep) -> None:
-    check_token(settings, conn)
+    """The app's dependency, so that every FastAPI route, HTTP or WebSocket, however it is added, is closed
+    unless its path is in ``PUBLIC_PATHS``. Raised here, before a WebSocket's handshake, the refusal is an HTTP
+    401 with the usual error body (the exception handler's response becomes the WebSocket's denial response)."""
+    path = conn.scope["path"].removeprefix(conn.scope.get("root_path", ""))  # as the route was matched
+    if path not in PUBLIC_PATHS:
+        check_token(settings, conn, allow_query=conn.scope["type"] == "websocket")
 
 
 Authorized = Depends(require_token)

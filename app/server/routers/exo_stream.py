@@ -32,7 +32,6 @@ from handretarget.server.deps import (
     SessionsDep,
     SettingsDep,
     accepted_subprotocol,
-    check_token,
 )
 from handretarget.server.errors import BadMessage, error_response
 from handretarget.server.exo_schemas import MAX_SWEEP_POINTS
@@ -56,7 +55,6 @@ async def exo_stream(
     websocket: WebSocket, settings: SettingsDep, robots: RobotsDep, store: CalibrationsDep, sessions: SessionsDep
 ) -> None:
     try:
-        check_token(settings, websocket, allow_query=True)
         q = parse_query(ExoQuery, websocket.query_params)
         bound, robot_name = None, q.robot
         if q.session is not None:

@@ -24,7 +24,6 @@ from handretarget.server.deps import (
     SettingsDep,
     ViewerDep,
     accepted_subprotocol,
-    check_token,
 )
 from handretarget.server.errors import BadMessage, SessionConflict, error_response
 from handretarget.server.messages import (
@@ -53,7 +52,6 @@ async def stream(
 ) -> None:
     """Query: ``StreamQuery``'s parameters, and ``token``."""
     try:
-        check_token(settings, websocket, allow_query=True)
         q = parse_query(StreamQuery, websocket.query_params)
         bound, robot = await run_in_threadpool(sessions.resolve, q.session, q.robot)
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body

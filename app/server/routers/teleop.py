@@ -30,7 +30,6 @@ from handretarget.server.deps import (
     SettingsDep,
     ViewerDep,
     accepted_subprotocol,
-    check_token,
 )
 from handretarget.server.errors import BadMessage, error_response
 from handretarget.server.messages import TeleopCommandMessage, TeleopStateMessage, serve
@@ -80,7 +79,6 @@ async def teleop(
     viewer: ViewerDep,
 ) -> None:
     try:
-        check_token(settings, websocket, allow_query=True)
         query = parse_query(TeleopQuery, websocket.query_params)
         bound, name = None, robots.check(query.robot or DEFAULT_TELEOP_ROBOT)
         if query.session is not None:
