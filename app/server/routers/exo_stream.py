@@ -33,7 +33,6 @@ from handretarget.server.deps import (
     SettingsDep,
     ViewerDep,
     accepted_subprotocol,
-    check_token,
 )
 from handretarget.server.errors import BadMessage, error_response
 from handretarget.server.exo_schemas import MAX_SWEEP_POINTS
@@ -64,7 +63,6 @@ async def exo_stream(
     viewer: ViewerDep,
 ) -> None:
     try:
-        check_token(settings, websocket, allow_query=True)
         q = parse_query(ExoQuery, websocket.query_params)
         bound, robot_name = None, q.robot
         if q.session is not None:
