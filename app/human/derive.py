@@ -25,7 +25,7 @@ def complete(state: HandState, needs: Iterable[Part]) -> HandState:
     want_tips = tips is None and "fingertip_poses" in needs
     if angles is None and ("joint_angles" in needs or want_tips):
         angles = fit_joint_angles(keypoints, state.side)
-    if want_tips:
+    if want_tips and angles is not None:  # want_tips fitted the angles above
         tips = tip_poses(keypoints, angles, state.side)
     if angles is state.joint_angles and tips is state.T_aux_tips:
         return state

@@ -26,18 +26,18 @@ _TINY = 1e-12
 class VectorObjective:
     """Robot model + target vectors + parameters; B frames, V vectors, N joints."""
 
-    def __init__(self, model: KinematicModel, vectors: VectorSet, params: ObjectiveParams):
+    def __init__(self, model: KinematicModel, vectors: VectorSet[torch.Tensor], params: ObjectiveParams):
         self.model, self.vectors, self.params = model, vectors, params
 
     def robot_vectors(self, q: torch.Tensor) -> torch.Tensor:
         """q (B, N) → r (B, V, 3) metres, robot wrist frame."""
         return self.vectors.D_robot @ forward_points(self.model, q, jacobian=False)[0]
 
-    def cost(self, q: torch.Tensor, targets: Targets) -> torch.Tensor:
+    def cost(self, q: torch.Tensor, targets: Targets[torch.Tensor]) -> torch.Tensor:
         """Exact objective, (B,)."""
         return self._cost_terms(self.robot_vectors(q), q, targets)[0]
 
-    def derivatives(self, q: torch.Tensor, targets: Targets):
+    def derivatives(self, q: torch.Tensor, targets: Targets[torch.Tensor]):
         """(cost (B,), gradient (B, N), Newton matrix H (B, N, N), Gauss–Newton matrix G (B, N, N) ⪰ 0)."""
         p = self.params
         D = self.vectors.D_robot
@@ -105,7 +105,7 @@ class VectorObjective:
         apart = self.vectors.floor > 0
         return torch.where(apart, 0.0, weight), torch.where(apart, weight, 0.0)
 
-    def _cost_terms(self, r: torch.Tensor, q: torch.Tensor, targets: Targets):
+    def _cost_terms(self, r: torch.Tensor, q: torch.Tensor, targets: Targets[torch.Tensor]):
         p = self.params
         e = r - targets.target
         n_r = torch.linalg.vector_norm(r, dim=-1).clamp_min(_TINY)

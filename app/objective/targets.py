@@ -11,32 +11,36 @@ its device.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Generic, TypeVar
 
 import numpy as np
 import torch
 
 from handretarget.objective.params import ObjectiveParams
 
+# The kind of array a vector set and its targets hold: tensors (the torch solver) or numpy (the compiled one).
+ArrayT = TypeVar("ArrayT", torch.Tensor, np.ndarray)
+
 
 @dataclass(frozen=True)
-class VectorSet:
+class VectorSet(Generic[ArrayT]):
     """Constants that say which points each target vector joins; V vectors, P robot points."""
 
     names: tuple[str, ...]
-    D_robot: torch.Tensor  # (V, P): r = D_robot @ p_wrist_points (+1 at the head, −1 at the tail)
-    D_human: torch.Tensor  # (V, 21): r* = D_human @ p_wrist_keypoints
-    R_robot_human: torch.Tensor  # (3, 3)
-    is_s1: torch.Tensor  # (V,) bool
-    is_s2: torch.Tensor  # (V,) bool
-    s2_fingers: torch.Tensor  # (V, 2) long: the s1 vectors of an s2 vector's two fingers (0 elsewhere)
-    factor: torch.Tensor  # (V,) the config's per-vector weight, on both the distance and the angle weight
-    floor: torch.Tensor  # (V,) m, a keep-apart row's least distance; 0 on a target vector
-    floor_weight: torch.Tensor  # (V,) weight of a keep-apart row's w·(m − ‖r‖)²; 0 on a target vector
-    apart_by: torch.Tensor  # (V,) long: the S1/S2 row joining a keep-apart row's two fingers (−1: none); while
+    D_robot: ArrayT  # (V, P): r = D_robot @ p_wrist_points (+1 at the head, −1 at the tail)
+    D_human: ArrayT  # (V, 21): r* = D_human @ p_wrist_keypoints
+    R_robot_human: ArrayT  # (3, 3)
+    is_s1: ArrayT  # (V,) bool
+    is_s2: ArrayT  # (V,) bool
+    s2_fingers: ArrayT  # (V, 2) long: the s1 vectors of an s2 vector's two fingers (0 elsewhere)
+    factor: ArrayT  # (V,) the config's per-vector weight, on both the distance and the angle weight
+    floor: ArrayT  # (V,) m, a keep-apart row's least distance; 0 on a target vector
+    floor_weight: ArrayT  # (V,) weight of a keep-apart row's w·(m − ‖r‖)²; 0 on a target vector
+    apart_by: ArrayT  # (V,) long: the S1/S2 row joining a keep-apart row's two fingers (−1: none); while
     # that pinch is active the row is off, since the pinch asks those fingers to meet
 
-    def to(self, dtype=None, device=None) -> VectorSet:
+    def to(self, dtype=None, device=None) -> VectorSet[ArrayT]:
         def cv(x):
             if not isinstance(x, torch.Tensor):
                 return x
@@ -44,13 +48,13 @@ class VectorSet:
 
         return VectorSet(**{k: cv(v) for k, v in vars(self).items()})
 
-    @classmethod
-    def plain_rows(cls, D_robot: torch.Tensor) -> VectorSet:
+    @staticmethod
+    def plain_rows(D_robot: torch.Tensor) -> VectorSet[torch.Tensor]:
         """Rows between robot points only (D_robot (V, P)): no human side, no pinch groups, no keep-apart; for
         mappers that build each row's targets themselves (``Backend.solve_targets``)."""
         V = D_robot.shape[0]
         zeros = torch.zeros(V, dtype=D_robot.dtype)
-        return cls(
+        return VectorSet(
             names=tuple(f"row{v}" for v in range(V)),
             D_robot=D_robot,
             D_human=torch.zeros(V, 21, dtype=D_robot.dtype),
@@ -64,25 +68,28 @@ class VectorSet:
             apart_by=torch.full((V,), -1, dtype=torch.long),
         )
 
-    def numpy(self) -> VectorSet:
+    def numpy(self) -> VectorSet[np.ndarray]:
         """The same constants as numpy arrays (float64), for ``build_targets`` on numpy input."""
-        return VectorSet(
-            **{k: v.detach().cpu().numpy() if isinstance(v, torch.Tensor) else v for k, v in vars(self).items()}
-        )
+        arrays = {f.name: _to_numpy(getattr(self, f.name)) for f in fields(self) if f.name != "names"}
+        return VectorSet(names=self.names, **arrays)
+
+
+def _to_numpy(x: torch.Tensor | np.ndarray) -> np.ndarray:
+    return x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else x
 
 
 @dataclass(frozen=True)
-class Targets:
+class Targets(Generic[ArrayT]):
     """What the solver matches, per frame: B frames, V vectors, N joints."""
 
-    target: torch.Tensor | np.ndarray  # (B, V, 3) f(d)·r̂*, robot wrist frame, metres
-    weight: torch.Tensor | np.ndarray  # (B, V) w(d)
-    angle_weight: torch.Tensor | np.ndarray  # (B, V) λ, or 0 on an active pinch vector
-    direction: torch.Tensor | np.ndarray  # (B, V, 3) r̂*, zero where the human vector has no length
-    q_ref: torch.Tensor | np.ndarray  # (B, N) the regularisation centre
-    human_distance: torch.Tensor | np.ndarray  # (B, V) d = ‖r*‖ (metres)
-    s1_active: torch.Tensor | np.ndarray  # (B, V) bool
-    s2_active: torch.Tensor | np.ndarray  # (B, V) bool
+    target: ArrayT  # (B, V, 3) f(d)·r̂*, robot wrist frame, metres
+    weight: ArrayT  # (B, V) w(d)
+    angle_weight: ArrayT  # (B, V) λ, or 0 on an active pinch vector
+    direction: ArrayT  # (B, V, 3) r̂*, zero where the human vector has no length
+    q_ref: ArrayT  # (B, N) the regularisation centre
+    human_distance: ArrayT  # (B, V) d = ‖r*‖ (metres)
+    s1_active: ArrayT  # (B, V) bool
+    s2_active: ArrayT  # (B, V) bool
 
 
 def sigmoid_scale(d, p: ObjectiveParams):
@@ -98,7 +105,7 @@ def _pad(x, n: int):
     return torch.cat([x, x.new_zeros((x.shape[0], n, *x.shape[2:]))], 1)
 
 
-def build_targets(p_wrist_keypoints, vectors: VectorSet, params: ObjectiveParams, q_ref) -> Targets:
+def build_targets(p_wrist_keypoints, vectors: VectorSet[ArrayT], params: ObjectiveParams, q_ref) -> Targets[ArrayT]:
     """p_wrist_keypoints: (B, 21, 3) human, metres, wrist frame; q_ref: (B, N). numpy or torch, with a
     VectorSet of the same kind. The human side is worked out for the target vectors only; the keep-apart
     rows, which ``_vector_set`` puts last, get their weight (or 0) and zeros elsewhere."""

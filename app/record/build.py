@@ -17,10 +17,17 @@ from handretarget.vision.detector import Detection
 class Answer(Protocol):
     """A solve's outcome: ``RetargetResult``, or the service's ``Joints`` for one hand."""
 
-    qpos: object  # (N,) rad
-    cost: float | None
-    iterations: int
-    converged: bool
+    @property
+    def qpos(self) -> object: ...  # (N,) rad
+
+    @property
+    def cost(self) -> float | None: ...
+
+    @property
+    def iterations(self) -> int: ...
+
+    @property
+    def converged(self) -> bool: ...
 
 
 def solver_status(answer: Answer, ms: float) -> SolverStatus:
@@ -68,10 +75,11 @@ def image_frame(
 ) -> FrameRecord:
     """An image as received, the hand the detector saw in it (metric keypoints: the retargeter's input) and
     the command, or the reason there is none."""
-    seen = detection is not None and np.isfinite(detection.p_world).all()
+    human = None
+    if detection is not None and np.isfinite(detection.p_world).all():
+        human = HumanInput(kind="keypoints", values=detection.p_world, frame="world")
     return FrameRecord(
-        timestamp=time.time(), t=t, client_seq=seq, image=data, image_size=tuple(image_size),
-        human=HumanInput(kind="keypoints", values=detection.p_world, frame="world") if seen else None,
+        timestamp=time.time(), t=t, client_seq=seq, image=data, image_size=(image_size[0], image_size[1]), human=human,
         qpos=None if answer is None else np.asarray(answer.qpos, dtype=np.float64),
-        solver=None if answer is None else solver_status(answer, solve_ms), reason=reason,
+        solver=None if answer is None or solve_ms is None else solver_status(answer, solve_ms), reason=reason,
     )  # fmt: skip

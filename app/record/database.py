@@ -180,7 +180,7 @@ def frame_row(episode: int, seq: int, f: FrameRecord) -> tuple:
     return (
         episode, seq, float(f.timestamp), f.t, f.client_seq, f.image, width, height,
         None if h is None else h.kind, None if h is None else h.frame,
-        None if h is None else json.dumps(list(human.shape)), None if h is None else _blob(human),
+        None if human is None else json.dumps(list(human.shape)), None if human is None else _blob(human),
         None if qpos is None else _blob(qpos),
         None if s is None else int(bool(s.converged)), None if s is None else s.cost,
         None if s is None else int(s.iterations), None if s is None else float(s.ms),

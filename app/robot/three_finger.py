@@ -127,13 +127,13 @@ def _broadcast(x: np.ndarray, shape: tuple[int, ...], field: str) -> np.ndarray:
 
 def dh_matrix(theta, alpha: float, a: float, d: float) -> np.ndarray:
     """Rot_z(θ)·Trans_z(d)·Trans_x(a)·Rot_x(α): (..., 4, 4) for theta (...,), all four broadcast together."""
-    theta, alpha, a, d = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (theta, alpha, a, d)))
-    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    zero, one = np.zeros_like(theta), np.ones_like(theta)
+    th, al, a_, d_ = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (theta, alpha, a, d)))
+    ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
+    zero, one = np.zeros_like(th), np.ones_like(th)
     rows = (
-        (ct, -st * ca, st * sa, a * ct),
-        (st, ct * ca, -ct * sa, a * st),
-        (zero, sa, ca, d),
+        (ct, -st * ca, st * sa, a_ * ct),
+        (st, ct * ca, -ct * sa, a_ * st),
+        (zero, sa, ca, d_),
         (zero, zero, zero, one),
     )
     return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)

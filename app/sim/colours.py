@@ -58,7 +58,7 @@ def link_colours(
     visuals = pb.getVisualShapeData(body, physicsClientId=client)
     with_visuals = {v[1] for v in visuals}
     if mode == "urdf" or (mode == "auto" and has_own_colours(visuals)):
-        return {v[1]: tuple(float(c) for c in v[7][:3]) for v in visuals}
+        return {v[1]: (float(v[7][0]), float(v[7][1]), float(v[7][2])) for v in visuals}
     finger = finger_chains(body, client, joint_index)
     children: dict[int, list[int]] = {link: [] for link in finger}
     for link in finger:
@@ -68,7 +68,7 @@ def link_colours(
     def seen_below(link: int) -> bool:
         return any(c in with_visuals or seen_below(c) for c in children[link])
 
-    colours = {}
+    colours: dict[int, tuple[float, float, float]] = {}
     for link in with_visuals:
         k = finger.get(link, -1)
         if k < 0:
@@ -77,5 +77,5 @@ def link_colours(
             rgb = np.array(FINGER_COLOURS[k % len(FINGER_COLOURS)])
             if not seen_below(link):  # the last link one sees of the finger: its tip
                 rgb = rgb + TIP_LIGHTEN * (1.0 - rgb)
-        colours[link] = tuple(float(c) for c in rgb)
+        colours[link] = (float(rgb[0]), float(rgb[1]), float(rgb[2]))
     return colours

@@ -21,6 +21,7 @@ class Camera:
 
     def __init__(self, source: str):
         self.source = source
+        target: int | str
         if source.isdigit():
             self.kind, target = "device", int(source)
         elif "://" in source:

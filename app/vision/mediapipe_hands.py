@@ -14,6 +14,8 @@ Either way a right hand comes out with right-hand geometry, which the human wris
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
 from handretarget.errors import InvalidImage, InvalidInput
@@ -24,8 +26,8 @@ from handretarget.vision.detector import Detection, HandDetector
 MODELS = {"full": 1, "lite": 0}
 DEFAULT_MODEL = "full"
 
-_SWAP = {"Left": "right", "Right": "left"}
-_KEEP = {"Left": "left", "Right": "right"}
+_SWAP: dict[str, Literal["right", "left"]] = {"Left": "right", "Right": "left"}
+_KEEP: dict[str, Literal["right", "left"]] = {"Left": "left", "Right": "right"}
 
 
 def _landmarks(landmark_list) -> np.ndarray:

@@ -11,6 +11,7 @@ A frame is three fingertip poses ^W T_EE (thumb, index, middle), as 4×4 matrice
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numba as nb
 import numpy as np
@@ -132,7 +133,7 @@ class Reconstructor:
         self,
         calibration: Calibration,
         follow: dict[str, str] | None = None,
-        side: str = "right",
+        side: Literal["right", "left"] = "right",
         noise: NoiseModel | None = NoiseModel(),  # noqa: B008 (frozen, shared safely)
     ):
         self.calibration, self.side, self.noise = calibration, side, noise

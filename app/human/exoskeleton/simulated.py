@@ -80,9 +80,9 @@ class SimulatedOperator:
         hand_length = rng.uniform(0.165, 0.195)
         self.lengths, self.T_W_B = {}, {}
         for digit in TRACKED:
-            d = SEGMENT_RATIOS[FINGERS.index(digit)] * hand_length * rng.uniform(0.9, 1.1, 3)
+            d1, d2, d3 = SEGMENT_RATIOS[FINGERS.index(digit)] * hand_length * rng.uniform(0.9, 1.1, 3)
             kappa = COUPLING[digit] * rng.uniform(1.0 - coupling_spread, 1.0 + coupling_spread)
-            self.lengths[digit] = FingerLengths(*map(float, d), kappa=float(kappa))
+            self.lengths[digit] = FingerLengths(float(d1), float(d2), float(d3), kappa=float(kappa))
             T = NOMINAL_T_W_B[digit].copy()
             T[:3, :3] = T[:3, :3] @ _random_rotation(rng, np.radians(base_deg))
             T[:3, 3] += rng.normal(0.0, base_mm / 1e3, 3)
