@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -20,11 +21,14 @@ try:
 except ImportError as exc:
     raise missing_extra("export", exc) from exc
 
+if TYPE_CHECKING:
+    from av.video.stream import VideoStream
+
 PIX_FMT = "yuv420p"
 CRF = "20"  # visually near-lossless for camera frames, a fraction of the JPEGs' size
 
 
-def video_codec() -> tuple[str, str]:
+def video_codec() -> tuple[Literal["libx264", "mpeg4"], str]:
     """(encoder, codec name as info.json states it): libx264/h264 when available, else mpeg4/mpeg4."""
     try:
         av.codec.Codec("libx264", "w")
@@ -46,9 +50,9 @@ class VideoWriter:
         self.frames = 0
         self.size: tuple[int, int] | None = None  # (height, width) of the source images
         self._container = av.open(str(path), mode="w")
-        self._stream = None
+        self._stream: VideoStream | None = None
 
-    def _open_stream(self, height: int, width: int) -> None:
+    def _open_stream(self, height: int, width: int) -> VideoStream:
         h, w = even_size(height, width)
         if h == 0 or w == 0:
             raise InvalidInput(f"video: images of {width}x{height} pixels are too small to encode")
@@ -60,13 +64,13 @@ class VideoWriter:
             stream.options = {"crf": CRF}
         else:
             stream.codec_context.bit_rate = 8_000_000
-        self._stream = stream
+        return stream
 
     def write(self, rgb: np.ndarray) -> None:
         """rgb: (H, W, 3) uint8."""
-        if self.size is None:
-            self.size = rgb.shape[:2]
-            self._open_stream(*self.size)
+        if self._stream is None or self.size is None:  # the first frame, or the first since one too small
+            self._stream = self._open_stream(rgb.shape[0], rgb.shape[1])
+            self.size = (rgb.shape[0], rgb.shape[1])
         elif rgb.shape[:2] != self.size:
             raise InvalidInput(f"video: frame {self.frames} is {rgb.shape[1]}x{rgb.shape[0]} pixels, the first was "
                                f"{self.size[1]}x{self.size[0]}; one video takes one size")  # fmt: skip
@@ -86,6 +90,8 @@ class VideoWriter:
     @property
     def shape(self) -> tuple[int, int, int]:
         """(height, width, 3) as encoded."""
+        if self.size is None:
+            raise RuntimeError("VideoWriter.shape: no frame has been written")
         return (*even_size(*self.size), 3)
 
 
