@@ -14,7 +14,7 @@ from pathlib import Path
 from handretarget.errors import InvalidInput
 from handretarget.export.episodes import ExportEpisode, estimate_fps, load_episodes
 from handretarget.export.output import check_output, staged_output
-from handretarget.record import RecordingStore
+from handretarget.record import RecordingInfo, RecordingStore
 
 
 class RecordingSet:
@@ -44,11 +44,12 @@ def export_recordings(sources: list[tuple[RecordingStore, str]], fmt: str, out: 
     check_output(out)
     episodes: list[ExportEpisode] = []
     where: list[tuple[RecordingStore, str, int]] = []
-    first = None
-    for store, recording_id in sources:
+    first: RecordingInfo  # the first recording's, which every other must match
+    for i, (store, recording_id) in enumerate(sources):
         with store.reader(recording_id) as rec:
             info = rec.info()
-            first = first or info
+            if i == 0:
+                first = info
             if (info.robot, info.joint_names, info.config_hash) != (first.robot, first.joint_names, first.config_hash):
                 raise InvalidInput(f"export: recording {info.id} is of {info.robot} (config {info.config_hash[:8]}), "
                                    f"recording {first.id} of {first.robot} (config {first.config_hash[:8]}); "

@@ -90,7 +90,8 @@ class HandStructure:
 
 def _palm_body(urdf: Path, root: str, joints: list[UrdfJoint]) -> tuple[list[str], list[UrdfJoint], list[str]]:
     """(the palm body's links, the movable joints leaving it, the movable joints held on the way down)."""
-    body, held = rigid_links(root, joints), []
+    body = rigid_links(root, joints)
+    held: list[str] = []
     while True:
         out = [j for j in joints if j.movable and j.parent in body]
         if len(out) >= 2:

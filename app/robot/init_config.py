@@ -18,6 +18,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -38,8 +39,8 @@ class GeneratedConfig:
     made from, and what the user should know (each a sentence)."""
 
     config: dict
+    structure: HandStructure
     comments: dict[str, str] = field(default_factory=dict)
-    structure: HandStructure | None = None
     warnings: list[str] = field(default_factory=list)
 
 
@@ -57,8 +58,8 @@ def _vectors(hand: HandStructure) -> list[dict]:
     mapped = [f for f in hand.fingers if f.human is not None]
     for f in mapped:
         vectors.append({"name": f"wrist_{f.human}", "links": [wrist, f.tip], "human": ["wrist", f"{f.human}_tip"]})
-    for f in mapped:
-        names = MID_NAMES.get(f.human, (f"{f.human}_pip", f"{f.human}_dip"))
+    for finger, f in ((f.human, f) for f in mapped if f.human is not None):
+        names = MID_NAMES.get(finger, (f"{finger}_pip", f"{finger}_dip"))
         for link, human in zip(f.middle_points, names, strict=True):
             if link is not None:
                 vectors.append({"name": f"wrist_{human}", "links": [wrist, link], "human": ["wrist", human]})
@@ -116,7 +117,7 @@ def init_config(
     out = GeneratedConfig(config={}, structure=structure, warnings=list(structure.guesses))
     pairs = [tuple(p) for p in touching]
     beta = round(structure.hand_length_m / HUMAN_HAND_LENGTH_M, 3)
-    config = {
+    config: dict[str, Any] = {
         "name": name or urdf.stem,
         "urdf": str(urdf),
         "hand": hand,

@@ -42,6 +42,14 @@ class UrdfJoint:
         return self.kind in ("revolute", "continuous", "prismatic")
 
 
+def _attrib(e: ET.Element, tag: str, key: str) -> str:
+    """The ``key`` of ``e``'s ``<tag>``; KeyError naming both where the element or the attribute is missing."""
+    found = e.find(tag)
+    if found is None or key not in found.attrib:
+        raise KeyError(f"<{e.tag} name={e.get('name')!r}> has no <{tag} {key}=...>")
+    return found.attrib[key]
+
+
 def _floats(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
     return tuple(float(x) for x in text.split()) if text else default
 
@@ -85,8 +93,8 @@ def read_urdf(urdf: str | Path) -> tuple[str, list[str], list[UrdfJoint]]:
                 UrdfJoint(
                     name=e.attrib["name"],
                     kind=kind,
-                    parent=e.find("parent").attrib["link"],
-                    child=e.find("child").attrib["link"],
+                    parent=_attrib(e, "parent", "link"),
+                    child=_attrib(e, "child", "link"),
                     T_parent_joint=rpy_xyz_matrix(
                         _floats(attrs.get("rpy"), (0.0, 0.0, 0.0)), _floats(attrs.get("xyz"), (0.0, 0.0, 0.0))
                     ),
@@ -198,9 +206,10 @@ def load_kinematic_model(
     by_parent: dict[str, list[UrdfJoint]] = {}
     for j in joints:
         by_parent.setdefault(j.parent, []).append(j)
-    movable = {}  # joint name → UrdfJoint
-    links = {}  # link name → (anchor movable joint name or None, T_anchor_link)
-    tree = []  # movable joints: (name, parent anchor, T_anchor_joint, axis, kind)
+    movable: dict[str, UrdfJoint] = {}
+    links: dict[str, tuple[str | None, torch.Tensor]] = {}  # link name → (anchor movable joint or None, T_anchor_link)
+    tree: list[tuple[str, str | None, torch.Tensor, torch.Tensor, str]] = []  # movable joints: (name, parent
+    # anchor, T_anchor_joint, axis, kind)
 
     def walk(link: str, anchor: str | None, T_anchor_link: torch.Tensor) -> None:
         links[link] = (anchor, T_anchor_link)
@@ -230,21 +239,21 @@ def load_kinematic_model(
     if anchor is not None:
         raise ConfigError(f"wrist_link {wrist_link!r} moves with joint {anchor!r}; it must be fixed to the root")
 
-    depth = {None: 0}
+    depth: dict[str | None, int] = {None: 0}
     for name, parent, *_ in tree:  # walk() visits parents before children
         depth[name] = depth[parent] + 1
     order = sorted(tree, key=lambda t: depth[t[0]])  # stable: keeps URDF order within a level
-    frame_index = {None: 0, **{t[0]: i + 1 for i, t in enumerate(order)}}
+    frame_index: dict[str | None, int] = {None: 0, **{t[0]: i + 1 for i, t in enumerate(order)}}
     qcol = {j: i for i, j in enumerate(joint_names)}
 
     levels, previous, first = [], [0], 0  # previous: frame indices of the last level (root for level 1)
     for d in range(1, max(depth.values()) + 1):
-        parent = [frame_index[t[1]] for t in order if depth[t[0]] == d]
+        parents = [frame_index[t[1]] for t in order if depth[t[0]] == d]
         # parents that are the previous level in order (or all the root) need no gather
-        contiguous = parent == previous or set(parent) == {0} == set(previous)
-        levels.append((first, first + len(parent), None if contiguous else torch.tensor(parent)))
-        previous = list(range(first + 1, first + len(parent) + 1))
-        first += len(parent)
+        contiguous = parents == previous or set(parents) == {0} == set(previous)
+        levels.append((first, first + len(parents), None if contiguous else torch.tensor(parents)))
+        previous = list(range(first + 1, first + len(parents) + 1))
+        first += len(parents)
 
     axis = torch.stack([t[3] / t[3].norm() for t in order])
     prismatic = torch.tensor([t[4] == "prismatic" for t in order])
@@ -253,7 +262,7 @@ def load_kinematic_model(
     Pz = torch.zeros_like(K)
     Pz[:, :3, 3] = axis * prismatic[:, None]
 
-    ancestors = {None: set()}
+    ancestors: dict[str | None, set[str]] = {None: set()}
     for name, parent, *_ in order:
         ancestors[name] = ancestors[parent] | {name}
     point_frame, p_frame_point, ancestor = [], [], []
@@ -364,7 +373,7 @@ def links_without_inertial(urdf: str | Path) -> list[str]:
     """Links other than the root (every joint's child) with no ``<inertial>``: PyBullet gives each 1 kg, which a
     fingertip frame of no mass at all, hanging off a finger, cannot be."""
     robot = ET.parse(Path(urdf)).getroot()
-    children = {e.find("child").attrib["link"] for e in robot.findall("joint")}
+    children = {_attrib(e, "child", "link") for e in robot.findall("joint")}
     links = robot.findall("link")
     return [e.attrib["name"] for e in links if e.find("inertial") is None and e.attrib["name"] in children]
 

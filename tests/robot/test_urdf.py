@@ -12,6 +12,9 @@ import pytest
 import pytorch_kinematics as pk
 import torch
 
+from handretarget.errors import ConfigError
+from handretarget.robot.urdf import links_without_inertial, read_urdf
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 URDF_DIR = REPO_ROOT / "urdf"
 GENERATOR = URDF_DIR / "make_allegro.py"
@@ -110,3 +113,16 @@ def test_pybullet_loads_urdf(hand: str) -> None:
     assert revolute == JOINT_NAMES
     assert len(fixed) == N_FIXED_JOINTS
     assert len(infos) == len(JOINT_NAMES) + N_FIXED_JOINTS
+
+
+def test_a_joint_without_parent_or_child_is_refused_by_name(tmp_path: Path) -> None:
+    urdf = tmp_path / "broken.urdf"
+    urdf.write_text(
+        "<robot name='r'><link name='a'/><link name='b'/>"
+        "<joint name='j1' type='fixed'><child link='b'/></joint></robot>"
+    )
+    with pytest.raises(ConfigError, match=r"<joint name='j1'> has no <parent link=\.\.\.>"):
+        read_urdf(urdf)
+    urdf.write_text("<robot name='r'><link name='a'/><joint name='j2' type='fixed'><parent link='a'/></joint></robot>")
+    with pytest.raises(KeyError, match=r"<joint name='j2'> has no <child link=\.\.\.>"):
+        links_without_inertial(urdf)
