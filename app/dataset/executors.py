@@ -14,6 +14,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
 from handretarget.dataset.tasks import VideoTask
 from handretarget.dataset.worker import prepare_process, process_video, result
@@ -101,7 +102,7 @@ class RayExecutor(Executor):
         self._ray = ray
         self._owned = not ray.is_initialized()
         if self._owned:
-            kwargs = {"num_cpus": num_cpus} if num_cpus else {}
+            kwargs: dict[str, Any] = {"num_cpus": num_cpus} if num_cpus else {}
             try:
                 ray.init(address=None if address == "auto" else address, include_dashboard=False,
                          logging_level=logging.WARNING, **kwargs)  # fmt: skip

@@ -20,6 +20,7 @@ def frame_record(f: Tracked, r: Mapper, fps: float) -> FrameRecord:
     if not ok:
         raise InvalidInput(f"frame {f.index}: could not be encoded as JPEG")
     det = f.detection
+    reason: str | None
     if det is None:
         reason = "no hand detected"
     elif det.handedness != r.config.hand:

@@ -39,18 +39,20 @@ class DatasetRun:
 
 def done_summary(task: VideoTask) -> dict:
     """A finished output's counts, read back from it (frames/s is not known: nothing ran)."""
-    counts = {}
+    counts = (0, 0, 0)  # frames, detected, retargeted
     try:
         if task.fmt == "npz":
             with np.load(task.output, allow_pickle=False) as data:
                 detected, retargeted = data["detected"], data["retargeted"]
-            counts = {"frames": len(detected), "detected": int(detected.sum()), "retargeted": int(retargeted.sum())}
+            counts = (len(detected), int(detected.sum()), int(retargeted.sum()))
         else:
             body = json.loads((Path(task.output) / SUMMARY_NAME).read_text())
-            counts = {k: int(body[k]) for k in ("frames", "detected", "retargeted")}
+            counts = (int(body["frames"]), int(body["detected"]), int(body["retargeted"]))
     except (OSError, ValueError, KeyError) as exc:
         log.warning("%s: done, but its counts cannot be read back (%s)", task.output, exc)
-    return result(task, "skipped", **counts) | {"seconds": None, "pid": None}
+    frames, detected_n, retargeted_n = counts
+    done = result(task, "skipped", frames=frames, detected=detected_n, retargeted=retargeted_n)
+    return done | {"seconds": None, "pid": None}
 
 
 def run_dataset(tasks: list[VideoTask], out: Path, make_executor: Callable[[], Executor], *, retries: int = 1,

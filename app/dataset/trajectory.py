@@ -67,7 +67,7 @@ def track(frames, detector: HandDetector, r: Mapper | None, fps: float) -> Itera
 def process_frames(frames, detector: HandDetector, r: Mapper | None, fps: float, side=None) -> dict[str, list]:
     """``track`` every frame into one entry per frame in each list. ``side``: a SideBySideWriter that gets
     every frame with its keypoints and the command (held if none)."""
-    keys = ("detected", "world", "image", "hand", "score", "detect_ms", "size")
+    keys: tuple[str, ...] = ("detected", "world", "image", "hand", "score", "detect_ms", "size")
     keys += ("retargeted", "qpos", "cost", "iterations", "converged", "retarget_ms")
     rows: dict[str, list] = {k: [] for k in keys}
     held = None

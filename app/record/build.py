@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Protocol
 
@@ -44,8 +45,8 @@ def hand_frame(human: HumanInput, answer: Answer, solve_ms: float, *, t: float |
 
 def keypoint_frames(
     keypoints: np.ndarray,
-    answers: list[Answer],
-    solve_ms: list[float],
+    answers: Sequence[Answer],
+    solve_ms: Sequence[float],
     *,
     frame: str,
     landmarks: str,

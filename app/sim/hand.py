@@ -67,12 +67,12 @@ class SimHand:
         held: Sequence[str] = (),
     ):
         self.params = params = params or SimParams()
-        self.client = None
+        self._client: int | None = None
         both = [j for j in held if j in joint_names]
         if both:
             raise ConfigError(f"held: {both} are also in joint_names; a joint is either driven or held")
         loadable = loadable_urdf(urdf, held)
-        self.client = pb.connect(pb.DIRECT)
+        self._client = pb.connect(pb.DIRECT)
         pb.setTimeStep(params.timestep, physicsClientId=self.client)
         flags = pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         self._base_constraint: int | None = None
@@ -254,10 +254,17 @@ class SimHand:
                     found.append(Collision(self.link_names[a], self.link_names[b], -distance))
         return sorted(found, key=lambda c: -c.depth)
 
+    @property
+    def client(self) -> int:
+        """The PyBullet client id, while the hand is open."""
+        if self._client is None:
+            raise RuntimeError("SimHand: used after close()")
+        return self._client
+
     def close(self) -> None:
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
-        self.client = None
+        if self._client is not None and pb.isConnected(self._client):
+            pb.disconnect(self._client)
+        self._client = None
 
     def __enter__(self) -> SimHand:
         return self

@@ -206,7 +206,7 @@ def _prepare(uses: Sequence[_MeshUse]) -> list[str]:
 
 def _hold(robot: ET.Element, urdf: Path, held: Sequence[str]) -> None:
     """Make the held joints fixed where they stand at 0: the joint's origin is the child's frame."""
-    joints = {e.attrib.get("name"): e for e in robot.findall("joint")}
+    joints = {name: e for e in robot.findall("joint") if (name := e.get("name")) is not None}
     unknown = [name for name in held if name not in joints]
     if unknown:
         raise ConfigError(f"held: {unknown} are not joints of {urdf}; its joints: {sorted(joints)}")

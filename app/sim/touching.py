@@ -45,4 +45,4 @@ def always_touching(
                 key = frozenset((c.link_a, c.link_b))
                 counts[key] = counts.get(key, 0) + 1
     found = at_zero | {k for k, n in counts.items() if n >= ALWAYS_SHARE * samples or k in adjacent}
-    return sorted(tuple(sorted(k)) for k in found)
+    return sorted((a, b) for a, b in map(sorted, found))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import queue
 import threading
-from collections.abc import Iterator
+from collections.abc import Generator
 from pathlib import Path
 
 import cv2
@@ -29,7 +29,9 @@ def open_video(path: str | Path) -> tuple[cv2.VideoCapture, float, int]:
     return cap, float(cap.get(cv2.CAP_PROP_FPS) or 0.0), int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
 
 
-def read_frames(cap: cv2.VideoCapture, max_frames: int | None, ahead: int = READ_AHEAD) -> Iterator[np.ndarray]:
+def read_frames(
+    cap: cv2.VideoCapture, max_frames: int | None, ahead: int = READ_AHEAD
+) -> Generator[np.ndarray, None, None]:
     """(H, W, 3) uint8 RGB frames until the video ends or ``max_frames`` have been read.
 
     A thread reads and converts up to ``ahead`` frames ahead, so decoding overlaps whatever the caller does with
