@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: serve test lint bench demo clean
+.PHONY: serve test lint typecheck bench demo clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -27,8 +27,15 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check app tests urdf fixtures bench examples
 
+# mypy reads the package through a link named handretarget: the import name is mapped onto app/ (setup.py) by an
+# editable install's import hook, which mypy cannot follow. Not yet part of test: retarget, server, cli, teleop,
+# experiments, viewer and sim/render.py still have errors.
+typecheck: $(STAMP)
+	mkdir -p $(VENV)/typecheck && ln -sfn ../../app $(VENV)/typecheck/handretarget
+	MYPYPATH=$(VENV)/typecheck $(PY) -m mypy -p handretarget
+
 bench: $(STAMP)
 	$(VENV)/bin/handretarget bench
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache
