@@ -8,12 +8,13 @@ Arrays are float64 and come back bit for bit as written.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
-HumanKind = Literal["keypoints", "joint_angles", "fingertip_poses"]
-HUMAN_KINDS: tuple[str, ...] = ("keypoints", "joint_angles", "fingertip_poses")
+from handretarget.human.state import PARTS, Part
+
+HumanKind = Part  # a recorded input's kind is the HandState part it is: one word for each
+HUMAN_KINDS: tuple[str, ...] = PARTS
 
 
 @dataclass(frozen=True, kw_only=True)
