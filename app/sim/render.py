@@ -23,6 +23,7 @@ from handretarget.errors import ConfigError, InvalidInput
 from handretarget.human.keypoints import BONES, image_to_metric
 from handretarget.human.wrist_frame import estimate_R_world_wrist
 from handretarget.robot.urdf import rpy_xyz_matrix
+from handretarget.sim.capabilities import HasWristFrame
 from handretarget.sim.colours import COLOUR_MODES, link_colours
 from handretarget.sim.hand import SimHand
 from handretarget.sim.params import SimParams
@@ -38,10 +39,12 @@ BACKGROUND_TOP, BACKGROUND_BOTTOM = (246, 247, 250), (216, 222, 232)  # uint8 RG
 LIGHT = {"lightAmbientCoeff": 0.5, "lightDiffuseCoeff": 0.6, "lightSpecularCoeff": 0.08, "lightColor": [1, 1, 1]}
 
 
-def config_R_robot_human(config) -> np.ndarray | None:
-    """(3, 3) a vector config's ``R_robot_human_rpy`` as a matrix; None for configs without one."""
-    rpy = getattr(config, "R_robot_human_rpy", None)
-    return None if rpy is None else rpy_xyz_matrix(rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
+def config_wrist_frame(config: object) -> tuple[str | None, np.ndarray | None]:
+    """A config's human wrist frame on the robot: (``wrist_link``, ``R_robot_human_rpy`` as a (3, 3) matrix)
+    where it declares one (``HasWristFrame``); (None, None) for configs without one."""
+    if not isinstance(config, HasWristFrame):
+        return None, None
+    return config.wrist_link, rpy_xyz_matrix(config.R_robot_human_rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
 
 
 def human_axes_on_robot(hand: SimHand, wrist_link: str | None, R_robot_human: np.ndarray | None) -> np.ndarray:
@@ -64,7 +67,7 @@ class HandRenderer:
     """Renders joint configurations of one hand to RGB images; one PyBullet client, reused for every frame.
 
     ``wrist_link`` and ``R_robot_human`` (3, 3) place the human wrist frame on the robot (defaults: the base
-    link, identity; ``from_config`` takes a vector config's); ``side`` is the human hand's. ``colours``:
+    link, identity; ``from_config`` takes the config's wrist frame); ``side`` is the human hand's. ``colours``:
     "auto" keeps the URDF's colours where they tell links apart, else paints fingers; "urdf", "fingers".
     ``supersample`` renders that many times larger and averages down, smoothing the edges (2: five times the
     time a frame takes). ``held`` and ``params`` as ``SimHand``'s (``from_config`` passes the config's)."""
@@ -114,12 +117,12 @@ class HandRenderer:
 
     @classmethod
     def from_config(cls, config, width: int = 480, height: int = 480, **options) -> HandRenderer:
-        """A renderer for a robot config: its URDF and joints; where it has them (vector configs), its wrist
-        link and ``R_robot_human_rpy``, so that ``look_from`` shows the palm the camera sees."""
+        """A renderer for a robot config: its URDF and joints; where it has one (``HasWristFrame``: vector,
+        Cartesian, hybrid configs), its wrist frame, so that ``look_from`` shows the palm the camera sees."""
+        wrist_link, R_robot_human = config_wrist_frame(config)
         return cls(
-            config.urdf, config.joint_names, width, height, wrist_link=getattr(config, "wrist_link", None),
-            R_robot_human=config_R_robot_human(config), side=config.hand, held=config.held, params=config.sim,
-            **options,
+            config.urdf, config.joint_names, width, height, wrist_link=wrist_link, R_robot_human=R_robot_human,
+            side=config.hand, held=config.held, params=config.sim, **options,
         )  # fmt: skip
 
     def look_from(self, R_cam_wrist: np.ndarray | None) -> None:
@@ -242,8 +245,7 @@ class SideBySideWriter:
             for p in px:
                 cv2.circle(frame, tuple(p), 3, (220, 0, 0), -1, cv2.LINE_AA)
         self.renderer.look_from(self.follower.update(p_image, (w, h)))
-        drawn = q is not None and np.isfinite(q).all()
-        robot = self.renderer.render(q) if drawn else self.renderer.background()
+        robot = self.renderer.render(q) if q is not None and np.isfinite(q).all() else self.renderer.background()
         robot = cv2.resize(robot, (self.height, self.height), interpolation=cv2.INTER_AREA)
         return np.hstack([frame, robot])
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pybullet as pb
@@ -19,7 +20,7 @@ from scipy.spatial.transform import Rotation
 from handretarget.extras import missing_extra
 from handretarget.sim.colours import link_colours
 from handretarget.sim.hand import SimHand
-from handretarget.sim.render import config_R_robot_human, human_axes_on_robot
+from handretarget.sim.render import config_wrist_frame, human_axes_on_robot
 
 try:
     import viser
@@ -34,8 +35,14 @@ def _wxyz(q_xyzw) -> tuple[float, float, float, float]:
     return (w, x, y, z)
 
 
+def _xyz(v) -> tuple[float, float, float]:
+    x, y, z = (float(c) for c in v)
+    return (x, y, z)
+
+
 def _rgb255(rgb) -> tuple[int, int, int]:
-    return tuple(int(round(255 * c)) for c in rgb)
+    r, g, b = (int(round(255 * c)) for c in rgb)
+    return (r, g, b)
 
 
 class HandScene:
@@ -46,12 +53,12 @@ class HandScene:
         self.hand = SimHand.from_config(config)
         hand = self.hand
         hand.reset(np.zeros(len(config.joint_names)))
-        self.R_base_human = human_axes_on_robot(hand, getattr(config, "wrist_link", None), config_R_robot_human(config))
+        self.R_base_human = human_axes_on_robot(hand, *config_wrist_frame(config))
         self.links = sorted({v[1] for v in pb.getVisualShapeData(hand.body, physicsClientId=hand.client)})
         colours = link_colours(hand.body, hand.client, hand.joint_index)
         self.colours = {link: _rgb255(colours[link]) for link in self.links}
         self._root = server.scene.add_frame(root, show_axes=False, wxyz=self._world_wxyz(), position=(0, 0, 0))
-        self._frames = {}
+        self._frames: dict[int, viser.FrameHandle] = {}
         self._shapes: dict[int, list] = {link: [] for link in self.links}
         for k, v in enumerate(pb.getVisualShapeData(hand.body, physicsClientId=hand.client)):
             link = v[1]
@@ -70,19 +77,20 @@ class HandScene:
     def _add_shape(self, name: str, v, colour):
         """One PyBullet visual shape row → a viser node at its pose in the link's (inertial) frame."""
         kind, dims, mesh_file = v[2], v[3], v[4].decode() if isinstance(v[4], bytes) else v[4]
-        pose = {"position": tuple(float(x) for x in v[5]), "wxyz": _wxyz(v[6])}
+        position, wxyz = _xyz(v[5]), _wxyz(v[6])
         scene = self.server.scene
         if kind == pb.GEOM_BOX:
-            return scene.add_box(name, color=colour, dimensions=tuple(float(d) for d in dims), **pose)
+            return scene.add_box(name, color=colour, dimensions=_xyz(dims), position=position, wxyz=wxyz)
         if kind == pb.GEOM_SPHERE:
-            return scene.add_icosphere(name, radius=float(dims[0]), color=colour, **pose)
+            return scene.add_icosphere(name, radius=float(dims[0]), color=colour, position=position, wxyz=wxyz)
         if kind in (pb.GEOM_CYLINDER, pb.GEOM_CAPSULE):
-            return scene.add_cylinder(name, radius=float(dims[1]), height=float(dims[0]), color=colour, **pose)
+            return scene.add_cylinder(name, radius=float(dims[1]), height=float(dims[0]), color=colour,
+                                      position=position, wxyz=wxyz)  # fmt: skip
         if kind == pb.GEOM_MESH and mesh_file and Path(mesh_file).is_file():
-            mesh = trimesh.load(mesh_file, force="mesh")
+            mesh = cast(trimesh.Trimesh, trimesh.load(mesh_file, force="mesh"))  # force="mesh": one Trimesh
             vertices = np.asarray(mesh.vertices, dtype=np.float32) * np.asarray(dims, dtype=np.float32)
             return scene.add_mesh_simple(name, vertices, np.asarray(mesh.faces, dtype=np.uint32), color=colour,
-                                         **pose)  # fmt: skip
+                                         position=position, wxyz=wxyz)  # fmt: skip
         return None
 
     def show(self, q: np.ndarray) -> list[str]:

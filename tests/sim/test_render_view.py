@@ -177,3 +177,21 @@ def _visuals(renderer: HandRenderer):
     import pybullet as pb
 
     return pb.getVisualShapeData(renderer.hand.body, physicsClientId=renderer.hand.client)
+
+
+def test_a_config_places_the_wrist_frame_where_it_declares_one():
+    """Vector and Cartesian configs declare a wrist frame (``HasWristFrame``); a joint or five-to-three one
+    does not, and the renderer falls back to the base link, unturned."""
+    from handretarget.retarget.mappers import load_mapper_config
+    from handretarget.robot.urdf import rpy_xyz_matrix
+    from handretarget.sim.render import config_wrist_frame
+
+    for name in ("allegro_right", "allegro_right_cartesian"):
+        config = load_mapper_config(name)
+        link, R = config_wrist_frame(config)
+        assert link == config.wrist_link
+        np.testing.assert_array_equal(R, rpy_xyz_matrix(config.R_robot_human_rpy, (0.0, 0.0, 0.0))[:3, :3].numpy())
+    turned = load_mapper_config("allegro_right").model_copy(update={"R_robot_human_rpy": (0.0, 0.0, np.pi / 2)})
+    np.testing.assert_allclose(config_wrist_frame(turned)[1], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
+    for name in ("allegro_right_joint", "three_finger"):
+        assert config_wrist_frame(load_mapper_config(name)) == (None, None)
