@@ -36,6 +36,7 @@ from handretarget.experiments.tapping import robot
 from handretarget.human.exoskeleton.calibration import TRACKED
 from handretarget.human.exoskeleton.finger import couple
 from handretarget.human.grasp_demo import R_WORLD_WRIST
+from handretarget.retarget.capabilities import Blended
 from handretarget.robot.kinematics import KinematicModel, forward_points
 from handretarget.robot.urdf import load_kinematic_model
 from handretarget.sim.bottle import Bottle, BottleSpec
@@ -185,7 +186,7 @@ def _simulate(
     p_world_base = np.array([0.0, 0.0, spec.cap_centre_height]) - R_WORLD_BASE @ P_BASE_CAP
     T_world_base = np.eye(4)
     T_world_base[:3, :3], T_world_base[:3, 3] = R_WORLD_BASE, p_world_base + [0.0, 0.0, APPROACH_M]
-    out = {k: [] for k in ("cap_deg", "phase", "k", "qpos", "error_m")}
+    out: dict[str, list] = {k: [] for k in ("cap_deg", "phase", "k", "qpos", "error_m")}
     frames = round(time_limit_s * RATE_HZ)
     with SimHand(pads().urdf, pads().model.joint_names, params, T_world_base=T_world_base) as hand:
         bottle = Bottle(hand.client, np.zeros(3), spec)
@@ -193,7 +194,7 @@ def _simulate(
         beta = np.radians(BETA_DEG)
 
         def seen() -> np.ndarray:
-            p_world = np.stack([hand.link_position(PADS[d], P_TIP_PAD) for d in TRACKED])
+            p_world = np.stack([hand.link_position(PADS[d], np.asarray(P_TIP_PAD)) for d in TRACKED])
             return (p_world - hand.link_position("base_link")) @ R_WORLD_BASE
 
         def schedule():
@@ -253,11 +254,13 @@ class _Operator:
         self.theta = theta0
         self.k = np.nan
         self.q0 = self._command()
-        self._plan = self._anchor = self._p_B3_anchor = None
+        self._plan: np.ndarray | None = None  # (3, 3) the last frame's planned pad centres, base frame
+        self._anchor: np.ndarray | None = None  # the plan where the stroke started
+        self._p_B3_anchor: dict[str, np.ndarray] = {}  # the operator's fingertips there, {B3}
 
     def _command(self) -> np.ndarray:
         state = self.op.state(self.theta)
-        if hasattr(self.mapper, "blend"):
+        if isinstance(self.mapper, Blended):
             self.k = float(self.mapper.blend(state)[0])
         return self.session.retarget(state).qpos
 
@@ -276,8 +279,11 @@ class _Operator:
             if f.phase == STROKE[0][0] and f.first:  # the stroke starts from where the regrasp left the hand
                 self._anchor = self._plan
                 self._p_B3_anchor = {d: self.op.tip(d, self.theta[d]) for d in TRACKED}
+            anchor = self._anchor
+            if anchor is None:
+                raise RuntimeError("bottle cap: a stroke started before any plan; the phases begin with an approach")
             for i, (d, servo) in enumerate(self.servos.items()):
-                p_B3 = self._p_B3_anchor[d] + servo.M @ (f.p_base_plan[i] - self._anchor[i])
+                p_B3 = self._p_B3_anchor[d] + servo.M @ (f.p_base_plan[i] - anchor[i])
                 self.theta[d] = self.op.reach(d, p_B3, self.theta[d])
         self._plan = f.p_base_plan
         return self._command(), done
@@ -329,7 +335,7 @@ class Row:
 
 def summarise(mapping: str, runs: list[Trajectory]) -> Row:
     """One mapping's row from its trials."""
-    times = [r.time_to_target_s for r in runs if r.success]
+    times = [r.time_to_target_s for r in runs if r.time_to_target_s is not None]  # the successes
     mean_time = float(np.mean(times)) if times else None
     turned = float(np.mean([r.cap_deg[-1] for r in runs]))
     return Row(mapping, len(runs), len(times), mean_time, turned, 100.0 * float(np.mean([r.twist_share for r in runs])))

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from handretarget.errors import InvalidInput
 from handretarget.experiments.exo_operator import ExoOperator
-from handretarget.retarget.mappers import MAPPERS, load_mapper_config
+from handretarget.retarget.base import Mapper
+from handretarget.retarget.capabilities import Calibratable
+from handretarget.retarget.mappers import load_mapper_config, mapper_for
 
 # mapping → (config, top-level fields replaced)
 MAPPINGS: dict[str, tuple[str, dict]] = {
@@ -20,13 +22,13 @@ MAPPINGS: dict[str, tuple[str, dict]] = {
 }
 
 
-def load(mapping: str, op: ExoOperator | None = None):
+def load(mapping: str, op: ExoOperator | None = None) -> Mapper:
     """The mapping's mapper, calibrated to ``op``'s flat hand where it takes a calibration."""
     if mapping not in MAPPINGS:
         raise InvalidInput(f"mapping: {mapping!r} is not one of {list(MAPPINGS)}")
     name, overrides = MAPPINGS[mapping]
     config = load_mapper_config(name, **overrides)
-    mapper = MAPPERS[config.mapper](config)
-    if op is not None and hasattr(mapper, "calibrated"):
+    mapper = mapper_for(config)
+    if op is not None and isinstance(mapper, Calibratable):
         return mapper.calibrated(op.calibration_state())
     return mapper

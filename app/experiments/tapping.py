@@ -27,6 +27,7 @@ from handretarget.experiments.mappings import MAPPINGS, load
 from handretarget.human.exoskeleton.finger import couple
 from handretarget.human.exoskeleton.simulated import NOMINAL_HAND_LENGTH_M
 from handretarget.human.hand_model import FINGERS, SEGMENT_RATIOS
+from handretarget.retarget.capabilities import Blended
 from handretarget.robot.kinematics import KinematicModel, forward_points
 from handretarget.robot.urdf import load_kinematic_model
 
@@ -133,7 +134,7 @@ def trajectory(seed: int, mapping: str, *, time_limit_s: float | None = None) ->
         for n in range(1, limit + 1):
             state = op.state({"thumb": servo.theta, **held})
             q.append(session.retarget(state).qpos)
-            k.append(float(mapper.blend(state)[0]) if hasattr(mapper, "blend") else np.nan)
+            k.append(float(mapper.blend(state)[0]) if isinstance(mapper, Blended) else np.nan)
             e = r.thumb_tip(q[-1]) - p_target
             err.append(float(np.linalg.norm(e)))
             which.append(i)

@@ -66,6 +66,15 @@ class HandState:
     def parts(self) -> tuple[Part, ...]:
         return tuple(p for p in PARTS if getattr(self, _FIELD[p]) is not None)
 
+    def array(self, part: Part) -> np.ndarray:
+        """The part's array, frame axis first; MissingInput where this state does not carry it."""
+        by_part = {"keypoints": self.p_wrist_keypoints, "joint_angles": self.joint_angles,
+                   "fingertip_poses": self.T_aux_tips}  # fmt: skip
+        x = by_part[part]
+        if x is None:
+            raise MissingInput(f"hand: this input carries no {part}, only {', '.join(self.parts())}")
+        return x
+
     def require(self, needs: Iterable[Part], who: str) -> None:
         """MissingInput naming what ``who`` needs and this input does not carry."""
         missing = [p for p in needs if getattr(self, _FIELD[p]) is None]

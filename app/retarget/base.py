@@ -15,9 +15,8 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, NamedTuple, Protocol
 
 import numpy as np
-from pydantic import BaseModel
 
-from handretarget.config import load_config
+from handretarget.config import MapperConfig, load_config
 from handretarget.errors import InvalidInput
 from handretarget.human.derive import complete
 from handretarget.human.state import HandState, Part
@@ -55,12 +54,19 @@ class Step(NamedTuple):
 
 
 class Mapper(Protocol):
-    """What callers may use of any mapper."""
+    """What callers may use of any mapper. What only some offer, each says through a protocol of
+    ``handretarget.retarget.capabilities`` (its config through ``handretarget.sim.capabilities``)."""
 
-    config: Any  # the mapper's typed config: name, hand, urdf, joint_names, filter, sim at least
     lower: np.ndarray  # (N,) rad, joint_names order
     upper: np.ndarray  # (N,)
-    needs: frozenset[Part]
+
+    @property
+    def config(self) -> MapperConfig:
+        """The mapper's own typed config (a subclass of MapperConfig)."""
+        ...
+
+    @property
+    def needs(self) -> frozenset[Part]: ...
 
     @property
     def joint_names(self) -> list[str]: ...
@@ -117,10 +123,12 @@ class MapperBase(ABC):
     """The shared part of every mapper; see the module docstring for what a subclass supplies."""
 
     KIND: ClassVar[str]  # the ``mapper:`` value of its configs
-    Config: ClassVar[type[BaseModel]]  # its typed config
+    Config: ClassVar[type[MapperConfig]]  # its typed config
     needs: ClassVar[frozenset[Part]] = frozenset({"keypoints"})
+    SOLVER_OPTIONS: ClassVar[frozenset[str]] = frozenset()  # the batch options its ``solve_batch`` takes
+    config: MapperConfig
 
-    def __init__(self, config, lower: np.ndarray, upper: np.ndarray):
+    def __init__(self, config: MapperConfig, lower: np.ndarray, upper: np.ndarray):
         self.config = config
         self.lower, self.upper = lower, upper  # (N,) rad, joint_names order
         self._session = Session(self)
@@ -144,13 +152,12 @@ class MapperBase(ABC):
         """T independent frames; ``options`` are the mapper's own (it refuses ones it does not know)."""
 
     def refuse_solver_options(self, options: dict) -> None:
-        """For mappers without the vector optimiser's options: InvalidInput if any solver option
-        (``trajectory``, ``n_starts``, ``runs``) is given, or an unknown one; None and False count as not given."""
-        given = sorted(k for k, v in options.items() if v not in (None, False))
-        if given or set(options) - {"trajectory", "n_starts", "runs"}:
-            raise InvalidInput(
-                f"{', '.join(given or sorted(options))}: the {self.KIND} mapper takes no optimiser options"
-            )
+        """InvalidInput naming the options given that this mapper does not take (``SOLVER_OPTIONS``); None and
+        False count as not given, so one call may carry another mapper's options at their defaults."""
+        given = sorted(k for k, v in options.items() if v not in (None, False) and k not in self.SOLVER_OPTIONS)
+        if given:
+            takes = ", ".join(sorted(self.SOLVER_OPTIONS)) or "no optimiser options"
+            raise InvalidInput(f"{', '.join(given)}: the {self.KIND} mapper takes {takes}")
 
     def solve_sequence(self, state: HandState, **options) -> BatchResult:
         """T frames of a recording in time order, each warm-started from the one before, as a streaming

@@ -40,7 +40,6 @@ from handretarget.objective.targets import Targets, VectorSet
 from handretarget.retarget.base import BatchResult, MapperBase, Step
 from handretarget.robot.urdf import load_kinematic_model, rpy_xyz_matrix
 from handretarget.solver.backend import BackendName, make_backend
-from handretarget.solver.compiled import forward_points, pack
 from handretarget.solver.params import SolverParams
 
 AXIS_M = 0.02  # length of the robot rows that carry a fingertip axis (any length gives the same direction)
@@ -133,7 +132,8 @@ class CartesianMapper(MapperBase):
     """Human fingertip poses in {B3} → robot joint angles by IK to the mapped fingertip poses."""
 
     KIND: ClassVar[str] = "cartesian"
-    Config: ClassVar[type] = CartesianConfig
+    Config: ClassVar[type[MapperConfig]] = CartesianConfig
+    config: CartesianConfig
     needs = frozenset({"fingertip_poses"})
     START_AT_CENTRE: ClassVar[bool] = False  # a streamed frame starts at q_c instead of the previous answer
 
@@ -168,7 +168,9 @@ class CartesianMapper(MapperBase):
         )  # fmt: skip
         objective = VectorObjective(model, VectorSet.plain_rows(D), self.objective_params)
         self.backend = make_backend(backend, objective, config.solver)
-        self._kernel = pack(model, objective.vectors)  # for forward kinematics outside a solve
+        moving = model.ancestor.numpy() > 0  # (P, S): the slots whose joints move each point
+        slot_q = model.slot_q.numpy()
+        self.tip_joints = tuple(np.unique(slot_q[moving[2 + 3 * k]]) for k in range(F))  # qpos columns, each tip
         rest = np.zeros(len(lower)) if config.q_rest is None else np.asarray(config.q_rest, dtype=np.float64)
         self.q_rest = np.clip(rest, lower, upper)
         self.R_robot_aux = (
@@ -190,7 +192,7 @@ class CartesianMapper(MapperBase):
         """(s, t (F, 3)) of T'_i from the calibration pose's human fingertips (5, 4, 4) in {B3}."""
         c = self.config.calibration
         q_cal = np.clip(np.zeros(len(self.lower)) if c.robot is None else np.asarray(c.robot), self.lower, self.upper)
-        p = forward_points(q_cal[None], self._kernel)[0]
+        p = self.backend.points(q_cal[None])[0]
         p_robot_tips = p[2::3][: len(self.fingers)]  # (F, 3) in {RW}
         p_human_tips = T_aux_tips_cal[self._digits, :3, 3]  # (F, 3) in {B3}
         middle = [f.human for f in self.fingers].index("middle")
@@ -224,7 +226,7 @@ class CartesianMapper(MapperBase):
         state = self.read(state, needs={"fingertip_poses"})
         if len(state) != 1:
             raise InvalidInput(f"calibration: one frame of the calibration pose, got {len(state)}")
-        return type(self)(self.config, self._backend_name, T_aux_tips_cal=state.T_aux_tips[0])
+        return type(self)(self.config, self._backend_name, T_aux_tips_cal=state.array("fingertip_poses")[0])
 
     # -- solving ------------------------------------------------------------------------------------------
     def _targets(self, R_ee: np.ndarray, P_des: np.ndarray, q_ref: np.ndarray) -> Targets:
@@ -248,7 +250,7 @@ class CartesianMapper(MapperBase):
     def goal(self, state: HandState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What the IK aims for on T frames: (R_ee (T, F, 3, 3): the human fingertip frame's axes in {RW} as the
         robot tips should hold them, i.e. R_des·^REE R_EE; P_des (T, F, 3); q_centre (T, N))."""
-        T = self.fingertip_targets(state.T_aux_tips)
+        T = self.fingertip_targets(state.array("fingertip_poses"))
         R_ee = T[..., :3, :3] @ self._R_ee_ree.transpose(0, 2, 1)
         return R_ee, T[..., :3, 3], np.broadcast_to(self.q_rest, (len(T), len(self.q_rest)))
 
@@ -278,7 +280,7 @@ class CartesianMapper(MapperBase):
         """q (T, N) → the robot fingertip poses (T, F, 4, 4) in {RW}, axes as the human fingertip frame's
         (``tip_rpy`` applied): what the mapping makes of a posture."""
         F = len(self.fingers)
-        p = forward_points(np.ascontiguousarray(q, dtype=np.float64), self._kernel)
+        p = self.backend.points(q)
         tips = p[:, 2::3][:, :F]
         x, z = (p[:, 3::3][:, :F] - tips) / AXIS_M, (p[:, 4::3][:, :F] - tips) / AXIS_M
         y = np.stack([z[..., 1] * x[..., 2] - z[..., 2] * x[..., 1], z[..., 2] * x[..., 0] - z[..., 0] * x[..., 2],

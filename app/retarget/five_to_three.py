@@ -114,7 +114,8 @@ class FiveToThree(MapperBase):
     """Human hand keypoints → three-finger joint angles, in closed form (no optimiser options)."""
 
     KIND: ClassVar[str] = "five_to_three"
-    Config: ClassVar[type] = FiveToThreeConfig
+    Config: ClassVar[type[MapperConfig]] = FiveToThreeConfig
+    config: FiveToThreeConfig
 
     def __init__(self, config: FiveToThreeConfig):
         self.R_base_wrist, self._reach = _turns()  # (3, 3, 3), (3,)
@@ -126,7 +127,7 @@ class FiveToThree(MapperBase):
     def _right(self, state: HandState) -> np.ndarray:
         """The state's keypoints (T, 21, 3) as a right hand: a left hand's wrist frame is the right one's
         mirror in y."""
-        p = state.p_wrist_keypoints
+        p = state.array("keypoints")
         return p * np.array([1.0, -1.0, 1.0]) if self.config.hand == "left" else p
 
     def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:

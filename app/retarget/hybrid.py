@@ -28,7 +28,6 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from handretarget.config import MapperConfig
 from handretarget.errors import ConfigError
 from handretarget.human.hand_model import FINGERS
-from handretarget.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
 from handretarget.human.state import HandState
 from handretarget.retarget.cartesian import CartesianConfig, CartesianMapper
 from handretarget.retarget.joint import JointConfig, JointMap, JointMapper
@@ -55,7 +54,7 @@ class BlendParams(BaseModel):
 class HybridConfig(CartesianConfig):
     """A ``mapper: hybrid`` config: a Cartesian config, the joint map (as ``mapper: joint``) and the blend."""
 
-    mapper: Literal["hybrid"]
+    mapper: Literal["hybrid"]  # type: ignore[assignment]  # its own tag, not the Cartesian one it extends
     joints: tuple[JointMap, ...]
     blend: BlendParams = BlendParams()
 
@@ -71,7 +70,8 @@ class HybridConfig(CartesianConfig):
 
 class HybridMapper(CartesianMapper):
     KIND: ClassVar[str] = "hybrid"
-    Config: ClassVar[type] = HybridConfig
+    Config: ClassVar[type[MapperConfig]] = HybridConfig
+    config: HybridConfig
     needs = frozenset({"joint_angles", "fingertip_poses"})
     # q_J solves k = 1 exactly and moves with the operator's joints: from it a frame takes fewer iterations
     # than from the previous answer (13 against 17 on random glove frames), and the smoothness term still
@@ -87,9 +87,9 @@ class HybridMapper(CartesianMapper):
         """ConfigError unless the joints that move each Cartesian fingertip are mapped from that same human
         finger: otherwise P_Q and P_C would blend two different fingers (a joint map and a Cartesian map of
         different hands or chains, e.g. through ``extends``)."""
-        for k, finger in enumerate(self.fingers):
-            moving = np.unique(self._kernel.slot_q[self._kernel.ancestor[2 + 3 * k] > 0])  # qpos columns moving its tip
-            humans = sorted({HUMAN_JOINTS[self.joint._human[j]] for j in moving})
+        human_of = {j.robot: j.human for j in self.config.joints}
+        for finger, moving in zip(self.fingers, self.tip_joints, strict=True):
+            humans = sorted({human_of[self.config.joint_names[j]] for j in moving})
             if not all(h.startswith(f"{finger.human}_") for h in humans):
                 raise ConfigError(
                     f"{self.config.name}: the joints moving {finger.tip} ({finger.human}) are mapped from {humans}: "
@@ -98,7 +98,7 @@ class HybridMapper(CartesianMapper):
 
     def blend(self, state: HandState) -> np.ndarray:
         """k (T,) for the frames of ``state``: 1 follows the joint mapping, 0 the Cartesian one."""
-        return self._k(self.read(state).T_aux_tips)
+        return self._k(self.read(state).array("fingertip_poses"))
 
     def _k(self, T_aux_tips: np.ndarray) -> np.ndarray:
         tips = T_aux_tips[:, :, :3, 3]
@@ -112,8 +112,9 @@ class HybridMapper(CartesianMapper):
         return close_is_joint if b.joint_when == "close" else 1.0 - close_is_joint
 
     def goal(self, state: HandState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q_joint = self.joint.map(state.joint_angles)
+        q_joint = self.joint.map(state.array("joint_angles"))
         T_q = self.robot_fingertips(q_joint)  # (T, F, 4, 4), axes of the human fingertip frame: R_des = R_Q
-        P_c = self.fingertip_targets(state.T_aux_tips)[..., :3, 3]
-        k = self._k(state.T_aux_tips)[:, None, None]
+        T_aux_tips = state.array("fingertip_poses")
+        P_c = self.fingertip_targets(T_aux_tips)[..., :3, 3]
+        k = self._k(T_aux_tips)[:, None, None]
         return T_q[..., :3, :3], k * T_q[..., :3, 3] + (1.0 - k) * P_c, q_joint

@@ -75,7 +75,8 @@ class JointMapper(MapperBase):
     """Human joint angles → robot joint angles, joint by joint."""
 
     KIND: ClassVar[str] = "joint"
-    Config: ClassVar[type] = JointConfig
+    Config: ClassVar[type[MapperConfig]] = JointConfig
+    config: JointConfig
     needs = frozenset({"joint_angles"})
 
     def __init__(self, config: JointConfig):
@@ -101,10 +102,10 @@ class JointMapper(MapperBase):
         return np.clip(self._from + share * (self._to - self._from), self.lower, self.upper)
 
     def step(self, state: HandState, previous) -> tuple[Step, None]:
-        return Step(self.map(state.joint_angles)[0], 0.0, 0, True), None
+        return Step(self.map(state.array("joint_angles"))[0], 0.0, 0, True), None
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
         self.refuse_solver_options(options)
-        q = self.map(state.joint_angles)
+        q = self.map(state.array("joint_angles"))
         T = len(q)
         return BatchResult(q, np.zeros(T), np.zeros(T, dtype=np.int64), np.ones(T, dtype=bool))

@@ -13,12 +13,13 @@ from typing import ClassVar
 import numpy as np
 import torch
 
+from handretarget.config import MapperConfig
 from handretarget.errors import InvalidInput
 from handretarget.human.state import HandState
 from handretarget.objective.cost import VectorObjective
 from handretarget.objective.targets import Targets, VectorSet, build_targets
 from handretarget.retarget.base import BatchResult, MapperBase, Step
-from handretarget.retarget.vector_config import VectorConfig
+from handretarget.retarget.vector_config import KeepApartSpec, VectorConfig, VectorSpec
 from handretarget.robot.kinematics import KinematicModel
 from handretarget.robot.urdf import load_kinematic_model, rpy_xyz_matrix
 from handretarget.solver.backend import BackendName, Solution, cpu_threads, make_backend
@@ -86,7 +87,9 @@ class Retargeter(MapperBase):
     """Human hand keypoints → robot joint angles for one ``mapper: vector`` config."""
 
     KIND: ClassVar[str] = "vector"
-    Config: ClassVar[type] = VectorConfig
+    Config: ClassVar[type[MapperConfig]] = VectorConfig
+    config: VectorConfig
+    SOLVER_OPTIONS: ClassVar[frozenset[str]] = frozenset({"n_starts", "trajectory", "runs"})
 
     def __init__(
         self,
@@ -99,7 +102,8 @@ class Retargeter(MapperBase):
         numba kernels of ``handretarget.solver.compiled`` (CPU, float64, same arithmetic); "auto" takes compiled on
         the CPU and torch elsewhere."""
         self.dtype, self.device = dtype, torch.device(device)
-        link_names = list(dict.fromkeys(link for v in (*config.vectors, *config.keep_apart) for link in v.links))
+        specs: tuple[VectorSpec | KeepApartSpec, ...] = (*config.vectors, *config.keep_apart)
+        link_names = list(dict.fromkeys(link for v in specs for link in v.links))
         model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, link_names, config.held)
         self.model = model.to(dtype=dtype, device=self.device)
         self.vectors = _vector_set(config, link_names, model).to(dtype=dtype, device=self.device)
@@ -132,15 +136,18 @@ class Retargeter(MapperBase):
 
     def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
         """Warm-started from the previous answer (1, N) and pulled toward it (``Backend.follow``)."""
-        sol = self.backend.follow(state.p_wrist_keypoints, previous, self.q_rest)
+        sol = self.backend.follow(state.array("keypoints"), previous, self.q_rest)
         return Step(sol.q[0], float(sol.cost[0]), int(sol.iterations[0]), bool(sol.converged[0])), sol.q
 
-    def solve_batch(self, state: HandState, *, n_starts: int | None = None, trajectory: bool = False, runs=None):
+    def solve_batch(
+        self, state: HandState, *, n_starts: int | None = None, trajectory: bool = False, runs=None, **options
+    ) -> BatchResult:
         """Independent, cold-started frames, the best of ``n_starts`` starts each (default
         ``solver.n_starts``). ``trajectory``: the frames are a recording, solved as one problem with a
         smoothness term coupling neighbouring frames (``objective.smoothness``; see ``_trajectory``), for
         offline datasets."""
-        p_wrist = state.p_wrist_keypoints
+        self.refuse_solver_options(options)
+        p_wrist = state.array("keypoints")
         T = p_wrist.shape[0]
         K = self.config.solver.n_starts if n_starts is None else n_starts
         if isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 1:
@@ -166,7 +173,7 @@ class Retargeter(MapperBase):
             raise InvalidInput("trajectory: solves the whole sequence itself; no sequence, runs or n_starts > 1")
         if given or set(options) - {"n_starts", "trajectory"}:
             raise InvalidInput(f"{', '.join(sorted(options))}: not an option of sequence=True (it takes runs)")
-        return _batch(self._runs(state.p_wrist_keypoints, runs))
+        return _batch(self._runs(state.array("keypoints"), runs))
 
     def _runs(self, p_wrist: np.ndarray, runs: int | None) -> Solution:
         T = p_wrist.shape[0]

@@ -10,6 +10,7 @@ itself (the Cartesian mappers: exact fingertip positions and directions) hands t
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 from abc import ABC, abstractmethod
 from typing import ClassVar, Literal, NamedTuple
@@ -22,7 +23,7 @@ from handretarget.errors import InvalidInput
 from handretarget.objective.cost import VectorObjective
 from handretarget.objective.params import ObjectiveParams
 from handretarget.objective.targets import Targets, build_targets
-from handretarget.solver.compiled import pack, solve_compiled
+from handretarget.solver.compiled import KernelModel, forward_points, pack, solve_compiled
 from handretarget.solver.compiled_targets import TargetBuilder
 from handretarget.solver.lm import solve
 from handretarget.solver.params import SolverParams
@@ -128,6 +129,16 @@ class Backend(ABC):
                 parts.append(sol)
                 q_prev = sol.q
         return Solution(*(np.concatenate([getattr(x, f) for x in parts]) for f in Solution._fields))
+
+    @functools.cached_property
+    def kernel_model(self) -> KernelModel:
+        """The model and vectors as the compiled kernels take them (float64, CPU), built on first use."""
+        return pack(self.objective.model, self.objective.vectors)
+
+    def points(self, q: np.ndarray) -> np.ndarray:
+        """q (B, N) rad → the model's points (B, P, 3) m, wrist frame, numpy: the kinematics outside a solve
+        (a calibration pose, the fingertips a posture gives), by the compiled kernel on either backend."""
+        return forward_points(np.ascontiguousarray(q, dtype=np.float64), self.kernel_model)
 
 
 class TorchBackend(Backend):

@@ -37,6 +37,7 @@ from handretarget.server.messages import TeleopCommandMessage, TeleopStateMessag
 from handretarget.server.queries import TeleopQuery, parse_query
 from handretarget.server.sessions import StreamState
 from handretarget.server.transport import Message
+from handretarget.sim.capabilities import HasGrasp
 from handretarget.teleop.delay import DelayParams
 from handretarget.teleop.session import TeleopSession, state_json
 from handretarget.teleop.udp import UdpSender
@@ -50,13 +51,14 @@ def _session(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopSes
     """Build the session (PyBullet scenes: in a worker thread); InvalidInput for a robot the scenes cannot
     hold. What was built is closed again if a later part fails."""
     mapper = robots.get(name)
-    if getattr(mapper.config, "grasp", None) is None:  # the scenes' contact forces and stability thresholds
+    side = mapper.config.hand
+    if not isinstance(mapper.config, HasGrasp):  # the scenes' contact forces and stability thresholds
         raise InvalidInput(
             f"robot: {name!r} is not a config with a grasp: section (a three-finger teleop config such as "
             "three_finger); the teleop scene needs one"
         )
     delay = DelayParams(constant_s=query.delay_s, seed=query.seed)  # InvalidInput naming a bad value
-    glove = Glove(GloveCalibration.load(settings.glove), HumanHandModel(HandShape(side=mapper.config.hand)))
+    glove = Glove(GloveCalibration.load(settings.glove), HumanHandModel(HandShape(side=side)))
     udp = None
     if settings.udp_port is not None:
         udp = UdpSender(
@@ -108,7 +110,7 @@ async def teleop(
             raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
         if message.glove is not None:
             hand = glove.state(message.glove)  # joint angles and the keypoints they give
-            return hand, "wrist", HumanInput(kind="joint_angles", values=hand.joint_angles[0])
+            return hand, "wrist", HumanInput(kind="joint_angles", values=hand.array("joint_angles")[0])
         values = np.asarray(message.keypoints, dtype=np.float64)
         return message.keypoints, message.frame or "world", HumanInput(kind="keypoints", values=values,
                                                                        frame=message.frame or "world")  # fmt: skip
