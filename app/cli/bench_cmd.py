@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -13,6 +15,8 @@ from handretarget.cli.io import default_input, read_keypoints
 from handretarget.cli.options import add_config, add_keypoint_options, keypoint_kwargs, positive_int
 from handretarget.cli.runs import run_stream
 from handretarget.quality import quality_metrics
+from handretarget.retarget.base import BatchResult, Mapper
+from handretarget.retarget.mappers import load_mapper
 from handretarget.retarget.vector import Retargeter
 
 BATCH_RUNS = 3  # the median of three damps a one-off stall (page faults, another process) without taking long
@@ -22,11 +26,11 @@ DEFAULT_THREADS = 2  # what a small service container gets; set explicitly so nu
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "bench",
-        help="time and score the retargeter; prints one JSON object",
+        help="time and score a robot config's mapper; prints one JSON object",
         description="Streaming per-frame latency (p50/p99), batch throughput (median of 3 runs; independent "
-        "frames, and the input as a sequence of warm-started runs) and quality metrics for the paths, after "
-        "one untimed warm-up solve per path. Default input: the shared "
-        "recording, else the generated sequences.",
+        "frames, and the input as a sequence of warm-started runs) and quality metrics for the paths (null "
+        "for a mapper without the vector mapper's target vectors), after one untimed warm-up solve per path. "
+        "Default input: the shared recording, else the generated sequences.",
     )
     p.add_argument("--input", metavar="FILE", help="keypoints, .npz or .json (default: built-in input)")
     add_config(p)
@@ -39,20 +43,29 @@ def load_bench_input(path: str | None, frame: str | None) -> tuple[np.ndarray, s
     """(keypoints (T, 21, 3), frame, description) of ``--input`` or of the built-in input."""
     if path is None:
         inp = default_input()
-        return inp.keypoints, frame or inp.frame, inp.description
+        return inp.keypoints, frame or inp.frame or "world", inp.description
     return read_keypoints(path), frame or "world", f"file {path}"
 
 
-def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
-    """Both paths over ``keypoints``; times from time.perf_counter, qualities in the human wrist frame."""
+def scorer(r: Mapper, keypoints: np.ndarray, kwargs: dict) -> Callable[[np.ndarray], dict | None]:
+    """qpos (T, N) → ``quality_metrics`` against ``keypoints`` in the human wrist frame, for a mapper with target
+    vectors to score by (the vector mapper); None for any other."""
+    if not isinstance(r, Retargeter):
+        return lambda qpos: None
     p_wrist = r.to_wrist_keypoints(keypoints, **kwargs)[0]
+    return lambda qpos: quality_metrics(r, p_wrist, qpos)
+
+
+def benchmark(r: Mapper, keypoints: np.ndarray, kwargs: dict) -> dict:
+    """Both paths over ``keypoints``; times from time.perf_counter, qualities in the human wrist frame."""
+    quality = scorer(r, keypoints, kwargs)
     # One untimed solve per path first: the first call loads the compiled kernels, a cost later frames never pay.
     r.retarget(keypoints[0], **kwargs)
     r.retarget_batch(keypoints[:1], **kwargs)
     r.retarget_batch(keypoints[:2], sequence=True, **kwargs)
     stream, seconds = run_stream(r, keypoints, **kwargs)  # resets first, so the warm-up leaves no trace
 
-    def timed(**extra):
+    def timed(**extra) -> tuple[BatchResult, float]:
         runs = []
         for _ in range(BATCH_RUNS):
             start = time.perf_counter()
@@ -68,7 +81,7 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
             "p50_ms": float(np.percentile(ms, 50)),
             "p99_ms": float(np.percentile(ms, 99)),
             "converged_share": float(stream.converged.mean()),
-            "quality": quality_metrics(r, p_wrist, stream.qpos),
+            "quality": quality(stream.qpos),
             "sim": _sim_check(r, stream.qpos),
         },
         "batch": {
@@ -76,7 +89,7 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
             "runs": BATCH_RUNS,
             "mean_iterations": float(batch.iterations.mean()),
             "converged_share": float(batch.converged.mean()),
-            "quality": quality_metrics(r, p_wrist, batch.qpos),
+            "quality": quality(batch.qpos),
             "sim": _sim_check(r, batch.qpos),
         },
         "batch_sequence": {  # retarget_batch(sequence=True): the input as a recording, warm-started runs
@@ -84,12 +97,12 @@ def benchmark(r: Retargeter, keypoints: np.ndarray, kwargs: dict) -> dict:
             "runs": BATCH_RUNS,
             "mean_iterations": float(sequence.iterations.mean()),
             "converged_share": float(sequence.converged.mean()),
-            "quality": quality_metrics(r, p_wrist, sequence.qpos),
+            "quality": quality(sequence.qpos),
         },
     }
 
 
-def _sim_check(r: Retargeter, qpos: np.ndarray) -> dict:
+def _sim_check(r: Mapper, qpos: np.ndarray) -> dict:
     """The PyBullet check's totals (self-collision frames, limits, tracking) for one output trajectory."""
     from handretarget.sim.check import check_trajectory  # pybullet prints a banner on import: only when needed
 
@@ -104,7 +117,10 @@ def _sim_check(r: Retargeter, qpos: np.ndarray) -> dict:
 def run(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     keypoints, frame, description = load_bench_input(args.input, args.frame)
-    r = Retargeter.load(args.config)
+    r = load_mapper(args.config)
+    if not isinstance(r, Retargeter):
+        print(f"handretarget bench: {r.config.name} is a {r.config.mapper} config; quality is scored against the "
+              "vector mapper's target vectors, so every path's quality is null", file=sys.stderr)  # fmt: skip
     kwargs = keypoint_kwargs(args, frame)
     figures = benchmark(r, keypoints, kwargs)
     report = {

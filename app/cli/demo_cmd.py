@@ -1,4 +1,4 @@
-"""``handretarget demo``: stream the built-in input through the retargeter and say how it went.
+"""``handretarget demo``: stream the built-in input through a robot config's mapper and say how it went.
 
 It is what ``make serve`` runs until the HTTP service exists: one command that shows the whole data path
 working on a fresh machine, with or without shared/ beside the repository.
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -17,6 +18,7 @@ from handretarget.cli.io import default_input, write_result
 from handretarget.cli.options import add_config, positive_int
 from handretarget.cli.runs import run_stream
 from handretarget.quality import quality_metrics
+from handretarget.retarget.mappers import load_mapper
 from handretarget.retarget.vector import Retargeter
 
 DEFAULT_OUTPUT = Path("out") / "demo_qpos.npz"
@@ -34,26 +36,35 @@ def _mm(stats: dict) -> str:
     return "n/a" if stats["mean"] is None else f"mean {stats['mean']:.1f} mm, p95 {stats['p95']:.1f} mm"
 
 
-def run(args: argparse.Namespace) -> int:
-    torch.set_num_threads(args.threads)
-    inp = default_input()
-    r = Retargeter.load(args.config)
-    kwargs = {"frame": inp.frame, "landmarks": "world", "image_size": None}
-    stream, seconds = run_stream(r, inp.keypoints, **kwargs)
-    q = quality_metrics(r, r.to_wrist_keypoints(inp.keypoints, **kwargs)[0], stream.qpos)
-    path = write_result(args.output, r.joint_names, stream)
+def _quality_rows(q: dict) -> list[tuple[str, str]]:
     pinch = q["pinch_preserved"]
     pinch_text = "no human pinch" if pinch["share"] is None else f"{pinch['share']:.1%}"
     jitter = "n/a" if q["jitter"] is None else f"{q['jitter']:.4f} rad"
-    print(f"handretarget demo: {r.config.name}, {inp.description}, streamed with {torch.get_num_threads()} threads")
-    for label, value in (
-        ("frames", f"{q['frames']}"),
-        ("per-frame p50", f"{np.percentile(seconds * 1e3, 50):.1f} ms"),
-        ("converged", f"{stream.converged.mean():.1%}"),
+    return [
         ("wrist→tip error", _mm(q["wrist_tip_error_mm"])),
         ("pinch preserved", f"{pinch_text} of {pinch['human_pinch_pairs']} human pinch pairs"),
         ("jitter", f"{jitter} (mean |Δ²q|)"),
         ("limit violations", f"{q['limit_violations']}"),
+    ]
+
+
+def run(args: argparse.Namespace) -> int:
+    torch.set_num_threads(args.threads)
+    inp = default_input()
+    r = load_mapper(args.config)
+    kwargs: dict[str, Any] = {"frame": inp.frame, "landmarks": "world", "image_size": None}
+    stream, seconds = run_stream(r, inp.keypoints, **kwargs)
+    if isinstance(r, Retargeter):
+        quality = _quality_rows(quality_metrics(r, r.to_wrist_keypoints(inp.keypoints, **kwargs)[0], stream.qpos))
+    else:
+        quality = [("quality", f"n/a: scored against target vectors, which the {r.config.mapper} mapper has none of")]
+    path = write_result(args.output, r.joint_names, stream)
+    print(f"handretarget demo: {r.config.name}, {inp.description}, streamed with {torch.get_num_threads()} threads")
+    for label, value in (
+        ("frames", f"{len(stream.qpos)}"),
+        ("per-frame p50", f"{np.percentile(seconds * 1e3, 50):.1f} ms"),
+        ("converged", f"{stream.converged.mean():.1%}"),
+        *quality,
         ("wrote", f"{path}"),
     ):
         print(f"  {label:<17} {value}")

@@ -15,6 +15,7 @@ from handretarget import Retargeter
 from handretarget.cli import demo_cmd, io, runs
 from handretarget.cli.io import KeypointInput
 from handretarget.cli.main import main
+from handretarget.retarget.mappers import load_mapper
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = REPO_ROOT / "fixtures" / "synthetic_sequences.npz"
@@ -207,6 +208,43 @@ def test_demo_summarises_and_writes(capsys, tmp_path, keypoints, monkeypatch):
         assert label in out
     assert "test hand" in out and "  frames            4\n" in out
     assert np.load(tmp_path / "demo.npz")["qpos"].shape == (4, 16)
+
+
+def test_bench_takes_any_mapper_and_says_it_cannot_score_one_without_target_vectors(capsys, small_npz):
+    """The five-to-three mapper streams and batches like any; quality needs the vector mapper's target vectors."""
+    threads = torch.get_num_threads()
+    try:
+        code = main(["bench", "--config", "three_finger", "--input", str(small_npz), "--frame", "wrist",
+                     "--threads", "1"])  # fmt: skip
+    finally:
+        torch.set_num_threads(threads)
+    assert code == 0
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert report["config"] == "three_finger"
+    for path in ("stream", "batch", "batch_sequence"):
+        assert report[path]["quality"] is None
+        assert 0.0 <= report[path]["converged_share"] <= 1.0
+    assert report["batch"]["mean_iterations"] == 0.0  # closed form
+    assert report["stream"]["sim"]["frames"] == N_FRAMES
+    assert "three_finger is a five_to_three config" in captured.err and "quality is null" in captured.err
+
+
+def test_demo_streams_a_joint_mapper_and_says_why_there_is_no_quality(capsys, tmp_path, keypoints, monkeypatch):
+    monkeypatch.setattr(demo_cmd, "default_input", lambda: KeypointInput(keypoints[:4], "wrist", "test hand"))
+    threads = torch.get_num_threads()
+    try:
+        code = main(["demo", "--config", "allegro_right_joint", "-o", str(tmp_path / "demo.npz")])
+    finally:
+        torch.set_num_threads(threads)
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "handretarget demo: allegro_right_joint, test hand" in out and "  frames            4\n" in out
+    assert "  quality           n/a: scored against target vectors, which the joint mapper has none of\n" in out
+    assert "wrist→tip error" not in out
+    written = np.load(tmp_path / "demo.npz")["qpos"]
+    expected = load_mapper("allegro_right_joint").retarget_batch(keypoints[:4], frame="wrist").qpos
+    np.testing.assert_array_equal(written, expected)  # closed form: the stream is the batch
 
 
 def test_default_input_falls_back_to_the_generated_sequences(tmp_path, monkeypatch):
