@@ -79,6 +79,46 @@ def default_input() -> KeypointInput:
     return KeypointInput(as_keypoints(p)[0], "wrist", f"synthetic {SYNTHETIC.name} ({'+'.join(SYNTHETIC_KEYS)})")
 
 
+@dataclass(frozen=True)
+class Readings:
+    """An input device's readings from a .jsonl file, in order."""
+
+    device: str
+    readings: list[dict]  # each reading's fields, as the device's ``Fields`` take them
+    t: list[float | None]  # each reading's time, s, where the line gives one
+
+
+def read_readings(path: str | Path) -> Readings:
+    """.jsonl, one reading per line: ``{"device": KIND, "reading": {...}, "t": s}`` (``t`` optional), one
+    device per file: the lines a client would send as ``hand`` messages."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInput(f"{path}: no such file")
+    kinds, readings, times = set(), [], []
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInput(f"{path}: not a readable text file ({exc})") from exc
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            obj = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise InvalidInput(f"{path}:{n}: not valid JSON ({exc})") from exc
+        if not (isinstance(obj, dict) and isinstance(obj.get("device"), str) and isinstance(obj.get("reading"), dict)):
+            raise InvalidInput(f'{path}:{n}: expected {{"device": KIND, "reading": {{...}}, "t": s}}')
+        t = obj.get("t")
+        if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float)) or not np.isfinite(t)):
+            raise InvalidInput(f"{path}:{n}: t: expected a finite number of seconds, got {t!r}")
+        kinds.add(obj["device"])
+        readings.append(obj["reading"])
+        times.append(None if t is None else float(t))
+    if len(kinds) != 1:
+        raise InvalidInput(f"{path}: expected the readings of one device, got {sorted(kinds) or 'no readings'}")
+    return Readings(kinds.pop(), readings, times)
+
+
 def write_result(path: str | Path, joint_names: list[str], result: BatchResult) -> Path:
     """qpos (T, N) float64, joint_names, cost (T,), converged (T,) bool, iterations (T,) → ``path`` as given."""
     path = Path(path)

@@ -1,13 +1,16 @@
-"""``handretarget retarget IN -o OUT.npz``: a keypoint file → a joint trajectory file."""
+"""``handretarget retarget IN -o OUT.npz``: a keypoint file, or an input device's readings (.jsonl) → a joint
+trajectory file."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from handretarget.cli.io import read_keypoints, write_result
+from handretarget.cli.io import read_keypoints, read_readings, write_result
 from handretarget.cli.options import add_config, add_keypoint_options, keypoint_kwargs
-from handretarget.cli.runs import CHUNK, run_batch, run_stream
+from handretarget.cli.runs import CHUNK, run_batch, run_readings, run_stream
+from handretarget.errors import InvalidInput
+from handretarget.human.devices import DEVICES, DeviceOptions
 from handretarget.retarget.mappers import load_mapper
 
 
@@ -16,9 +19,11 @@ def add_parser(sub) -> None:
         "retarget",
         help="retarget a keypoint file to joint angles",
         description="IN: .npz with array 'keypoints', or .json (a list, or an object with key 'keypoints'); "
-        "(21, 3) or (T, 21, 3) metres, MediaPipe order. OUT.npz: qpos, joint_names, cost, converged, iterations.",
+        "(21, 3) or (T, 21, 3) metres, MediaPipe order. Or .jsonl: one reading of an input device a line, "
+        f'{{"device": KIND, "reading": {{...}}, "t": s}} (KIND: {", ".join(DEVICES)}), streamed in order. '
+        "OUT.npz: qpos, joint_names, cost, converged, iterations.",
     )
-    p.add_argument("input", metavar="IN", help="keypoints, .npz or .json")
+    p.add_argument("input", metavar="IN", help="keypoints (.npz, .json) or device readings (.jsonl)")
     p.add_argument("-o", "--output", required=True, metavar="OUT.npz", help="where to write the joint trajectory")
     add_config(p)
     add_keypoint_options(p)
@@ -33,10 +38,13 @@ def add_parser(sub) -> None:
         action="store_true",
         help="the file as one recording: frames coupled by a smoothness term (objective.smoothness), for datasets",
     )
+    p.add_argument("--glove", default=DeviceOptions().glove, help="glove readings: the calibration (models/gloves/)")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if str(args.input).lower().endswith(".jsonl"):
+        return _run_readings(args)
     keypoints = read_keypoints(args.input)  # before loading the robot, so a bad file fails fast
     r = load_mapper(args.config)
     kwargs = keypoint_kwargs(args, args.frame)
@@ -51,4 +59,18 @@ def run(args: argparse.Namespace) -> int:
         f"handretarget: {len(result.qpos)} frames, {result.converged.mean():.1%} converged, wrote {path}",
         file=sys.stderr,
     )
+    return 0
+
+
+def _run_readings(args: argparse.Namespace) -> int:
+    if args.trajectory:
+        raise InvalidInput("--trajectory: device readings are streamed in order; drop --trajectory")
+    readings = read_readings(args.input)  # before loading the robot, so a bad file fails fast
+    if readings.device not in DEVICES:
+        raise InvalidInput(f"{args.input}: device {readings.device!r} is not one of {list(DEVICES)}")
+    r = load_mapper(args.config)
+    result = run_readings(r, readings, DeviceOptions(glove=args.glove))
+    path = write_result(args.output, r.joint_names, result)
+    print(f"handretarget: {len(result.qpos)} {readings.device} readings, {result.converged.mean():.1%} converged, "
+          f"wrote {path}", file=sys.stderr)  # fmt: skip
     return 0

@@ -7,7 +7,10 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from handretarget.retarget.base import BatchResult, Mapper
+from handretarget.cli.io import Readings
+from handretarget.human.devices import DeviceOptions, open_device
+from handretarget.retarget.base import BatchResult, Mapper, RetargetResult
+from handretarget.stream import Stream
 
 CHUNK = 256  # frames per batched solve: bounds memory, and gives the progress bar steps
 
@@ -26,17 +29,29 @@ def run_batch(r: Mapper, keypoints: np.ndarray, chunk: int | None = None, **kwar
 
 
 def run_stream(r: Mapper, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
-    """(T, 21, 3) → (BatchResult, seconds per frame (T,)): reset, then warm-started frame after frame."""
-    r.reset()
+    """(T, 21, 3) → (BatchResult, seconds per frame (T,)): a new stream, warm-started frame after frame."""
+    stream, name = Stream.of(r), r.config.name
     results, seconds = [], np.empty(keypoints.shape[0])
     for t, p in enumerate(tqdm(keypoints, unit="frame", desc="stream")):
         start = time.perf_counter()
-        results.append(r.retarget(p, **kwargs))
+        results.append(stream.solve(name, p, **kwargs))
         seconds[t] = time.perf_counter() - start
-    out = BatchResult(
+    return _stacked(results), seconds
+
+
+def run_readings(r: Mapper, readings: Readings, options: DeviceOptions | None = None) -> BatchResult:
+    """An input device's readings, streamed in order on a new stream → BatchResult."""
+    device, stream, name = open_device(readings.device, r.config.hand, options), Stream.of(r), r.config.name
+    results = [stream.solve_reading(name, device.read(fields), t=t, seq=k)
+               for k, (fields, t) in enumerate(zip(tqdm(readings.readings, unit="reading", desc="stream"),
+                                                   readings.t, strict=True))]  # fmt: skip
+    return _stacked(results)
+
+
+def _stacked(results: list[RetargetResult]) -> BatchResult:
+    return BatchResult(
         qpos=np.stack([res.qpos for res in results]).astype(np.float64),
         cost=np.array([res.cost for res in results]),
         iterations=np.array([res.iterations for res in results]),
         converged=np.array([res.converged for res in results]),
     )
-    return out, seconds

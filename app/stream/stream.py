@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from handretarget.errors import InvalidInput
+from handretarget.human.devices import Reading
 from handretarget.human.state import HandState
 from handretarget.record import FrameRecord, HumanInput
 from handretarget.record.build import hand_frame, image_frame, keypoint_frames
@@ -102,6 +103,13 @@ class Stream:
         ``seq``: the client's, as sent; ``clock``: the filter's time where the caller keeps its own (default t)."""
         return self.solve_many(robot, [hand], human=None if human is None else [human], frame=frame,
                                landmarks=landmarks, image_size=image_size, t=t, seq=seq, clock=clock)[0]  # fmt: skip
+
+    def solve_reading(self, robot: str, reading: Reading, *, t: float | None = None, seq: int | None = None,
+                      clock: float | None = None) -> RetargetResult:  # fmt: skip
+        """One reading of an input device (``handretarget.human.devices``) → the command, published with the
+        reading as the device gave it."""
+        human = HumanInput(kind=reading.given, values=reading.values, frame=reading.given_frame)
+        return self.solve(robot, reading.hand, human=human, frame=reading.frame, t=t, seq=seq, clock=clock)
 
     def solve_many(self, robot: str, hands: Sequence, *, human: Sequence[HumanInput] | None = None,
                    frame: str = "world", landmarks: str = "world", image_size=None, t: float | None = None,

@@ -1,0 +1,30 @@
+"""A data glove: raw sensor counts, read through its calibration (``models/gloves/``) into the parametric
+hand's joint angles and the keypoints they give (``handretarget.human.glove``)."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat
+
+from handretarget.human.devices.base import Device, DeviceOptions, Reading, Side
+from handretarget.human.glove import Glove as GloveModel
+from handretarget.human.glove import GloveCalibration
+from handretarget.human.hand_model import HandShape, HumanHandModel
+
+
+class GloveReading(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    values: list[StrictFloat] = Field(description="The glove's raw sensor counts, in its calibration's order.")
+
+
+class Glove(Device):
+    kind = "glove"
+    Fields = GloveReading
+
+    def __init__(self, side: Side, options: DeviceOptions | None = None):
+        super().__init__(side, options)
+        self.glove = GloveModel(GloveCalibration.load(self.options.glove), HumanHandModel(HandShape(side=side)))
+
+    def reading(self, fields: GloveReading) -> Reading:
+        state = self.glove.state(fields.values)  # InvalidInput for a wrong count or a non-finite value
+        return Reading(state, "wrist", "joint_angles", state.joint_angles[0])
