@@ -17,7 +17,8 @@ from handretarget.config import MODELS_DIR, URDF_DIR_VAR, MapperConfig, availabl
 from handretarget.errors import ConfigError
 from handretarget.human.hand_model import POSE_KINDS
 from handretarget.human.state import HandState
-from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.result import BatchResult, RetargetResult
+from handretarget.retarget.base import MapperBase
 from handretarget.retarget.vector import Retargeter
 
 # Small batched matrices gain nothing from intra-op threads, and on a 2-core machine shared with other jobs
@@ -164,7 +165,7 @@ class TipHeight(MapperBase):
 
     def step(self, state, previous):
         seen = 1 if previous is None else previous + 1
-        return Step(self._q(state)[0], 0.0, seen, True), seen
+        return RetargetResult(self._q(state)[0], 0.0, seen, True), seen
 
     def solve_batch(self, state, **options):
         q = self._q(state)

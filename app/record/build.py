@@ -7,36 +7,21 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Protocol
 
 import numpy as np
 
 from handretarget.record.frame import FrameRecord, HumanInput, SolverStatus
+from handretarget.result import RetargetResult
 from handretarget.vision.detector import Detection
 
 
-class Answer(Protocol):
-    """A solve's outcome: ``RetargetResult``, or the service's ``Joints`` for one hand."""
-
-    @property
-    def qpos(self) -> object: ...  # (N,) rad
-
-    @property
-    def cost(self) -> float | None: ...
-
-    @property
-    def iterations(self) -> int: ...
-
-    @property
-    def converged(self) -> bool: ...
-
-
-def solver_status(answer: Answer, ms: float) -> SolverStatus:
+def solver_status(answer: RetargetResult, ms: float) -> SolverStatus:
     cost = None if answer.cost is None or not math.isfinite(answer.cost) else float(answer.cost)
     return SolverStatus(converged=bool(answer.converged), cost=cost, iterations=int(answer.iterations), ms=ms)
 
 
-def hand_frame(human: HumanInput, answer: Answer, solve_ms: float, *, t: float | None, seq: int | None) -> FrameRecord:
+def hand_frame(human: HumanInput, answer: RetargetResult, solve_ms: float, *, t: float | None,
+               seq: int | None) -> FrameRecord:  # fmt: skip
     """A hand given other than as an image (keypoints, joint angles, fingertip poses) and its answer."""
     qpos = np.asarray(answer.qpos, dtype=np.float64)
     return FrameRecord(timestamp=time.time(), t=t, client_seq=seq, human=human, qpos=qpos,
@@ -45,7 +30,7 @@ def hand_frame(human: HumanInput, answer: Answer, solve_ms: float, *, t: float |
 
 def keypoint_frames(
     keypoints: np.ndarray,
-    answers: Sequence[Answer],
+    answers: Sequence[RetargetResult],
     solve_ms: Sequence[float],
     *,
     frame: str,
@@ -67,7 +52,7 @@ def image_frame(
     data: bytes,
     image_size: tuple[int, int],
     detection: Detection | None,
-    answer: Answer | None,
+    answer: RetargetResult | None,
     solve_ms: float | None,
     reason: str | None,
     *,

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, NamedTuple, Protocol
+from typing import Any, ClassVar, Literal, Protocol
 
 import numpy as np
 
@@ -21,36 +20,11 @@ from handretarget.errors import InvalidInput
 from handretarget.human.derive import complete
 from handretarget.human.state import HandState, Part
 from handretarget.human.wrist_frame import read_hand_state
+from handretarget.result import BatchResult, RetargetResult
 from handretarget.retarget.filters import FilterParams, JointFilter
 
 Frame = Literal["world", "wrist"]
 Landmarks = Literal["world", "image"]
-
-
-@dataclass(frozen=True)
-class RetargetResult:
-    qpos: np.ndarray  # (N,) rad, joint_names order, within limits; filtered when the session filters
-    cost: float
-    iterations: int
-    converged: bool
-    qpos_raw: np.ndarray  # (N,) the solver's answer before the output filter
-
-
-@dataclass(frozen=True)
-class BatchResult:
-    qpos: np.ndarray  # (T, N)
-    cost: np.ndarray  # (T,)
-    iterations: np.ndarray  # (T,)
-    converged: np.ndarray  # (T,) bool
-
-
-class Step(NamedTuple):
-    """A mapper's answer to one streamed frame, before the session's output filter."""
-
-    q: np.ndarray  # (N,) rad
-    cost: float
-    iterations: int
-    converged: bool
 
 
 class Mapper(Protocol):
@@ -110,7 +84,7 @@ class Session:
             raise InvalidInput(f"keypoints: the streaming path takes one hand (21, 3), got {got}")
         step, previous = self._mapper.step(state, self._previous if self._warm_start else None)
         self._previous = previous
-        q_raw = step.q.copy()
+        q_raw = step.qpos.copy()
         q = self._filter(q_raw, timestamp)
         if not np.isfinite(q).all():  # odd timestamps can blow up one_euro's speed estimate: restart it
             self._filter.reset()
@@ -148,7 +122,7 @@ class MapperBase(ABC):
         return cls(load_config(cls.Config, name_or_path), **kwargs)
 
     @abstractmethod
-    def step(self, state: HandState, previous: Any) -> tuple[Step, Any]:
+    def step(self, state: HandState, previous: Any) -> tuple[RetargetResult, Any]:
         """One streamed frame (a one-frame state) and what the previous frame left (None at the start) →
         its answer and what to hand the next frame."""
 
@@ -172,12 +146,7 @@ class MapperBase(ABC):
         for t in range(len(state)):
             step, previous = self.step(state.frame(t), previous)
             steps.append(step)
-        return BatchResult(
-            qpos=np.stack([s.q for s in steps]),
-            cost=np.array([s.cost for s in steps], dtype=np.float64),
-            iterations=np.array([s.iterations for s in steps], dtype=np.int64),
-            converged=np.array([s.converged for s in steps], dtype=bool),
-        )
+        return BatchResult.stack(steps)
 
     def read(
         self, hand, *, frame: Frame = "world", landmarks: Landmarks = "world", image_size=None, needs=None

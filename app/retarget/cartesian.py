@@ -37,7 +37,8 @@ from handretarget.human.tip_poses import R_wrist_aux, pose, tip_poses
 from handretarget.objective.cost import VectorObjective
 from handretarget.objective.params import ObjectiveParams
 from handretarget.objective.targets import Targets, VectorSet
-from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.result import BatchResult, RetargetResult
+from handretarget.retarget.base import MapperBase
 from handretarget.robot.urdf import load_kinematic_model, rpy_xyz_matrix
 from handretarget.solver.backend import BackendName, make_backend
 from handretarget.solver.params import SolverParams
@@ -254,7 +255,7 @@ class CartesianMapper(MapperBase):
         R_ee = T[..., :3, :3] @ self._R_ee_ree.transpose(0, 2, 1)
         return R_ee, T[..., :3, 3], np.broadcast_to(self.q_rest, (len(T), len(self.q_rest)))
 
-    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
+    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[RetargetResult, np.ndarray]:
         """Warm-started from the previous answer (or from q_c, ``START_AT_CENTRE``) and pulled toward it:
         γ‖q − q_c‖² + s‖q − q_prev‖² is carried as γ'‖q − q_ref‖² with γ' = γ + s, q_ref = (γ·q_c + s·q_prev)/γ'."""
         R_ee, P_des, q_c = self.goal(state)
@@ -267,14 +268,14 @@ class CartesianMapper(MapperBase):
             q_ref = (p.gamma * q_c + p.smoothness * previous) / gamma if gamma > 0 else q_c
         sol = self.backend.solve_targets(self._targets(R_ee, P_des, q_ref), q0, self.config.solver.max_iters_stream,
                                          gamma=gamma)  # fmt: skip
-        return Step(sol.q[0], float(sol.cost[0]), int(sol.iterations[0]), bool(sol.converged[0])), sol.q
+        return sol.frame(0), sol.qpos
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
         """Independent frames, each started at its centre (q_rest; the hybrid's joint-mapped q)."""
         self.refuse_solver_options(options)
         R_ee, P_des, q_c = self.goal(state)
         sol = self.backend.solve_targets(self._targets(R_ee, P_des, q_c), q_c, self.config.solver.max_iters)
-        return BatchResult(sol.q, sol.cost, sol.iterations, sol.converged)
+        return sol
 
     def robot_fingertips(self, q: np.ndarray) -> np.ndarray:
         """q (T, N) → the robot fingertip poses (T, F, 4, 4) in {RW}, axes as the human fingertip frame's

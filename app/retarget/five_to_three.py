@@ -28,7 +28,8 @@ from handretarget.config import MapperConfig
 from handretarget.human.hand_model import JOINT_NAMES as HUMAN_JOINT_NAMES
 from handretarget.human.hand_model import HumanHandModel
 from handretarget.human.state import HandState
-from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.result import BatchResult, RetargetResult
+from handretarget.retarget.base import MapperBase
 from handretarget.robot import three_finger as tf
 from handretarget.sim.params import GraspCheckParams
 
@@ -130,11 +131,11 @@ class FiveToThree(MapperBase):
         p = state.array("keypoints")
         return p * np.array([1.0, -1.0, 1.0]) if self.config.hand == "left" else p
 
-    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
+    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[RetargetResult, np.ndarray]:
         """The IK branch nearest the previous answer (3, 3)."""
         theta, inner = self.solve(self._right(state), None if previous is None else previous[None])
         cost = float((inner.error_m[0] ** 2).sum())
-        return Step(theta[0].reshape(-1), cost, 0, bool(inner.reachable[0].all())), theta[0]
+        return RetargetResult(theta[0].reshape(-1), cost, 0, bool(inner.reachable[0].all())), theta[0]
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
         self.refuse_solver_options(options)

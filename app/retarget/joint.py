@@ -19,7 +19,8 @@ from handretarget.errors import ConfigError
 from handretarget.human.hand_model import JOINT_NAMES as HUMAN_JOINTS
 from handretarget.human.hand_model import HumanHandModel
 from handretarget.human.state import HandState
-from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.result import BatchResult, RetargetResult
+from handretarget.retarget.base import MapperBase
 from handretarget.robot.urdf import read_urdf_limits
 
 Range = tuple[float, float]
@@ -101,8 +102,8 @@ class JointMapper(MapperBase):
         share = (human_angles[:, self._human] - self._lo_h) / (self._hi_h - self._lo_h)
         return np.clip(self._from + share * (self._to - self._from), self.lower, self.upper)
 
-    def step(self, state: HandState, previous) -> tuple[Step, None]:
-        return Step(self.map(state.array("joint_angles"))[0], 0.0, 0, True), None
+    def step(self, state: HandState, previous) -> tuple[RetargetResult, None]:
+        return RetargetResult(self.map(state.array("joint_angles"))[0], 0.0, 0, True), None
 
     def solve_batch(self, state: HandState, **options) -> BatchResult:
         self.refuse_solver_options(options)

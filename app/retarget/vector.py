@@ -18,11 +18,12 @@ from handretarget.errors import InvalidInput
 from handretarget.human.state import HandState
 from handretarget.objective.cost import VectorObjective
 from handretarget.objective.targets import Targets, VectorSet, build_targets
-from handretarget.retarget.base import BatchResult, MapperBase, Step
+from handretarget.result import BatchResult, RetargetResult
+from handretarget.retarget.base import MapperBase
 from handretarget.retarget.vector_config import KeepApartSpec, VectorConfig, VectorSpec
 from handretarget.robot.kinematics import KinematicModel
 from handretarget.robot.urdf import load_kinematic_model, rpy_xyz_matrix
-from handretarget.solver.backend import BackendName, Solution, cpu_threads, make_backend
+from handretarget.solver.backend import BackendName, cpu_threads, make_backend
 
 log = logging.getLogger(__name__)
 FRAME_WARN_DEG = 45.0  # a robot's straight middle finger and the human's, in the robot wrist frame
@@ -134,10 +135,10 @@ class Retargeter(MapperBase):
                 "(docs/configs.md)", self.config.name, angle,
             )  # fmt: skip
 
-    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[Step, np.ndarray]:
+    def step(self, state: HandState, previous: np.ndarray | None) -> tuple[RetargetResult, np.ndarray]:
         """Warm-started from the previous answer (1, N) and pulled toward it (``Backend.follow``)."""
         sol = self.backend.follow(state.array("keypoints"), previous, self.q_rest)
-        return Step(sol.q[0], float(sol.cost[0]), int(sol.iterations[0]), bool(sol.converged[0])), sol.q
+        return sol.frame(0), sol.qpos
 
     def solve_batch(
         self, state: HandState, *, n_starts: int | None = None, trajectory: bool = False, runs=None, **options
@@ -161,7 +162,7 @@ class Retargeter(MapperBase):
         q0 = np.repeat(self._starts(K), T, axis=0)  # start-major: rows k*T .. k*T+T-1
         sol = self.backend.solve(np.tile(p_wrist, (K, 1, 1)), q0, np.zeros_like(q0), self.config.solver.max_iters)
         pick = sol.cost.reshape(K, T).argmin(0) * T + np.arange(T)
-        return _batch(Solution(*(x[pick] for x in sol)))
+        return sol.take(pick)
 
     def solve_sequence(self, state: HandState, *, runs: int | None = None, **options) -> BatchResult:
         """The recording split into ``runs`` contiguous pieces (default: the backend's, one per CPU thread of
@@ -173,9 +174,9 @@ class Retargeter(MapperBase):
             raise InvalidInput("trajectory: solves the whole sequence itself; no sequence, runs or n_starts > 1")
         if given or set(options) - {"n_starts", "trajectory"}:
             raise InvalidInput(f"{', '.join(sorted(options))}: not an option of sequence=True (it takes runs)")
-        return _batch(self._runs(state.array("keypoints"), runs))
+        return self._runs(state.array("keypoints"), runs)
 
-    def _runs(self, p_wrist: np.ndarray, runs: int | None) -> Solution:
+    def _runs(self, p_wrist: np.ndarray, runs: int | None) -> BatchResult:
         T = p_wrist.shape[0]
         R = self.backend.default_runs if runs is None else runs
         if isinstance(R, bool) or not isinstance(R, (int, np.integer)) or R < 1:
@@ -191,7 +192,7 @@ class Retargeter(MapperBase):
         C_t(q) + s·n_t·‖q − m_t‖² + const (m_t the neighbours' mean, n_t their number); the solver's
         regularisation γ‖q − q_ref‖² carries it as γ' = γ + 2s, q_ref = (γ·q_ref⁰ + 2s·m_t) / γ' — an end
         frame counts its one neighbour twice (γ stays one number for the batch)."""
-        start = _batch(self._runs(p_wrist, cpu_threads()))  # the same runs on both backends
+        start = self._runs(p_wrist, cpu_threads())  # the same runs on both backends
         q = start.qpos.copy()
         T = q.shape[0]
         if T < 2:
@@ -208,7 +209,7 @@ class Retargeter(MapperBase):
                 after = np.where((idx == T - 1)[:, None], before, after)
                 q_ref = s * (before + after) / g  # (γ·0 + 2s·m_t) / γ': batches regularise toward q = 0
                 sol = self.backend.solve(p_wrist[idx], q[idx], q_ref, self.config.solver.max_iters_stream, gamma=g)
-                q[idx], cost[idx], converged[idx] = sol.q, sol.cost, sol.converged
+                q[idx], cost[idx], converged[idx] = sol.qpos, sol.cost, sol.converged
                 iterations[idx] += sol.iterations
         return BatchResult(qpos=q, cost=cost, iterations=iterations, converged=converged)
 
@@ -222,6 +223,3 @@ class Retargeter(MapperBase):
         frac = np.linspace(0.15, 0.85, k - 1)[:, None]
         return np.concatenate([self.q_rest, self.lower + frac * (self.upper - self.lower)], 0)
 
-
-def _batch(sol: Solution) -> BatchResult:
-    return BatchResult(qpos=sol.q, cost=sol.cost, iterations=sol.iterations, converged=sol.converged)

@@ -13,7 +13,7 @@ import contextlib
 import functools
 import logging
 from abc import ABC, abstractmethod
-from typing import ClassVar, Literal, NamedTuple
+from typing import ClassVar, Literal
 
 import numba as nb
 import numpy as np
@@ -23,6 +23,7 @@ from handretarget.errors import InvalidInput
 from handretarget.objective.cost import VectorObjective
 from handretarget.objective.params import ObjectiveParams
 from handretarget.objective.targets import Targets, build_targets
+from handretarget.result import BatchResult
 from handretarget.solver.compiled import KernelModel, forward_points, pack, solve_compiled
 from handretarget.solver.compiled_targets import TargetBuilder
 from handretarget.solver.lm import solve
@@ -53,20 +54,13 @@ def cpu_threads() -> int:
         return nb.get_num_threads()
 
 
-class Solution(NamedTuple):
-    q: np.ndarray  # (B, N) rad, within the limits
-    cost: np.ndarray  # (B,)
-    iterations: np.ndarray  # (B,)
-    converged: np.ndarray  # (B,) bool
-
-
-def keep_finite(sol: Solution, q_start: np.ndarray) -> Solution:
+def keep_finite(sol: BatchResult, q_start: np.ndarray) -> BatchResult:
     """Never hand a NaN to hardware: a non-finite answer keeps its frame's start (B, N), marked failed."""
-    bad = ~np.isfinite(sol.q).all(-1)
+    bad = ~np.isfinite(sol.qpos).all(-1)
     if not bad.any():
         return sol
     log.warning("%d frame(s) gave a non-finite solution; returning the start pose", int(bad.sum()))
-    return Solution(np.where(bad[:, None], q_start, sol.q), sol.cost, sol.iterations, sol.converged & ~bad)
+    return BatchResult(np.where(bad[:, None], q_start, sol.qpos), sol.cost, sol.iterations, sol.converged & ~bad)
 
 
 class Backend(ABC):
@@ -88,8 +82,8 @@ class Backend(ABC):
         """Targets for p_wrist (B, 21, 3) and q_ref (B, N) in the form this backend solves with."""
 
     @abstractmethod
-    def _solve_targets(self, targets: Targets, q0: np.ndarray, max_iters: int, gamma: float | None) -> Solution:
-        """Targets of B frames (this backend's form, or numpy), q0 (B, N) → Solution; ``gamma`` replaces the
+    def _solve_targets(self, targets: Targets, q0: np.ndarray, max_iters: int, gamma: float | None) -> BatchResult:
+        """Targets of B frames (this backend's form, or numpy), q0 (B, N) → BatchResult; ``gamma`` replaces the
         objective's."""
 
     def solve_targets(self, targets: Targets, q0: np.ndarray, max_iters: int, gamma: float | None = None):
@@ -99,13 +93,13 @@ class Backend(ABC):
 
     def solve(
         self, p_wrist: np.ndarray, q0: np.ndarray, q_ref: np.ndarray, max_iters: int, gamma: float | None = None
-    ) -> Solution:
+    ) -> BatchResult:
         """p_wrist (B, 21, 3), q0 and q_ref (B or 1, N) → the solution, numpy; ``gamma`` replaces the
         regularisation weight (how the smoothness terms ride on γ‖q − q_ref‖²)."""
         q_ref = np.broadcast_to(q_ref, (p_wrist.shape[0], q0.shape[-1]))
         return self.solve_targets(self.targets(p_wrist, q_ref), q0, max_iters, gamma)
 
-    def follow(self, p_wrist: np.ndarray, q_prev: np.ndarray | None, q_rest: np.ndarray) -> Solution:
+    def follow(self, p_wrist: np.ndarray, q_prev: np.ndarray | None, q_rest: np.ndarray) -> BatchResult:
         """One streamed frame (1, 21, 3), warm-started from the previous answer ``q_prev`` (1, N), or from
         ``q_rest`` when there is none. It minimises C(q) + s·‖q − q_prev‖² (s = ``objective.smoothness``, the
         causal half of the trajectory mode's term), which the solver's γ‖q − q_ref‖² carries as γ' = γ + s,
@@ -118,7 +112,7 @@ class Backend(ABC):
         q_ref = p.smoothness * q_prev / g if g > 0 else np.zeros_like(q_prev)
         return self.solve(p_wrist, q_prev, q_ref, max_iters, gamma=g)
 
-    def solve_runs(self, p_wrist: np.ndarray, bounds: np.ndarray, q_rest: np.ndarray) -> Solution:
+    def solve_runs(self, p_wrist: np.ndarray, bounds: np.ndarray, q_rest: np.ndarray) -> BatchResult:
         """The frames (T, 21, 3) as runs ``bounds[r] .. bounds[r+1]``, each frame ``follow``-ing the one
         before it and each run starting from ``q_rest`` (1, N): exactly a streaming session per run."""
         parts = []
@@ -127,8 +121,8 @@ class Backend(ABC):
             for t in range(start, stop):
                 sol = self.follow(p_wrist[t : t + 1], q_prev, q_rest)
                 parts.append(sol)
-                q_prev = sol.q
-        return Solution(*(np.concatenate([getattr(x, f) for x in parts]) for f in Solution._fields))
+                q_prev = sol.qpos
+        return BatchResult.concat(parts)
 
     @functools.cached_property
     def kernel_model(self) -> KernelModel:
@@ -181,7 +175,8 @@ class TorchBackend(Backend):
             self.solver_params,
             max_iters,
         )
-        return Solution(*(x.cpu().numpy() for x in (res.q.double(), res.cost.double(), res.iterations, res.converged)))
+        parts = (res.q.double(), res.cost.double(), res.iterations, res.converged)
+        return BatchResult(*(x.cpu().numpy() for x in parts))
 
 
 class CompiledBackend(Backend):
@@ -203,7 +198,7 @@ class CompiledBackend(Backend):
 
     def _solve_targets(self, targets, q0, max_iters, gamma):
         with _torch_threads_kept():
-            return Solution(
+            return BatchResult(
                 *solve_compiled(
                     self.kernel_model, targets, q0, self.objective_params, self.solver_params, max_iters, gamma=gamma
                 )
@@ -215,7 +210,7 @@ class CompiledBackend(Backend):
         targets = self.targets(p_wrist, np.zeros_like(q0))
         p, s = self.objective_params, self.solver_params
         with _torch_threads_kept():
-            return Solution(*solve_compiled(self.kernel_model, targets, q0, p, s, s.max_iters_stream, runs=bounds))
+            return BatchResult(*solve_compiled(self.kernel_model, targets, q0, p, s, s.max_iters_stream, runs=bounds))
 
 
 def make_backend(kind: BackendName, objective: VectorObjective, solver: SolverParams) -> Backend:
