@@ -15,16 +15,19 @@ the defaults.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, TypeVar
 
 from pydantic import ConfigDict, StrictFloat
+from starlette.websockets import WebSocket
 
 from handretarget.server.errors import describe
 from handretarget.server.exo_schemas import FramePoses, Operator
 from handretarget.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
 from handretarget.server.transport import Binary, Header, Message, pump
 
+P = TypeVar("P")
 _STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" for 1, no true for 1.0
 
 # ---- client → server --------------------------------------------------------------------------------------
@@ -204,7 +207,9 @@ def error_reply(exc: BaseException) -> ErrorMessage:
     return ErrorMessage(error=describe(exc).body()["error"])
 
 
-async def serve(websocket, *, prepare, solve, max_bytes: int) -> None:
+async def serve(
+    websocket: WebSocket, *, prepare: Callable[[Message], P], solve: Callable[[Message, P], Message], max_bytes: int
+) -> None:
     """``transport.pump`` with this module's messages and error replies: what every WebSocket route runs."""
     await pump(
         websocket, incoming=INCOMING, binary=ImageMessage, prepare=prepare, solve=solve, on_error=error_reply,

@@ -11,7 +11,6 @@ dropped, so a slow solver never builds a queue. The pump stamps every reply with
 from __future__ import annotations
 
 import asyncio
-import functools
 import json
 import math
 import time
@@ -27,6 +26,7 @@ from starlette.websockets import WebSocket
 from handretarget.server.errors import BadMessage, PayloadTooLarge, message_error
 
 T = TypeVar("T")
+P = TypeVar("P")  # what a route's ``prepare`` hands its ``solve``
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,9 +84,15 @@ def loads(text: str | bytes) -> Any:
         raise BadMessage(f"message: not valid JSON ({exc})") from None
 
 
-@functools.cache
-def _adapter(cls: type[Message]) -> TypeAdapter:
-    return TypeAdapter(cls)  # built once per class, not per connection
+_ADAPTERS: dict[type[Message], TypeAdapter[Message]] = {}
+
+
+def _adapter(cls: type[Message]) -> TypeAdapter[Message]:
+    """Built once per class, not per connection (a dict, not functools.cache: mypy takes a class whose
+    instances hash, as a frozen dataclass's do, for an unhashable key)."""
+    if cls not in _ADAPTERS:
+        _ADAPTERS[cls] = TypeAdapter(cls)
+    return _ADAPTERS[cls]
 
 
 class Decoder:
@@ -131,8 +137,9 @@ class Decoder:
         if isinstance(message, Header):
             self._header = message
             return None
-        if getattr(message, "seq", None) is not None:
-            self._previous_seq = message.seq
+        seq = getattr(message, "seq", None)  # a message type may have none
+        if seq is not None:
+            self._previous_seq = seq
         return message
 
     def _binary(self, data: bytes) -> Binary:
@@ -186,9 +193,9 @@ class LatestSlot(Generic[T]):
 
 
 @dataclass(frozen=True)
-class _Pending:
+class _Pending(Generic[P]):
     message: Message
-    payload: Any
+    payload: P
     received_at: float  # time.perf_counter()
 
 
@@ -210,8 +217,9 @@ async def _in_worker(fn: Callable[..., T], *args: Any) -> T:
     """``fn(*args)`` in a worker thread: asyncio's executor hop is cheaper than anyio.to_thread's, and a
     stream pays it on every frame. Shielded like anyio.to_thread: a cancelled connection waits for its solve
     to end before it releases its state."""
-    with anyio.CancelScope(shield=True):
-        return await asyncio.get_running_loop().run_in_executor(_SOLVERS, fn, *args)
+    with anyio.CancelScope(shield=True):  # shielded, it is never cancelled: the result is always set
+        result = await asyncio.get_running_loop().run_in_executor(_SOLVERS, fn, *args)
+    return result
 
 
 async def pump(
@@ -219,8 +227,8 @@ async def pump(
     *,
     incoming: Mapping[str, type[Message]],
     binary: type[Binary] | None = None,
-    prepare: Callable[[Message], Any],
-    solve: Callable[[Message, Any], Message],
+    prepare: Callable[[Message], P],
+    solve: Callable[[Message, P], Message],
     on_error: Callable[[BaseException], Message],
     max_bytes: int,
 ) -> None:
@@ -230,7 +238,7 @@ async def pump(
     reply`` runs in a worker thread, one at a time, on the newest prepared message. An exception from
     either becomes ``on_error(exc)`` sent back, and the connection stays open.
     """
-    slot: LatestSlot[_Pending] = LatestSlot()
+    slot: LatestSlot[_Pending[P]] = LatestSlot()
     decoder = Decoder(incoming, binary=binary, max_bytes=max_bytes)
     send_lock = anyio.Lock()
 
