@@ -1,5 +1,5 @@
 """Where a keypoint message's server time goes, piece by piece, in one process: decoding the JSON message
-(``Decoder.decode``: parse and schema), the solve on a stream with its reply (``pipeline.retarget_keypoints``,
+(``Decoder.decode``: parse and schema), the solve on a stream with its reply (``pipeline.retarget_hand``,
 the ``result`` message's JSON), the compiled solve inside it alone (``solve_compiled``, the stream's own
 1000 calls replayed) and the hop to the solver's worker thread; p50 and p99 over 1000 messages.
 
@@ -62,7 +62,7 @@ def main() -> None:
 
     def solve(k: int) -> str:
         m = decoded[k]
-        j = pipeline.retarget_keypoints(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
+        j = pipeline.retarget_hand(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
         return messages.ResultMessage(robot=ROBOT, joint_names=j.joint_names, qpos=j.qpos, cost=j.cost,
                                       converged=j.converged, iterations=j.iterations).to_json()  # fmt: skip
 

@@ -25,12 +25,29 @@ from handretarget.vision.images import declared_size, decode_image
 
 @dataclass(frozen=True)
 class Joints:
+    """One hand's answer."""
+
     robot: str
     joint_names: list[str]
-    qpos: list  # (N,) or (T, N) rad
-    cost: float | None | list[float | None]
-    converged: bool | list[bool]
-    iterations: int | list[int]
+    qpos: list[float]  # (N,) rad
+    cost: float | None  # None where not finite
+    converged: bool
+    iterations: int
+
+
+@dataclass(frozen=True)
+class JointsBatch:
+    """T hands' answers: each field a list over the hands, in order."""
+
+    robot: str
+    joint_names: list[str]
+    qpos: list[list[float]]  # (T, N) rad
+    cost: list[float | None]
+    converged: list[bool]
+    iterations: list[int]
+
+    def first(self) -> Joints:
+        return Joints(self.robot, self.joint_names, self.qpos[0], self.cost[0], self.converged[0], self.iterations[0])
 
 
 @dataclass(frozen=True)
@@ -73,27 +90,50 @@ def retarget_keypoints(
     t: float | None = None,
     seq: int | None = None,
     max_frames: int | None = None,
-) -> Joints:
+) -> Joints | JointsBatch:
     """keypoints: (21, 3) or (T, 21, 3) → joints shaped alike; T hands on a stream are solved in order, and
     written to the stream's recording, if it has one, before this returns (and shown in the viewer)."""
     p, single = as_keypoints(keypoints)  # (T, 21, 3), finite
     if max_frames is not None and p.shape[0] > max_frames:
         raise PayloadTooLarge(f"keypoints: {p.shape[0]} hands in one request; at most {max_frames}")
+    b = _retarget(robots, stream, robot, p, frame=frame, landmarks=landmarks, image_size=image_size, t=t, seq=seq)
+    return b.first() if single else b
+
+
+def retarget_hand(
+    robots: RobotRegistry,
+    stream: Stream | None,
+    robot: str,
+    keypoints,
+    *,
+    frame: str = "world",
+    landmarks: str = "world",
+    image_size=None,
+    t: float | None = None,
+    seq: int | None = None,
+) -> Joints:
+    """``retarget_keypoints`` of one hand (21, 3); T hands are refused before anything is solved."""
+    p, single = as_keypoints(keypoints)
+    if not single:
+        raise InvalidInput(f"keypoints: one hand (21, 3), got {p.shape}")
+    return _retarget(robots, stream, robot, p, frame=frame, landmarks=landmarks, image_size=image_size, t=t,
+                     seq=seq).first()  # fmt: skip
+
+
+def _retarget(robots: RobotRegistry, stream: Stream | None, robot: str, p: np.ndarray, *, frame: str,
+              landmarks: str, image_size, t: float | None, seq: int | None) -> JointsBatch:  # fmt: skip
+    """p (T, 21, 3), finite → T answers: a cold batch solve, or in order on the stream."""
     r = robots.get(robot)
     size = None if image_size is None else tuple(image_size)
-    kw = {"frame": frame, "landmarks": landmarks, "image_size": size}
     if stream is None:
-        b = r.retarget_batch(p, **kw)
-        qpos, cost, converged, iterations = b.qpos, b.cost, b.converged, b.iterations
+        b = r.retarget_batch(p, frame=frame, landmarks=landmarks, image_size=size)
+        qpos, costs, converged, iterations = b.qpos, list(b.cost), list(b.converged), list(b.iterations)
     else:
-        out = stream.solve_many(robot, list(p), t=t, seq=seq, **kw)
+        out = stream.solve_many(robot, list(p), frame=frame, landmarks=landmarks, image_size=size, t=t, seq=seq)
         qpos = np.stack([o.qpos for o in out])
-        cost, converged, iterations = ([getattr(o, f) for o in out] for f in ("cost", "converged", "iterations"))
-    cost = [_finite(c) for c in cost]
-    converged, iterations = [bool(c) for c in converged], [int(i) for i in iterations]
-    if single:
-        return Joints(robot, r.joint_names, qpos[0].tolist(), cost[0], converged[0], iterations[0])
-    return Joints(robot, r.joint_names, qpos.tolist(), cost, converged, iterations)
+        costs, converged, iterations = [o.cost for o in out], [o.converged for o in out], [o.iterations for o in out]
+    return JointsBatch(robot, r.joint_names, qpos.tolist(), [_finite(c) for c in costs],
+                       [bool(c) for c in converged], [int(i) for i in iterations])  # fmt: skip
 
 
 def read_image(data: bytes, max_pixels: int, min_side: int) -> tuple[np.ndarray, tuple[int, int]]:
@@ -160,7 +200,7 @@ def process_frame(
     answer = None
     if reason is None and detection is not None:
         try:
-            answer = retarget_keypoints(robots, None, robot, detection.p_world)
+            answer = retarget_hand(robots, None, robot, detection.p_world)
         except InvalidInput as exc:
             reason = unsolvable_reason(exc)
     return frame_result(robots, robot, detection, reason, answer)

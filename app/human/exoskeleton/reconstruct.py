@@ -10,6 +10,7 @@ A frame is three fingertip poses ^W T_EE (thumb, index, middle), as 4×4 matrice
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -132,7 +133,7 @@ class Reconstructor:
     def __init__(
         self,
         calibration: Calibration,
-        follow: dict[str, str] | None = None,
+        follow: Mapping[str, str] | None = None,
         side: Literal["right", "left"] = "right",
         noise: NoiseModel | None = NoiseModel(),  # noqa: B008 (frozen, shared safely)
     ):

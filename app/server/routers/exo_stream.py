@@ -15,6 +15,9 @@ Query: ``calibration``, ``robot``, ``session``, ``ring`` and ``little`` (what th
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Literal
+
 import anyio
 import numpy as np
 from fastapi import APIRouter, WebSocket
@@ -52,6 +55,14 @@ from handretarget.teleop.udp import UdpSender
 router = APIRouter()
 
 
+@dataclass(frozen=True)
+class _Calibrated:
+    """The calibration frames are reconstructed with: its stored id and its reconstructor."""
+
+    id: str
+    reconstructor: Reconstructor
+
+
 @router.websocket("/v1/exoskeleton")
 async def exo_stream(
     websocket: WebSocket,
@@ -72,10 +83,11 @@ async def exo_stream(
     except RetargetError as exc:  # refused before the handshake: an HTTP answer with the usual error body
         await websocket.send_denial_response(error_response(exc))
         return
-    side = "right" if mapper is None else mapper.config.hand
+    side: Literal["right", "left"] = "right" if mapper is None else mapper.config.hand
     follow = {"ring": q.ring, "little": q.little}
-    reconstructor = None if calibration is None else Reconstructor(calibration, follow=follow, side=side)
-    state = {"id": q.calibration, "reconstructor": reconstructor}  # changed by exo_calibrate
+    current: _Calibrated | None = None  # changed by exo_calibrate; a frame takes the one current as it arrives
+    if q.calibration is not None and calibration is not None:
+        current = _Calibrated(q.calibration, Reconstructor(calibration, follow=follow, side=side))
     recorded: list[np.ndarray] = []
     stream = None  # the robot's: the bound session's, or one of this connection's own
     if mapper is not None:
@@ -88,38 +100,38 @@ async def exo_stream(
                         settings.udp_format)  # fmt: skip
     await websocket.accept(subprotocol=accepted_subprotocol(websocket))
 
-    def calibrate_recorded(message: ExoCalibrateMessage):
+    def calibrate_recorded(message: ExoCalibrateMessage) -> CalibrationMessage:
+        nonlocal current
         if len(recorded) < 5:
             raise InvalidInput(f"exo_calibrate: {len(recorded)} frames recorded; send the sweep's exo frames first")
         frames = np.stack(recorded)  # (N, 3, 4, 4)
         cal = calibrate(arcs_of(frames), operator=message.operator)
         calibration_id = store.save(cal)
         recorded.clear()
-        state["id"], state["reconstructor"] = calibration_id, Reconstructor(cal, follow=follow, side=side)
-        return calibration_id, cal
+        current = _Calibrated(calibration_id, Reconstructor(cal, follow=follow, side=side))
+        body = cal.to_json()
+        return CalibrationMessage(id=calibration_id, operator=body["operator"], fingers=body["fingers"])
 
-    def prepare(message: Message):
-        """On the event loop, so nothing recorded is skipped: record, calibrate, or pass a frame on."""
+    def prepare(message: Message) -> Message | _Calibrated:
+        """On the event loop, so nothing recorded is skipped: record or calibrate (and the answer is made
+        here), or pass a frame on with the calibration it is reconstructed with."""
         if isinstance(message, ExoCalibrateMessage):
             return calibrate_recorded(message)
         if not isinstance(message, ExoMessage):
-            raise BadMessage(f"type: {message.type!r}; /v1/exoskeleton takes 'exo' and 'exo_calibrate' messages")
-        if state["reconstructor"] is not None:
-            return None
+            raise _not_here(message)
+        if current is not None:
+            return current
         if len(recorded) >= MAX_SWEEP_POINTS:
             raise InvalidInput(f"exo: {MAX_SWEEP_POINTS} frames recorded, the most a calibration takes")
         recorded.append(read_poses(message.poses)[0][0])
-        return len(recorded)
+        return RecordedMessage(frames=len(recorded))
 
-    def solve(message: Message, payload) -> Message:
-        if isinstance(message, ExoCalibrateMessage):
-            calibration_id, cal = payload
-            body = cal.to_json()
-            return CalibrationMessage(id=calibration_id, operator=body["operator"], fingers=body["fingers"])
-        if payload is not None:
-            return RecordedMessage(frames=payload)
-        rec = state["reconstructor"]
-        out, hand = rec.reconstruct(message.poses)
+    def solve(message: Message, prepared: Message | _Calibrated) -> Message:
+        if isinstance(prepared, Message):
+            return prepared
+        if not isinstance(message, ExoMessage):  # prepare refused it already
+            raise _not_here(message)
+        out, hand = prepared.reconstructor.reconstruct(message.poses)
         angles = out.joint_angles[0]
         if udp is not None:
             udp.update(message.seq or 0, 0.0 if message.t is None else message.t, angles)
@@ -130,7 +142,7 @@ async def exo_stream(
             poses = HumanInput(kind="fingertip_poses", values=read_poses(message.poses)[0][0], frame="world")
             robot = stream.solve(robot_name, hand, human=poses, t=message.t, seq=message.seq)
         return HumanJointsMessage(
-            calibration=state["id"], joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
+            calibration=prepared.id, joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
             reachable=out.reachable[0].tolist(), consistent=out.consistent[0].tolist(),
             robot=None if robot is None else robot_name,
             qpos=None if robot is None else robot.qpos.tolist(),
@@ -144,3 +156,7 @@ async def exo_stream(
                 await run_in_threadpool(udp.close)
             if stream is not None and bound is None:
                 await run_in_threadpool(stream.close)
+
+
+def _not_here(message: Message) -> BadMessage:
+    return BadMessage(f"type: {message.type!r}; /v1/exoskeleton takes 'exo' and 'exo_calibrate' messages")

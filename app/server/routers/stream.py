@@ -62,17 +62,16 @@ async def stream(
         robots, detectors, mirrored=q.mirrored, viewer=viewer, label=f"websocket {id(websocket) % 10**6:06d}"
     )
 
-    def robot_of(message: Message) -> str:
-        name = getattr(message, "robot", None) or robot
+    def robot_of(message: KeypointsMessage | ImageMessage) -> str:
+        name = message.robot or robot
         if bound is not None and name != bound.robot_name:
             raise SessionConflict(f"robot: {name!r}, but session {bound.id!r} drives {bound.robot_name!r}")
         return robots.check(name)
 
-    def prepare(message: Message):
+    def prepare(message: Message) -> str:
         """On the event loop: cheap checks, so a bad message never overwrites a good one waiting."""
         if not isinstance(message, (KeypointsMessage, ImageMessage)):
-            where = {"teleop": "/v1/teleop", "exo": "/v1/exoskeleton"}.get(message.type, "another route")
-            raise BadMessage(f"type: {message.type!r} messages go to {where}; /v1/stream takes keypoints or images")
+            raise _not_here(message)
         name = robot_of(message)
         if isinstance(message, KeypointsMessage) and np.ndim(message.keypoints) != 2:
             raise InvalidInput(f"keypoints: one hand (21, 3) per message, got {np.shape(message.keypoints)}")
@@ -94,7 +93,9 @@ async def stream(
                 seq=message.seq,
             )
             return FrameResultMessage(**fr.answer_fields())
-        j = pipeline.retarget_keypoints(
+        if not isinstance(message, KeypointsMessage):  # prepare refused it already
+            raise _not_here(message)
+        j = pipeline.retarget_hand(
             robots,
             state,
             name,
@@ -116,3 +117,8 @@ async def stream(
         if bound is None:
             with anyio.CancelScope(shield=True):  # a cancelled handler must still release its detector
                 await run_in_threadpool(state.close)
+
+
+def _not_here(message: Message) -> BadMessage:
+    where = {"teleop": "/v1/teleop", "exo": "/v1/exoskeleton"}.get(message.type, "another route")
+    return BadMessage(f"type: {message.type!r} messages go to {where}; /v1/stream takes keypoints or images")

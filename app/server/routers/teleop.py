@@ -17,9 +17,10 @@ import numpy as np
 from fastapi import APIRouter, WebSocket
 from starlette.concurrency import run_in_threadpool
 
-from handretarget.errors import InvalidInput, RetargetError
+from handretarget.errors import InvalidInput, MissingInput, RetargetError
 from handretarget.human.glove import Glove, GloveCalibration
 from handretarget.human.hand_model import HandShape, HumanHandModel
+from handretarget.human.state import HandState
 from handretarget.record import HumanInput
 from handretarget.server.deps import (
     DetectorsDep,
@@ -41,6 +42,7 @@ from handretarget.teleop.udp import UdpSender
 log = logging.getLogger(__name__)
 router = APIRouter()
 DEFAULT_TELEOP_ROBOT = "three_finger"
+_Prepared = tuple[HandState | list[list[float]], str, HumanInput]  # the hand, its frame, and as recorded
 
 
 def _link(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopLink, Glove]:
@@ -96,22 +98,26 @@ async def teleop(
             await run_in_threadpool(link.close)
         raise
 
-    def prepare(message: Message):
+    def prepare(message: Message) -> _Prepared:
         """On the event loop: the hand (keypoints, or a glove's HandState) and its frame (the message's fields are
         validated already; what is left is the one choice of input a schema cannot say)."""
         if not isinstance(message, TeleopCommandMessage):
-            raise BadMessage(f"type: {message.type!r}; /v1/teleop takes 'teleop' messages")
-        if (message.keypoints is None) == (message.glove is None):
-            raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
-        if message.glove is not None:
+            raise _not_here(message)
+        if message.glove is not None and message.keypoints is None:
             hand = glove.state(message.glove)  # joint angles and the keypoints they give
+            if hand.joint_angles is None:  # never: a glove's state is its joint angles
+                raise MissingInput("glove: its state carries no joint angles")
             return hand, "wrist", HumanInput(kind="joint_angles", values=hand.joint_angles[0])
+        if message.keypoints is None or message.glove is not None:
+            raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
         values = np.asarray(message.keypoints, dtype=np.float64)
         return message.keypoints, message.frame or "world", HumanInput(kind="keypoints", values=values,
                                                                        frame=message.frame or "world")  # fmt: skip
 
-    def solve(message: TeleopCommandMessage, payload) -> Message:
-        hand, frame, human = payload
+    def solve(message: Message, prepared: _Prepared) -> Message:
+        if not isinstance(message, TeleopCommandMessage):  # prepare refused it already
+            raise _not_here(message)
+        hand, frame, human = prepared
         if bound is not None:
             sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
         with stream.lock:
@@ -131,3 +137,7 @@ async def teleop(
             await run_in_threadpool(link.close)
             if bound is None:
                 await run_in_threadpool(stream.close)
+
+
+def _not_here(message: Message) -> BadMessage:
+    return BadMessage(f"type: {message.type!r}; /v1/teleop takes 'teleop' messages")
