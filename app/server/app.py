@@ -7,6 +7,7 @@ detector); ``make serve`` passes neither and gets the configs in ``models/`` and
 from __future__ import annotations
 
 import contextlib
+import enum
 import functools
 import logging
 import os
@@ -46,7 +47,11 @@ ROUTERS = (
     health.router, robots.router, retarget.router, frames.router, sessions.router, check.router,
     calibrations.router, exoskeleton.router, recordings.router, stream.router, teleop.router, exo_stream.router,
 )  # fmt: skip
-DEFAULT = object()  # "build the default": MediaPipe when handretarget.vision has it
+class _Default(enum.Enum):
+    DEFAULT = "default"
+
+
+DEFAULT = _Default.DEFAULT  # "build the default": MediaPipe when handretarget.vision has it
 
 
 def default_detector_factory(model: str | None = None) -> tuple[DetectorFactory | None, str]:
@@ -65,7 +70,7 @@ def create_app(
     settings: Settings | None = None,
     *,
     robots: RobotRegistry | None = None,
-    detector_factory: DetectorFactory | None | object = DEFAULT,
+    detector_factory: DetectorFactory | None | _Default = DEFAULT,
 ) -> FastAPI:
     settings = settings or Settings()
     logs.install(settings.token_value())  # here, so that every way of serving the app redacts its logs
@@ -78,12 +83,13 @@ def create_app(
         registry = robots or RobotRegistry()
         for name in settings.preload:
             await anyio.to_thread.run_sync(registry.warm_up, name)
-        if detector_factory is DEFAULT:
+        if isinstance(detector_factory, _Default):
             factory, reason = default_detector_factory(settings.detector_model)
         else:
             factory, reason = detector_factory, ""
         detectors = Detectors(factory, reason=reason)
-        viewer = None if settings.viewer_port is None else await anyio.to_thread.run_sync(_viewer, settings, registry)
+        port = settings.viewer_port
+        viewer = None if port is None else await anyio.to_thread.run_sync(_viewer, port, registry)
         store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s,
                              viewer=viewer)  # fmt: skip
         app.state.robots, app.state.detectors, app.state.sessions = registry, detectors, store
@@ -102,10 +108,11 @@ def create_app(
         await anyio.to_thread.run_sync(detectors.close)
         if viewer is not None:
             await anyio.to_thread.run_sync(viewer.close)
-        if settings.urdf_dir is not None and urdf_dir_before is None:
-            os.environ.pop(URDF_DIR_VAR, None)
-        elif settings.urdf_dir is not None:
-            os.environ[URDF_DIR_VAR] = urdf_dir_before
+        if settings.urdf_dir is not None:  # the variable as it was
+            if urdf_dir_before is None:
+                os.environ.pop(URDF_DIR_VAR, None)
+            else:
+                os.environ[URDF_DIR_VAR] = urdf_dir_before
 
     # dependencies: the token on every route but deps.PUBLIC_PATHS. FastAPI serves its own /openapi.json, /docs,
     # /docs/oauth2-redirect and /redoc outside the dependencies; they stay open: the schema is the one published
@@ -126,12 +133,13 @@ def create_app(
     return app
 
 
-def _viewer(settings: Settings, registry: RobotRegistry):
-    """The browser viewer on ``settings.viewer_port`` (imported here: only a server that shows one needs viser)."""
+def _viewer(port: int, registry: RobotRegistry):
+    """The browser viewer on ``port`` (``Settings.viewer_port``; imported here: only a server that shows one
+    needs viser)."""
     from handretarget.viewer.live import LiveViewer
     from handretarget.viewer.viewer import Viewer
 
-    viewer = LiveViewer(Viewer(port=settings.viewer_port), lambda name: registry.get(name).config)
+    viewer = LiveViewer(Viewer(port=port), lambda name: registry.get(name).config)
     log.info("viewer on %s", viewer.viewer.url)
     return viewer
 

@@ -46,9 +46,10 @@ class Recordings:
         meta = RecordingMeta.of(mapper.config, robot=session.robot_name, operator=operator, calibration=calibration,
                                 source=f"session {session_id}")  # fmt: skip
         with self._lock:
-            if session.stream.recorder is not None and session.stream.recorder.active:
+            running = session.stream.recorder  # the server attaches only its Recorders
+            if isinstance(running, Recorder) and running.active:
                 raise RecordingConflict(
-                    f"session: {session_id!r} already records into {session.stream.recorder.id}; stop that one first"
+                    f"session: {session_id!r} already records into {running.id}; stop that one first"
                 )
             writer = self.store.create(meta)
             recorder = Recorder(writer, session_id)

@@ -12,6 +12,7 @@ from http import HTTPStatus
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic.config import JsonValue
 
 from handretarget.retarget.filters import FilterParams
 
@@ -36,7 +37,8 @@ Landmarks = Literal["world", "image"]
 ImageSize = Annotated[list[Annotated[int, Strict(), Field(ge=1, le=65535)]], Field(min_length=2, max_length=2)]
 
 # A right hand, open, in the human wrist frame (metres): fixtures/synthetic_sequences.npz, open_close[0].
-EXAMPLE_HAND = [
+# JSON values, as the schemas' examples take them.
+EXAMPLE_HAND: list[JsonValue] = [
     [0.0, 0.0, 0.0],
     [0.009, 0.029, 0.025],
     [0.02, 0.064, 0.051],
@@ -59,8 +61,8 @@ EXAMPLE_HAND = [
     [0.0, -0.052, 0.118],
     [0.0, -0.058, 0.137],
 ]
-EXAMPLE_JOINTS = [f"joint_{i}.0" for i in range(16)]
-EXAMPLE_QPOS = [0.0, 0.05, 0.0, 0.0, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.36, 0.2, 0.0, 0.1]
+EXAMPLE_JOINTS: list[JsonValue] = [f"joint_{i}.0" for i in range(16)]
+EXAMPLE_QPOS: list[JsonValue] = [0.0, 0.05, 0.0, 0.0, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.36, 0.2, 0.0, 0.1]
 
 
 class _Request(BaseModel):

@@ -3,6 +3,8 @@ calibration, and, when asked, a robot's joints from the reconstructed hand (any 
 
 from __future__ import annotations
 
+from typing import Literal
+
 from fastapi import APIRouter
 
 from handretarget.human.exoskeleton.reconstruct import Reconstructor
@@ -18,7 +20,7 @@ router = APIRouter(prefix="/v1", tags=["exoskeleton"])
 def reconstruct(body: ExoFrames, store: CalibrationsDep, robots: RobotsDep) -> ExoJoints:
     """Stateless: every frame on its own (a robot's joints from a cold batch solve)."""
     mapper = None if body.robot is None else robots.get(body.robot)
-    side = "right" if mapper is None else mapper.config.hand
+    side: Literal["right", "left"] = "right" if mapper is None else mapper.config.hand
     rec = Reconstructor(store.get(body.calibration), follow=body.follow.model_dump(), side=side)
     out, state = rec.reconstruct(body.poses)
     one = state.single

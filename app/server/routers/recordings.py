@@ -31,10 +31,11 @@ IndexPath = Annotated[int, Path(ge=0, le=2**31, description="The episode's index
 
 
 def _response(view: RecordingView) -> RecordingResponse:
-    info, recorder, live = view.info, view.recorder, view.live
+    info, recorder = view.info, view.recorder
+    live = recorder if view.live else None
     return RecordingResponse(
-        id=info.id, state="recording" if live else "stopped", session=recorder.session_id if live else None,
-        episode=recorder.writer.episode if live else None, robot=info.robot, joint_names=info.joint_names,
+        id=info.id, state="stopped" if live is None else "recording", session=None if live is None else live.session_id,
+        episode=None if live is None else live.writer.episode, robot=info.robot, joint_names=info.joint_names,
         config_hash=info.config_hash, operator=info.operator, calibration=info.calibration, created=info.created,
         stopped=info.stopped, stopped_by=info.stopped_by,
         stopped_reason=None if recorder is None else recorder.stopped_reason, frames=info.frames,
