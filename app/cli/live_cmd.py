@@ -101,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             stopped_by = "interrupt"
         except StorageError:
-            writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame
+            if writer is not None:
+                writer.abandon()  # left as a crash leaves it: the next open closes the episode at its last frame
             raise
         elapsed = time.perf_counter() - start
     finally:

@@ -152,3 +152,20 @@ def test_ctrl_c_closes_the_episode_at_the_last_frame(tmp_path, monkeypatch):
     assert (summary["frames"], summary["stopped_by"], summary["udp_packets"]) == (6, "interrupt", None)
     (episode,) = RecordingStore(tmp_path).info(summary["recording"]).to_json()["episodes"]
     assert (episode["closed_by"], episode["frames"]) == ("stop", 6)
+
+
+def test_a_storage_error_without_a_recording_is_reported_as_itself(tmp_path, monkeypatch):
+    """Without --record there is no recording to abandon: the error is the one raised, exit 2, not a crash."""
+    if not VIDEO.is_file():
+        pytest.skip(f"shared video absent: {VIDEO}")
+    from handretarget.errors import StorageError
+    from handretarget.vision.camera import Camera
+
+    def failing(self, max_frames=None):
+        raise StorageError("cache: cannot write here")
+        yield  # a generator, as Camera.frames is
+
+    monkeypatch.setattr(Camera, "frames", failing)
+    code, out, err = run_main("live", "--camera", VIDEO)
+    assert (code, out) == (2, "")
+    assert "cache: cannot write here" in err
