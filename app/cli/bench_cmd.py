@@ -39,7 +39,7 @@ def load_bench_input(path: str | None, frame: str | None) -> tuple[np.ndarray, s
     """(keypoints (T, 21, 3), frame, description) of ``--input`` or of the built-in input."""
     if path is None:
         inp = default_input()
-        return inp.keypoints, frame or inp.frame, inp.description
+        return inp.keypoints, frame or inp.frame or "world", inp.description
     return read_keypoints(path), frame or "world", f"file {path}"
 
 

@@ -8,6 +8,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -71,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     except (OSError, ValueError) as exc:
         raise InvalidInput(f"{args.calibration}: not a readable calibration ({exc})") from None
     mapper = None if args.config is None else load_mapper(args.config)
-    side = "right" if mapper is None else mapper.config.hand
+    side: Literal["right", "left"] = "right" if mapper is None else mapper.config.hand
     reconstructor = Reconstructor(Calibration.from_json(data), side=side)
     with UdpRelay(reconstructor, args.listen, args.udp, args.rate, args.format, mapper) as relay:
         host, port = relay.address

@@ -40,7 +40,7 @@ def run_render(args: argparse.Namespace) -> int:
     qpos, config = _trajectory(args)
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
-    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), args.fps, (args.size, args.size))
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter.fourcc(*"mp4v"), args.fps, (args.size, args.size))
     if not writer.isOpened():
         raise InvalidInput(f"{out}: cannot write a video there")
     with HandRenderer.from_config(config, args.size, args.size) as renderer:

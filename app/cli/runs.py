@@ -3,16 +3,31 @@
 from __future__ import annotations
 
 import time
+from typing import Protocol
 
 import numpy as np
 from tqdm import tqdm
 
-from handretarget.retarget.base import BatchResult, Mapper
+from handretarget.retarget.base import BatchResult, RetargetResult
 
 CHUNK = 256  # frames per batched solve: bounds memory, and gives the progress bar steps
 
 
-def run_batch(r: Mapper, keypoints: np.ndarray, chunk: int | None = None, **kwargs) -> BatchResult:
+class Batched(Protocol):
+    """What ``run_batch`` uses of a mapper (any ``Mapper``, or a ``MapperBase`` such as ``Retargeter``)."""
+
+    def retarget_batch(self, hand, **kwargs) -> BatchResult: ...
+
+
+class Streamed(Protocol):
+    """What ``run_stream`` uses of a mapper."""
+
+    def reset(self) -> None: ...
+
+    def retarget(self, hand, **kwargs) -> RetargetResult: ...
+
+
+def run_batch(r: Batched, keypoints: np.ndarray, chunk: int | None = None, **kwargs) -> BatchResult:
     """(T, 21, 3) → BatchResult, independent cold solves in chunks of ``CHUNK``; a bar on stderr when T > chunk."""
     chunk = chunk or CHUNK  # read at call time, so tests can shrink it
     n_frames = keypoints.shape[0]
@@ -25,7 +40,7 @@ def run_batch(r: Mapper, keypoints: np.ndarray, chunk: int | None = None, **kwar
     return BatchResult(**{f: np.concatenate([getattr(b, f) for b in parts]) for f in fields})
 
 
-def run_stream(r: Mapper, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
+def run_stream(r: Streamed, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
     """(T, 21, 3) → (BatchResult, seconds per frame (T,)): reset, then warm-started frame after frame."""
     r.reset()
     results, seconds = [], np.empty(keypoints.shape[0])

@@ -50,9 +50,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         r = None if args.keypoints_only else load_mapper(args.config)
         total = min(n_stated, args.max_frames or n_stated) or None
-        if args.render and r is None:
-            raise InvalidInput("--render needs the joint trajectory: drop --keypoints-only")
         if args.render:
+            if r is None:
+                raise InvalidInput("--render needs the joint trajectory: drop --keypoints-only")
             from handretarget.sim.render import HandRenderer, SideBySideWriter  # pybullet only when asked for
 
             side = SideBySideWriter(args.render, HandRenderer.from_config(r.config), fps)

@@ -9,6 +9,7 @@ nothing to hold yet).
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from collections.abc import Iterator
@@ -45,7 +46,7 @@ def track(frames, stream: Stream, robot: str | None, fps: float) -> Iterator[Tra
             found = stream.detector().detect(rgb)
             seen = Seen(found, None, NO_HAND if found is None else None, (time.perf_counter() - start) * 1e3)
         else:
-            seen = stream.see(robot, rgb, image=lambda rgb=rgb: encode_jpeg(rgb), t=index / fps if fps > 0 else None,
+            seen = stream.see(robot, rgb, image=functools.partial(encode_jpeg, rgb), t=index / fps if fps > 0 else None,
                               seq=index)  # fmt: skip
             det = seen.detection
             if det is not None and det.handedness != follows and not warned_side:

@@ -242,8 +242,7 @@ class SideBySideWriter:
             for p in px:
                 cv2.circle(frame, tuple(p), 3, (220, 0, 0), -1, cv2.LINE_AA)
         self.renderer.look_from(self.follower.update(p_image, (w, h)))
-        drawn = q is not None and np.isfinite(q).all()
-        robot = self.renderer.render(q) if drawn else self.renderer.background()
+        robot = self.renderer.render(q) if q is not None and np.isfinite(q).all() else self.renderer.background()
         robot = cv2.resize(robot, (self.height, self.height), interpolation=cv2.INTER_AREA)
         return np.hstack([frame, robot])
 
@@ -253,7 +252,7 @@ class SideBySideWriter:
         side = self.compose(rgb, p_image, q)
         if self._writer is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            fourcc = cv2.VideoWriter_fourcc(*"mp4v")
+            fourcc = cv2.VideoWriter.fourcc(*"mp4v")
             self._writer = cv2.VideoWriter(str(self.path), fourcc, self.fps, (side.shape[1], side.shape[0]))
         self._writer.write(cv2.cvtColor(side, cv2.COLOR_RGB2BGR))
 

@@ -21,6 +21,7 @@ in every process on the same platform.
 from __future__ import annotations
 
 import math
+from typing import overload
 
 import numpy as np
 
@@ -71,6 +72,10 @@ class Lcg:
         return (k + 0.5) / 2.0**52
 
 
+@overload
+def to_uniform(x: float) -> float: ...
+@overload
+def to_uniform(x: np.ndarray) -> np.ndarray: ...
 def to_uniform(x: float | np.ndarray) -> float | np.ndarray:
     """u = (2/π)·arcsin(√x): the arcsine law's CDF, so an arcsine-distributed x gives an exactly uniform u."""
     return (2.0 / np.pi) * np.arcsin(np.sqrt(x))

@@ -14,6 +14,7 @@ import logging
 import socket
 import threading
 from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from handretarget.retarget.base import Mapper
 from handretarget.teleop.udp import Format, UdpSender
 
 log = logging.getLogger(__name__)
+_Listener = TypeVar("_Listener", bound="FrameListener")
 
 
 class FrameListener:
@@ -68,7 +70,7 @@ class FrameListener:
         self._thread.join(timeout=1.0)
         self._socket.close()
 
-    def __enter__(self) -> FrameListener:
+    def __enter__(self: _Listener) -> _Listener:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -49,7 +49,8 @@ class TeleopLink:
             raise
         self.teleop = Teleop(master, slave, up, down, keep=1)
         self._start = time.monotonic()
-        self._seq, self._t = 0, None
+        self._seq = 0
+        self._t: float | None = None  # the last command's time
         self._feedback: SceneState | None = None
 
     def clock(self, t: float | None = None, base=None) -> tuple[float, np.ndarray]:
