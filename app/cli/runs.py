@@ -9,7 +9,8 @@ from tqdm import tqdm
 
 from handretarget.cli.io import Readings
 from handretarget.human.devices import DeviceOptions, open_device
-from handretarget.retarget.base import BatchResult, Mapper, RetargetResult
+from handretarget.result import BatchResult
+from handretarget.retarget.base import Mapper
 from handretarget.stream import Stream
 
 CHUNK = 256  # frames per batched solve: bounds memory, and gives the progress bar steps
@@ -24,8 +25,7 @@ def run_batch(r: Mapper, keypoints: np.ndarray, chunk: int | None = None, **kwar
         for start in range(0, n_frames, chunk):
             parts.append(r.retarget_batch(keypoints[start : start + chunk], **kwargs))
             bar.update(parts[-1].qpos.shape[0])
-    fields = ("qpos", "cost", "iterations", "converged")
-    return BatchResult(**{f: np.concatenate([getattr(b, f) for b in parts]) for f in fields})
+    return BatchResult.concat(parts)
 
 
 def run_stream(r: Mapper, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
@@ -36,7 +36,7 @@ def run_stream(r: Mapper, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult,
         start = time.perf_counter()
         results.append(stream.solve(name, p, **kwargs))
         seconds[t] = time.perf_counter() - start
-    return _stacked(results), seconds
+    return BatchResult.stack(results), seconds
 
 
 def run_readings(r: Mapper, readings: Readings, options: DeviceOptions | None = None) -> BatchResult:
@@ -45,13 +45,4 @@ def run_readings(r: Mapper, readings: Readings, options: DeviceOptions | None = 
     results = [stream.solve_reading(name, device.read(fields), t=t, seq=k)
                for k, (fields, t) in enumerate(zip(tqdm(readings.readings, unit="reading", desc="stream"),
                                                    readings.t, strict=True))]  # fmt: skip
-    return _stacked(results)
-
-
-def _stacked(results: list[RetargetResult]) -> BatchResult:
-    return BatchResult(
-        qpos=np.stack([res.qpos for res in results]).astype(np.float64),
-        cost=np.array([res.cost for res in results]),
-        iterations=np.array([res.iterations for res in results]),
-        converged=np.array([res.converged for res in results]),
-    )
+    return BatchResult.stack(results)

@@ -255,7 +255,7 @@ class SideBySideWriter:
         side = self.compose(rgb, p_image, q)
         if self._writer is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            fourcc = cv2.VideoWriter_fourcc(*"mp4v")
+            fourcc = cv2.VideoWriter.fourcc(*"mp4v")
             self._writer = cv2.VideoWriter(str(self.path), fourcc, self.fps, (side.shape[1], side.shape[0]))
         self._writer.write(cv2.cvtColor(side, cv2.COLOR_RGB2BGR))
 
