@@ -27,4 +27,4 @@ class Glove(Device):
 
     def reading(self, fields: GloveReading) -> Reading:
         state = self.glove.state(fields.values)  # InvalidInput for a wrong count or a non-finite value
-        return Reading(state, "wrist", "joint_angles", state.joint_angles[0])
+        return Reading(state, "wrist", "joint_angles", state.array("joint_angles")[0])
