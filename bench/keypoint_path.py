@@ -15,7 +15,7 @@ import time
 import numpy as np
 import torch
 
-from handretarget.server import messages, pipeline
+from handretarget.server import messages, pipeline, wire
 from handretarget.server.detectors import Detectors
 from handretarget.server.registry import RobotRegistry
 from handretarget.server.sessions import server_stream
@@ -59,12 +59,12 @@ def main() -> None:
     robots.warm_up(ROBOT)
     stream = server_stream(robots, Detectors(None, reason="not used"), label="bench")
     decoded = [decoder.decode({"text": t}) for t in texts]
+    names = robots.get(ROBOT).joint_names
 
     def solve(k: int) -> str:
         m = decoded[k]
-        j = pipeline.retarget_hand(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
-        return messages.ResultMessage(robot=ROBOT, joint_names=j.joint_names, qpos=j.qpos, cost=j.cost,
-                                      converged=j.converged, iterations=j.iterations).to_json()  # fmt: skip
+        res = pipeline.retarget_hand(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
+        return messages.ResultMessage(**wire.command(ROBOT, names, res)).to_json()
 
     calls = []  # the stream's solve_compiled arguments, recorded while solve_and_reply is timed
 

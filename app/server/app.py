@@ -16,6 +16,7 @@ import anyio
 from fastapi import FastAPI
 
 from handretarget.config import URDF_DIR_VAR
+from handretarget.human.devices import DeviceOptions
 from handretarget.human.exoskeleton.store import CalibrationStore
 from handretarget.record import RecordingStore
 from handretarget.server import errors, logs
@@ -91,7 +92,7 @@ def create_app(
         port = settings.viewer_port
         viewer = None if port is None else await anyio.to_thread.run_sync(_viewer, port, registry)
         store = SessionStore(registry, detectors, max_sessions=settings.max_sessions, idle_s=settings.session_idle_s,
-                             viewer=viewer)  # fmt: skip
+                             viewer=viewer, devices=DeviceOptions(glove=settings.glove))  # fmt: skip
         app.state.robots, app.state.detectors, app.state.sessions = registry, detectors, store
         app.state.viewer = viewer
         app.state.calibrations = CalibrationStore(settings.data_dir / "calibrations")

@@ -2,7 +2,8 @@
 
 Wire format (JSON text messages, every one an object with a ``type``):
 
-- client → server: ``keypoints``, and ``frame``: an optional header giving ``seq``/``t``/``robot`` to the
+- client → server: ``keypoints``; ``hand``: one reading of any input device (``handretarget.human.devices``);
+  ``frame``: an optional header giving ``seq``/``t``/``robot`` to the
   binary message that follows it. A binary message is one encoded image; without a header its ``seq`` is
   one more than the previous message's (1 for the first), so a camera that sends only images reads 1, 2, ...
   ``teleop`` (``/v1/teleop`` only): keypoints or glove values, a base offset.
@@ -17,14 +18,25 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 from pydantic import ConfigDict, StrictFloat
 from starlette.websockets import WebSocket
 
 from handretarget.server.errors import describe
 from handretarget.server.exo_schemas import FramePoses, Operator
-from handretarget.server.schemas import Frame, Hand, Hands, ImageSize, Landmarks, Point, RobotName, Seq, Timestamp
+from handretarget.server.schemas import (
+    DeviceKind,
+    Frame,
+    Hand,
+    Hands,
+    ImageSize,
+    Landmarks,
+    Point,
+    RobotName,
+    Seq,
+    Timestamp,
+)
 from handretarget.server.transport import Binary, Header, Message, pump
 
 P = TypeVar("P")
@@ -46,6 +58,19 @@ class KeypointsMessage(Message):
     frame: Frame | None = None
     landmarks: Landmarks | None = None
     image_size: ImageSize | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandMessage(Message):
+    """One reading of an input device (``GET /v1/devices`` lists the kinds and their fields)."""
+
+    __pydantic_config__ = _STRICT
+    type: ClassVar[str] = "hand"
+    device: DeviceKind
+    reading: dict[str, Any]
+    seq: Seq | None = None
+    t: Timestamp | None = None
+    robot: RobotName | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,6 +99,8 @@ class TeleopCommandMessage(Message):
     type: ClassVar[str] = "teleop"
     keypoints: Hand | None = None
     glove: list[StrictFloat] | None = None
+    device: DeviceKind | None = None  # with reading: any input device's reading instead of keypoints or glove
+    reading: dict[str, Any] | None = None
     frame: Frame | None = None
     base: Point | None = None  # metres; the session bounds it
     seq: Seq | None = None
@@ -102,7 +129,8 @@ class ExoCalibrateMessage(Message):
 
 
 INCOMING: dict[str, type[Message]] = {
-    m.type: m for m in (KeypointsMessage, FrameHeader, TeleopCommandMessage, ExoMessage, ExoCalibrateMessage)
+    m.type: m
+    for m in (KeypointsMessage, HandMessage, FrameHeader, TeleopCommandMessage, ExoMessage, ExoCalibrateMessage)
 }
 
 

@@ -28,6 +28,7 @@ RobotName = Annotated[
     str, Strict(), Field(min_length=1, max_length=128, description="A config name from GET /v1/robots.")
 ]
 SessionId = Annotated[str, Strict(), Field(min_length=1, max_length=64, description="An id from POST /v1/sessions.")]
+DeviceKind = Annotated[str, Field(min_length=1, max_length=64, description="An input device: GET /v1/devices.")]
 Seq = Annotated[int, Strict(), Field(ge=-(2**63), le=2**63 - 1, description="The client's sequence number, echoed.")]
 Timestamp = Annotated[
     float, Strict(), Field(allow_inf_nan=False, description="Client timestamp (s), echoed; drives one_euro.")

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from handretarget.human.devices import DeviceOptions
 from handretarget.retarget.filters import FilterParams
 from handretarget.server.detectors import Detectors
 from handretarget.server.errors import SessionConflict, TooManySessions, UnknownSession
@@ -30,7 +31,7 @@ log = logging.getLogger(__name__)
 def server_stream(robots: RobotRegistry, detectors: Detectors, *, mirrored: bool = False,
                   viewer: LiveViewer | None = None, label: str, **options) -> Stream:  # fmt: skip
     """A stream of this server: its robots, a tracking detector of its own, the viewer if the server shows one.
-    ``options``: filter, warm_start (``Stream``)."""
+    ``options``: filter, warm_start, devices (``Stream``)."""
     return Stream(robots.get, detector=lambda: detectors.tracking(mirrored=mirrored), label=label,
                   outputs=[] if viewer is None else [Shown(viewer, label)], **options)  # fmt: skip
 
@@ -57,8 +58,10 @@ class SessionStore:
         idle_s: float,
         clock: Callable[[], float] = time.monotonic,
         viewer: LiveViewer | None = None,
+        devices: DeviceOptions | None = None,
     ):
         self.robots, self.detectors, self.viewer = robots, detectors, viewer
+        self.devices = devices or DeviceOptions()  # what every stream of this server reads its devices with
         self.max_sessions, self.idle_s = max_sessions, idle_s
         self._clock = clock
         self._sessions: dict[str, ServiceSession] = {}
@@ -79,7 +82,7 @@ class SessionStore:
                 )
             session_id = secrets.token_urlsafe(16)
             stream = server_stream(self.robots, self.detectors, viewer=self.viewer, label=f"session {session_id[:8]}",
-                                   **options)  # fmt: skip
+                                   devices=self.devices, **options)  # fmt: skip
             session = ServiceSession(session_id, robot, stream, options.get("mirrored", False), self._clock())
             self._sessions[session.id] = session
         return session

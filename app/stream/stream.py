@@ -23,7 +23,8 @@ from typing import Protocol
 import numpy as np
 
 from handretarget.errors import InvalidInput
-from handretarget.human.devices import Reading
+from handretarget.human.devices import Device, DeviceOptions, Reading, open_device
+from handretarget.human.devices.base import Side
 from handretarget.human.state import HandState
 from handretarget.record import FrameRecord, HumanInput
 from handretarget.record.build import hand_frame, image_frame, keypoint_frames
@@ -50,18 +51,21 @@ class Stream:
         warm_start: bool = True,
         outputs: Sequence[Output] = (),
         commands: Sequence[CommandOutput] = (),
+        devices: DeviceOptions | None = None,
         label: str = "stream",
     ):
         """``mappers``: robot name → its mapper (None: a stream that only detects); ``detector``: makes the
         tracking detector, on the first image; ``filter``: every session's output filter instead of its
-        config's; ``warm_start`` False: each frame solved from the rest pose; ``label``: the stream's name
-        where it is shown."""
+        config's; ``warm_start`` False: each frame solved from the rest pose; ``devices``: what its input
+        devices are read with; ``label``: the stream's name where it is shown."""
         self.lock = threading.RLock()
         self._mappers, self._make_detector = mappers, detector
         self.filter, self.warm_start, self.label = filter, warm_start, label
         self.outputs, self.commands = list(outputs), list(commands)
         self.recorder: Recording | None = None  # attached and detached while the stream runs
         self._sessions: dict[str, Session] = {}
+        self._device_options = devices
+        self._devices: dict[tuple[str, str], Device] = {}
         self._detector: HandDetector | None = None
         self._start, self._count = time.monotonic(), 0
 
@@ -103,6 +107,21 @@ class Stream:
         ``seq``: the client's, as sent; ``clock``: the filter's time where the caller keeps its own (default t)."""
         return self.solve_many(robot, [hand], human=None if human is None else [human], frame=frame,
                                landmarks=landmarks, image_size=image_size, t=t, seq=seq, clock=clock)[0]  # fmt: skip
+
+    def read(self, robot: str, kind: str, data, *, t: float | None = None, seq: int | None = None,
+             clock: float | None = None) -> RetargetResult:  # fmt: skip
+        """One reading of the input device ``kind`` (its fields: a mapping or the device's ``Fields``) → the
+        command for ``robot``, published with the reading as given; InvalidInput for a bad reading."""
+        return self.solve_reading(robot, self.device(kind, self.mapper(robot).config.hand).read(data), t=t,
+                                  seq=seq, clock=clock)  # fmt: skip
+
+    def device(self, kind: str, side: Side) -> Device:
+        """The stream's device of ``kind`` for a ``side`` hand, opened on first use (a device may keep state
+        between readings, as a detector does)."""
+        with self.lock:
+            if (kind, side) not in self._devices:
+                self._devices[kind, side] = open_device(kind, side, self._device_options)
+            return self._devices[kind, side]
 
     def solve_reading(self, robot: str, reading: Reading, *, t: float | None = None, seq: int | None = None,
                       clock: float | None = None) -> RetargetResult:  # fmt: skip

@@ -49,7 +49,8 @@ def test_a_keypoints_reading_is_kept_as_given(synthetic_sequences):
 
 @pytest.mark.parametrize("kind, data, field", [
     ("glove", {"values": "many"}, "values"),
-    ("glove", {"values": [1.0], "extra": 2}, "extra"),
+    ("glove", {"values": [1.0] * 18, "extra": 2}, "extra"),
+    ("glove", {"values": [1.0] * 17}, "values: List should have at least 18 items"),
     ("keypoints", {"keypoints": [[0.0, 0.0, 0.0]] * 21, "frame": "camera"}, "frame"),
 ])  # fmt: skip
 def test_a_bad_reading_is_refused_naming_the_field(kind, data, field):

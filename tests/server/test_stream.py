@@ -90,7 +90,8 @@ BAD_MESSAGES = [
      "keypoints.0.0: Input should be a valid number (JSON numbers must be finite"),
     ("[1, 2, 3]", "bad_message", None, "message: expected a JSON object with a 'type'"),
     ('{"keypoints": []}', "bad_message", None,
-     "type: None is not one of ['exo', 'exo_calibrate', 'frame', 'keypoints', 'teleop'] (or send a binary image)"),
+     "type: None is not one of ['exo', 'exo_calibrate', 'frame', 'hand', 'keypoints', 'teleop'] "
+     "(or send a binary image)"),
     ('{"type": "pose", "seq": 5}', "bad_message", 5, "type: 'pose' is not one of"),
     ('{"type": "keypoints", "keypoints": [["a", 0, 0]], "seq": 6}', "bad_message", 6,
      "keypoints.0.0: Input should be a valid number"),

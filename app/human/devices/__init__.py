@@ -11,7 +11,7 @@ import pkgutil
 from handretarget.errors import InvalidInput
 from handretarget.human.devices.base import Device, DeviceOptions, Reading, Side
 
-__all__ = ["DEVICES", "Device", "DeviceOptions", "Reading", "open_device"]
+__all__ = ["DEVICES", "Device", "DeviceOptions", "Reading", "device_class", "open_device"]
 
 
 def _found() -> dict[str, type[Device]]:
@@ -29,8 +29,13 @@ def _found() -> dict[str, type[Device]]:
 DEVICES = _found()
 
 
-def open_device(kind: str, side: Side, options: DeviceOptions | None = None) -> Device:
-    """A new device of ``kind`` for one ``side``'s hand; InvalidInput naming the kinds there are."""
+def device_class(kind: str) -> type[Device]:
+    """The device of ``kind``; InvalidInput naming the kinds there are."""
     if kind not in DEVICES:
         raise InvalidInput(f"device: {kind!r} is not one of {list(DEVICES)}")
-    return DEVICES[kind](side, options)
+    return DEVICES[kind]
+
+
+def open_device(kind: str, side: Side, options: DeviceOptions | None = None) -> Device:
+    """A new device of ``kind`` for one ``side``'s hand; InvalidInput naming the kinds there are."""
+    return device_class(kind)(side, options)

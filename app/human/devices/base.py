@@ -46,17 +46,23 @@ class Device(ABC):
     def __init__(self, side: Side, options: DeviceOptions | None = None):
         self.side, self.options = side, options or DeviceOptions()
 
+    @classmethod
+    def check(cls, data: Mapping[str, Any] | BaseModel) -> BaseModel:
+        """One reading as sent (a mapping of ``Fields``' fields) → its ``Fields``; InvalidInput naming the field.
+        Cheap: a route checks a reading with it before queueing the reading."""
+        if isinstance(data, cls.Fields):
+            return data
+        try:
+            return cls.Fields.model_validate(data)
+        except ValidationError as exc:
+            first = exc.errors()[0]
+            where = ".".join(str(p) for p in first["loc"]) or "reading"
+            raise InvalidInput(f"{cls.kind} reading: {where}: {first['msg']} ({exc.error_count()} problem(s); "
+                               f"fields: {sorted(cls.Fields.model_fields)})") from None  # fmt: skip
+
     def read(self, data: Mapping[str, Any] | BaseModel) -> Reading:
-        """One reading, as sent (a mapping of ``Fields``' fields) → the hand; InvalidInput naming the field."""
-        if not isinstance(data, self.Fields):
-            try:
-                data = self.Fields.model_validate(data)
-            except ValidationError as exc:
-                first = exc.errors()[0]
-                where = ".".join(str(p) for p in first["loc"]) or "reading"
-                raise InvalidInput(f"{self.kind} reading: {where}: {first['msg']} ({exc.error_count()} "
-                                   f"problem(s); fields: {sorted(self.Fields.model_fields)})") from None  # fmt: skip
-        return self.reading(data)
+        """One reading, as sent or checked → the hand; InvalidInput naming the field."""
+        return self.reading(self.check(data))
 
     @abstractmethod
     def reading(self, fields: Any) -> Reading:

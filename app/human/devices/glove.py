@@ -6,15 +6,17 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat
 
 from handretarget.human.devices.base import Device, DeviceOptions, Reading, Side
+from handretarget.human.glove import N_SENSORS, GloveCalibration
 from handretarget.human.glove import Glove as GloveModel
-from handretarget.human.glove import GloveCalibration
 from handretarget.human.hand_model import HandShape, HumanHandModel
 
 
 class GloveReading(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    values: list[StrictFloat] = Field(description="The glove's raw sensor counts, in its calibration's order.")
+    values: list[StrictFloat] = Field(
+        min_length=N_SENSORS, max_length=N_SENSORS, description="The glove's raw sensor counts, in SENSORS order."
+    )
 
 
 class Glove(Device):

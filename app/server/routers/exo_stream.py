@@ -92,7 +92,8 @@ async def exo_stream(
     stream = None  # the robot's: the bound session's, or one of this connection's own
     if mapper is not None:
         stream = bound.stream if bound is not None else server_stream(
-            robots, detectors, viewer=viewer, label=f"exoskeleton {id(websocket) % 10**6:06d}"
+            robots, detectors, devices=sessions.devices,
+            viewer=viewer, label=f"exoskeleton {id(websocket) % 10**6:06d}"
         )
     udp = None
     if settings.udp_port is not None:

@@ -13,7 +13,7 @@ from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 
 from handretarget.errors import InvalidImage
-from handretarget.server import pipeline
+from handretarget.server import pipeline, wire
 from handretarget.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep
 from handretarget.server.errors import UnsupportedMediaType
 from handretarget.server.schemas import FrameResponse, error_responses
@@ -78,7 +78,7 @@ async def post_frame(
 ) -> FrameResponse:
     data = await read_image_body(request, settings.max_body_bytes)
     bound, robot_name = await run_in_threadpool(sessions.resolve, session, robot)
-    result = await run_in_threadpool(
+    seen = await run_in_threadpool(
         pipeline.process_frame,
         data,
         robots=robots,
@@ -91,4 +91,5 @@ async def post_frame(
         t=t,
         seq=seq,
     )
-    return FrameResponse(**result.answer_fields(), seq=seq, session=session)
+    return FrameResponse(**wire.frame(robot_name, robots.get(robot_name).joint_names, seen), seq=seq,
+                         session=session)  # fmt: skip

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from handretarget.server import pipeline
+from handretarget.server import pipeline, wire
 from handretarget.server.deps import RobotsDep, SessionsDep, SettingsDep
 from handretarget.server.schemas import RetargetRequest, RetargetResponse, error_responses
 
@@ -17,7 +17,7 @@ def retarget(
 ) -> RetargetResponse:
     """A sync route: FastAPI runs it in its thread pool, off the event loop (the solver releases the GIL)."""
     bound, robot = sessions.resolve(body.session, body.robot)
-    joints = pipeline.retarget_keypoints(
+    res = pipeline.retarget_keypoints(
         robots,
         None if bound is None else bound.stream,
         robot,
@@ -29,13 +29,5 @@ def retarget(
         seq=body.seq,
         max_frames=settings.max_batch_frames,
     )
-    return RetargetResponse(
-        robot=joints.robot,
-        joint_names=joints.joint_names,
-        qpos=joints.qpos,
-        cost=joints.cost,
-        converged=joints.converged,
-        iterations=joints.iterations,
-        seq=body.seq,
-        session=body.session,
-    )
+    return RetargetResponse(**wire.command(robot, robots.get(robot).joint_names, res), seq=body.seq,
+                            session=body.session)  # fmt: skip

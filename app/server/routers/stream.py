@@ -1,4 +1,5 @@
-"""``/v1/stream``: the WebSocket. Keypoint messages or binary images in, one result per solved message out.
+"""``/v1/stream``: the WebSocket. Keypoint messages, any input device's readings (``hand`` messages) or
+binary images in, one result per solved message out.
 
 Each connection has its own streaming state (warm start, filter, tracking detector), or uses an HTTP
 session's with ``?session=``, and then, while the session records (``POST /v1/recordings``), each solved
@@ -13,10 +14,12 @@ import logging
 import anyio
 import numpy as np
 from fastapi import APIRouter, WebSocket
+from pydantic import BaseModel
 from starlette.concurrency import run_in_threadpool
 
 from handretarget.errors import InvalidInput, RetargetError
-from handretarget.server import pipeline
+from handretarget.human.devices import device_class
+from handretarget.server import pipeline, wire
 from handretarget.server.deps import (
     DetectorsDep,
     RobotsDep,
@@ -28,6 +31,7 @@ from handretarget.server.deps import (
 from handretarget.server.errors import BadMessage, SessionConflict, error_response
 from handretarget.server.messages import (
     FrameResultMessage,
+    HandMessage,
     ImageMessage,
     KeypointsMessage,
     ResultMessage,
@@ -59,29 +63,38 @@ async def stream(
         return
     await websocket.accept(subprotocol=accepted_subprotocol(websocket))
     state = bound.stream if bound is not None else server_stream(
-        robots, detectors, mirrored=q.mirrored, viewer=viewer, label=f"websocket {id(websocket) % 10**6:06d}"
+        robots, detectors, devices=sessions.devices,
+        mirrored=q.mirrored, viewer=viewer, label=f"websocket {id(websocket) % 10**6:06d}"
     )
 
-    def robot_of(message: KeypointsMessage | ImageMessage) -> str:
+    def robot_of(message: KeypointsMessage | HandMessage | ImageMessage) -> str:
         name = message.robot or robot
         if bound is not None and name != bound.robot_name:
             raise SessionConflict(f"robot: {name!r}, but session {bound.id!r} drives {bound.robot_name!r}")
         return robots.check(name)
 
-    def prepare(message: Message) -> str:
-        """On the event loop: cheap checks, so a bad message never overwrites a good one waiting."""
-        if not isinstance(message, (KeypointsMessage, ImageMessage)):
+    def prepare(message: Message) -> tuple[str, BaseModel | None]:
+        """On the event loop: cheap checks, so a bad message never overwrites a good one waiting; a device's
+        reading is checked against its fields here."""
+        if not isinstance(message, (KeypointsMessage, HandMessage, ImageMessage)):
             raise _not_here(message)
         name = robot_of(message)
         if isinstance(message, KeypointsMessage) and np.ndim(message.keypoints) != 2:
             raise InvalidInput(f"keypoints: one hand (21, 3) per message, got {np.shape(message.keypoints)}")
-        return name
+        if isinstance(message, HandMessage):
+            return name, device_class(message.device).check(message.reading)
+        return name, None
 
-    def solve(message: Message, name: str) -> Message:
+    def solve(message: Message, prepared: tuple[str, BaseModel | None]) -> Message:
+        name, fields = prepared
+        names = robots.get(name).joint_names
         if bound is not None:
             sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
+        if isinstance(message, HandMessage):
+            res = state.read(name, message.device, fields, t=message.t, seq=message.seq)
+            return ResultMessage(**wire.command(name, names, res))
         if isinstance(message, ImageMessage):
-            fr = pipeline.process_frame(
+            seen = pipeline.process_frame(
                 message.data,
                 robots=robots,
                 detectors=detectors,
@@ -92,10 +105,10 @@ async def stream(
                 t=message.t,
                 seq=message.seq,
             )
-            return FrameResultMessage(**fr.answer_fields())
+            return FrameResultMessage(**wire.frame(name, names, seen))
         if not isinstance(message, KeypointsMessage):  # prepare refused it already
             raise _not_here(message)
-        j = pipeline.retarget_hand(
+        res = pipeline.retarget_hand(
             robots,
             state,
             name,
@@ -106,10 +119,7 @@ async def stream(
             t=message.t,
             seq=message.seq,
         )
-        return ResultMessage(
-            robot=name, joint_names=j.joint_names, qpos=j.qpos, cost=j.cost, converged=j.converged,
-            iterations=j.iterations,
-        )
+        return ResultMessage(**wire.command(name, names, res))
 
     try:
         await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
@@ -121,4 +131,4 @@ async def stream(
 
 def _not_here(message: Message) -> BadMessage:
     where = {"teleop": "/v1/teleop", "exo": "/v1/exoskeleton"}.get(message.type, "another route")
-    return BadMessage(f"type: {message.type!r} messages go to {where}; /v1/stream takes keypoints or images")
+    return BadMessage(f"type: {message.type!r} messages go to {where}; /v1/stream takes keypoints, hand or images")

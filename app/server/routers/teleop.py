@@ -1,5 +1,6 @@
-"""``/v1/teleop``: a teleoperation session on the WebSocket — the hand (keypoints or glove values) in, the
-command, the predictive display, the delayed remote hand and the operator's delayed feedback out.
+"""``/v1/teleop``: a teleoperation session on the WebSocket — the hand (keypoints, glove values, or any input
+device's reading) in, the command, the predictive display, the delayed remote hand and the operator's delayed
+feedback out.
 
 Query: ``TeleopQuery``'s parameters (``robot``: a config with a ``grasp:`` section, default the session's
 robot, else ``three_finger``; ``session``: an HTTP session whose recording, while one runs, gets each frame —
@@ -13,15 +14,12 @@ from __future__ import annotations
 import logging
 
 import anyio
-import numpy as np
 from fastapi import APIRouter, WebSocket
+from pydantic import BaseModel
 from starlette.concurrency import run_in_threadpool
 
 from handretarget.errors import InvalidInput, RetargetError
-from handretarget.human.glove import Glove, GloveCalibration
-from handretarget.human.hand_model import HandShape, HumanHandModel
-from handretarget.human.state import HandState
-from handretarget.record import HumanInput
+from handretarget.human.devices import device_class
 from handretarget.server.deps import (
     DetectorsDep,
     RobotsDep,
@@ -43,28 +41,26 @@ from handretarget.teleop.udp import UdpSender
 log = logging.getLogger(__name__)
 router = APIRouter()
 DEFAULT_TELEOP_ROBOT = "three_finger"
-_Prepared = tuple[HandState | list[list[float]], str, HumanInput]  # the hand, its frame, and as recorded
+_Prepared = tuple[str, BaseModel]  # the input device's kind and its reading, checked
 
 
-def _link(settings, robots, query: TeleopQuery, name: str) -> tuple[TeleopLink, Glove]:
+def _link(settings, robots, query: TeleopQuery, name: str) -> TeleopLink:
     """Build the link (PyBullet scenes: in a worker thread); InvalidInput for a robot the scenes cannot
     hold. What was built is closed again if a later part fails."""
     mapper = robots.get(name)
-    side = mapper.config.hand
     if not isinstance(mapper.config, HasGrasp):  # the scenes' contact forces and stability thresholds
         raise InvalidInput(
             f"robot: {name!r} is not a config with a grasp: section (a three-finger teleop config such as "
             "three_finger); the teleop scene needs one"
         )
     delay = DelayParams(constant_s=query.delay_s, seed=query.seed)  # InvalidInput naming a bad value
-    glove = Glove(GloveCalibration.load(settings.glove), HumanHandModel(HandShape(side=side)))
     udp = None
     if settings.udp_port is not None:
         udp = UdpSender(
             mapper.joint_names, settings.udp_host, settings.udp_port, settings.udp_rate_hz, settings.udp_format
         )
     try:
-        return TeleopLink(mapper, delay, display=query.display, udp=udp), glove
+        return TeleopLink(mapper, delay, display=query.display, udp=udp)
     except BaseException:
         if udp is not None:
             udp.close()
@@ -85,13 +81,14 @@ async def teleop(
         bound, name = None, robots.check(query.robot or DEFAULT_TELEOP_ROBOT)
         if query.session is not None:
             bound, name = await run_in_threadpool(sessions.resolve, query.session, query.robot)
-        link, glove = await run_in_threadpool(_link, settings, robots, query, name)
+        link = await run_in_threadpool(_link, settings, robots, query, name)
     except RetargetError as exc:
         await websocket.send_denial_response(error_response(exc))
         return
     # the bound session's stream (its recording); or, unbound, a stream of its own
     stream = bound.stream if bound is not None else server_stream(
-        robots, detectors, viewer=viewer, label=f"teleop {id(websocket) % 10**6:06d}"
+        robots, detectors, devices=sessions.devices,
+        viewer=viewer, label=f"teleop {id(websocket) % 10**6:06d}"
     )
     try:
         await websocket.accept(subprotocol=accepted_subprotocol(websocket))
@@ -101,28 +98,31 @@ async def teleop(
         raise
 
     def prepare(message: Message) -> _Prepared:
-        """On the event loop: the hand (keypoints, or a glove's HandState) and its frame (the message's fields are
-        validated already; what is left is the one choice of input a schema cannot say)."""
+        """On the event loop: the one input the message gives (keypoints, glove values, or any device's
+        reading), checked against that device's fields."""
         if not isinstance(message, TeleopCommandMessage):
             raise _not_here(message)
-        if message.glove is not None and message.keypoints is None:
-            hand = glove.state(message.glove)  # joint angles and the keypoints they give
-            return hand, "wrist", HumanInput(kind="joint_angles", values=hand.array("joint_angles")[0])
-        if message.keypoints is None or message.glove is not None:
-            raise InvalidInput("teleop message: give exactly one of keypoints (21, 3) or glove (18 raw values)")
-        values = np.asarray(message.keypoints, dtype=np.float64)
-        return message.keypoints, message.frame or "world", HumanInput(kind="keypoints", values=values,
-                                                                       frame=message.frame or "world")  # fmt: skip
+        given = [message.keypoints is not None, message.glove is not None, message.device is not None]
+        if sum(given) != 1 or (message.device is None) != (message.reading is None):
+            raise InvalidInput("teleop message: give exactly one of keypoints (21, 3), glove (18 raw values), or "
+                               "device with its reading")  # fmt: skip
+        if message.keypoints is not None:
+            kind, reading = "keypoints", {"keypoints": message.keypoints, "frame": message.frame or "world"}
+        elif message.glove is not None:
+            kind, reading = "glove", {"values": message.glove}
+        else:
+            kind, reading = str(message.device), message.reading or {}
+        return kind, device_class(kind).check(reading)
 
     def solve(message: Message, prepared: _Prepared) -> Message:
         if not isinstance(message, TeleopCommandMessage):  # prepare refused it already
             raise _not_here(message)
-        hand, frame, human = prepared
+        kind, reading = prepared
         if bound is not None:
             sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
         with stream.lock:
             t, offset = link.clock(message.t, message.base)
-            result = stream.solve(name, hand, human=human, frame=frame, t=message.t, seq=message.seq, clock=t)
+            result = stream.read(name, kind, reading, t=message.t, seq=message.seq, clock=t)
             step = link.send(result, t, offset)
         return TeleopStateMessage(
             robot=name, joint_names=link.mapper.joint_names, qpos=[float(x) for x in step.qpos],
