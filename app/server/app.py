@@ -28,6 +28,7 @@ from handretarget.server.registry import RobotRegistry
 from handretarget.server.routers import (
     calibrations,
     check,
+    devices,
     exo_stream,
     exoskeleton,
     frames,
@@ -45,7 +46,7 @@ from handretarget.server.settings import Settings
 log = logging.getLogger(__name__)
 
 ROUTERS = (
-    health.router, robots.router, retarget.router, frames.router, sessions.router, check.router,
+    health.router, robots.router, retarget.router, devices.router, frames.router, sessions.router, check.router,
     calibrations.router, exoskeleton.router, recordings.router, stream.router, teleop.router, exo_stream.router,
 )  # fmt: skip
 class _Default(enum.Enum):

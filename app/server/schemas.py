@@ -9,7 +9,7 @@ below are strict themselves, so the WebSocket messages that reuse them (``handre
 from __future__ import annotations
 
 from http import HTTPStatus
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 from pydantic.config import JsonValue
@@ -71,6 +71,27 @@ class _Request(BaseModel):
 
 
 # ---- requests -------------------------------------------------------------------------------------------
+
+
+class HandRequest(_Request):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [{"device": "glove", "reading": {"values": [128.0] * 18}, "robot": "allegro_right"}]
+        }
+    )
+
+    robot: RobotName | None = Field(None, description=f"Default: the session's robot, else {DEFAULT_ROBOT}.")
+    device: DeviceKind
+    reading: dict[str, Any] = Field(description="The reading's fields, as GET /v1/devices gives them for the device.")
+    session: SessionId | None = Field(None, description="Solve on this HTTP session's stream (warm start, filter).")
+    seq: Seq | None = None
+    t: Timestamp | None = None
+
+
+class DevicesResponse(BaseModel):
+    devices: dict[str, dict[str, Any]] = Field(
+        description="Each input device's kind and the JSON schema of one reading."
+    )
 
 
 class RetargetRequest(_Request):

@@ -23,6 +23,7 @@ def test_health_and_openapi_docs(client):
         "/v1/check", "/v1/calibrations", "/v1/calibrations/{calibration_id}", "/v1/exoskeleton",
         "/v1/recordings", "/v1/recordings/{recording_id}", "/v1/recordings/{recording_id}/stop",
         "/v1/recordings/{recording_id}/episodes", "/v1/recordings/{recording_id}/episodes/{index}/stop",
+        "/v1/devices", "/v1/hand",
     }
     request = schema["components"]["schemas"]["RetargetRequest"]
     assert request["examples"][0]["robot"] == "allegro_right" and len(request["examples"][0]["keypoints"]) == 21
