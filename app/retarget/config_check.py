@@ -15,6 +15,7 @@ import logging
 import os
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import torch
@@ -63,8 +64,8 @@ class Skeleton:
 
     def p_wrist_points(self, q: np.ndarray) -> np.ndarray:
         """q (N,) rad, model joint order → (P, 3) m, wrist_link frame."""
-        q = torch.as_tensor(np.asarray(q, dtype=np.float64))[None]
-        return forward_points(self.model, q, jacobian=False)[0][0].numpy()
+        q_batch = torch.as_tensor(np.asarray(q, dtype=np.float64))[None]
+        return forward_points(self.model, q_batch, jacobian=False)[0][0].numpy()
 
     def q_zero(self) -> np.ndarray:
         """(N,) the zero pose, clipped into the limits: where the frames and tips are compared."""
@@ -74,7 +75,7 @@ class Skeleton:
 @dataclass
 class ConfigReport:
     config: VectorConfig
-    skeleton: Skeleton | None = None
+    skeleton: Skeleton
     findings: list[Finding] = field(default_factory=list)
     frames: dict = field(default_factory=dict)
     joints: dict = field(default_factory=dict)
@@ -126,14 +127,19 @@ def _near(name: str, known) -> str:
     return f" (close: {close})" if close else ""
 
 
+def _named_points(config: VectorConfig) -> list[str]:
+    """Every robot point the vectors and keep-apart pairs name (``link`` or ``link@x,y,z``), in their order."""
+    return [*(x for v in config.vectors for x in v.links), *(x for s in config.keep_apart for x in s.links)]
+
+
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
     c = a @ b / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-12)
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def _joints(report: ConfigReport, joints: list) -> list[str]:
-    """Sort the URDF's movable joints into driven, held, following and unused; the joint_names to drive."""
-    config, found = report.config, report.findings
+def _joints(config: VectorConfig, joints: list, found: list[Finding]) -> tuple[list[str], dict]:
+    """Sort the URDF's movable joints into driven, held, following and unused: (the joint_names to drive, the
+    report's ``joints``)."""
     movable = {j.name: j for j in joints if j.movable}
     listed, held = set(config.joint_names), set(config.held)
     unknown = [n for n in config.joint_names if n not in movable]
@@ -168,20 +174,18 @@ def _joints(report: ConfigReport, joints: list) -> list[str]:
     both = [n for n in config.held if n in listed]
     if both:
         found.append(Finding("joints", f"held: {both} are also in joint_names", "keep each in one of the two"))
-    report.joints = {
+    return driven, {
         "driven": driven,
         "held": [n for n in config.held if n in movable],
         "follow": {c.joint: f"follows {c.driver} ×{c.mult:g} + {c.offset:g}" for c in couplings},
         "unused": unused,
     }
-    return driven
 
 
 def _skeleton(config: VectorConfig, links: list[str], joints: list, joint_names: list[str]) -> Skeleton:
     """The drawing's model; ConfigError only where nothing can be drawn (the wrist link is missing or moves)."""
-    points = [x for spec in (*config.vectors, *config.keep_apart) for x in spec.links]
-    extra = [p for p in dict.fromkeys(points) if "@" in p and p.partition("@")[0] in links]
-    tips = {}
+    extra = [p for p in dict.fromkeys(_named_points(config)) if "@" in p and p.partition("@")[0] in links]
+    tips: dict[str, str] = {}
     for v in config.vectors:
         for link, h in zip(v.links, v.human, strict=True):
             if h in TIP_KEYPOINTS and link.partition("@")[0] in links:
@@ -200,7 +204,8 @@ def _frames(report: ConfigReport, P: dict[str, np.ndarray]) -> None:
     config = report.config
     R = rpy_xyz_matrix(config.R_robot_human_rpy, (0.0, 0.0, 0.0))[:3, :3].numpy()
     p_human = HumanHandModel(HandShape(side=config.hand)).keypoints(np.zeros(20))
-    robot, human = {}, {}
+    robot: dict[str, np.ndarray] = {}
+    human: dict[str, np.ndarray] = {}
     for v in config.vectors:
         if v.human[0] == 0 and v.human[1] in TIP_KEYPOINTS and all(x in P for x in v.links):
             finger = FINGERS[TIP_KEYPOINTS.index(v.human[1])]
@@ -311,7 +316,7 @@ def _fingers(report: ConfigReport, joints: list, P: dict[str, np.ndarray]) -> No
         return
     owner = _finger_links(hand, joints)
     by_tip = {f.tip: f for f in hand.fingers}
-    named = [x.partition("@")[0] for spec in (*config.vectors, *config.keep_apart) for x in spec.links]
+    named = [x.partition("@")[0] for x in _named_points(config)]
     used = {owner[x] for x in named if x in owner}
     followed: dict[str, set[str]] = {}
     for v in config.vectors:
@@ -376,7 +381,7 @@ def _middle_points(report: ConfigReport, hand: HandStructure, owner: dict[str, s
 
 def _links(report: ConfigReport, links: list[str]) -> None:
     config = report.config
-    named = [config.wrist_link, *(x for v in (*config.vectors, *config.keep_apart) for x in v.links)]
+    named = [config.wrist_link, *_named_points(config)]
     unknown = [n for n in dict.fromkeys(named) if n.partition("@")[0] not in links]
     for name in unknown:
         report.findings.append(Finding("links", f"{name!r} (in vectors or keep_apart) is not a link of the URDF",
@@ -430,11 +435,12 @@ def check_config(config: VectorConfig) -> ConfigReport:
         load_error = None
     except ConfigError as exc:
         load_error = str(exc)
-    report = ConfigReport(config=config, load_error=load_error)
-    joint_names = _joints(report, joints)
-    report.skeleton = _skeleton(config, links, joints, joint_names)
+    findings: list[Finding] = []
+    joint_names, joint_summary = _joints(config, joints, findings)
+    skeleton = _skeleton(config, links, joints, joint_names)
+    report = ConfigReport(config, skeleton, findings=findings, joints=joint_summary, load_error=load_error)
     _links(report, links)
-    P = dict(zip(report.skeleton.points, report.skeleton.p_wrist_points(report.skeleton.q_zero()), strict=True))
+    P = dict(zip(skeleton.points, skeleton.p_wrist_points(skeleton.q_zero()), strict=True))
     _frames(report, P)
     _tips(report, joints, P)
     _fingers(report, joints, P)
@@ -464,7 +470,7 @@ def _quiet_frame_warning():
         logger.removeFilter(drop)
 
 
-def human_keypoints(side: str, hand_length: float = HUMAN_HAND_LENGTH_M) -> dict[str, np.ndarray]:
+def human_keypoints(side: Literal["right", "left"], hand_length: float = HUMAN_HAND_LENGTH_M) -> dict[str, np.ndarray]:
     """{"zero": the flat hand, "closing": open → fist (FIST_FRAMES, 21, 3)}, metres, human wrist frame."""
     shape = HandShape(hand_length=hand_length, side=side)
     closing = pose_sequence("open_close", 2 * FIST_FRAMES - 1, shape)[:FIST_FRAMES]  # its middle frame: the fist

@@ -8,6 +8,7 @@ hands overlap; where R is wrong the robot lies across the human hand. Arrows: th
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import matplotlib
 
@@ -25,7 +26,7 @@ AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 ROBOT, TIP, HUMAN = "0.2", "tab:red", "tab:cyan"
 
 
-def _views(side: str) -> tuple[tuple[str, float, float], ...]:
+def _views(side: Literal["right", "left"]) -> tuple[tuple[str, float, float], ...]:
     """(name, elevation, azimuth) in the upright frame: the palm side, then the thumb side (+y on a right hand)."""
     return ("palm side", 20.0, 30.0), ("thumb side", 0.0, 90.0 if side == "right" else -90.0)
 
