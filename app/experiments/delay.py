@@ -65,7 +65,9 @@ class _Operator:
 
     def __init__(self, mapper: Mapper, p_world_base0: np.ndarray):
         self.mapper, self.p0, self.model = mapper, p_world_base0, HumanHandModel()
-        self.closure, self.locked_at, self.lift_from, self.firm = 0.0, None, None, 0
+        self.closure, self.firm = 0.0, 0
+        self.locked_at: float | None = None  # the closure it locked at
+        self.lift_from: float | None = None  # s, when it began to lift
 
     def qpos(self) -> np.ndarray:
         p_wrist = self.model.keypoints(synergy("power", self.model, self.closure)[0])

@@ -151,13 +151,13 @@ class GraspSuite:
             c = np.linspace(0.0, 1.0, 41)
             q = self.r.retarget_batch(model.keypoints(synergy(grasp, model, c)), frame="wrist").qpos
             links = [self._tips[f"wrist_{f}"] for f in ("thumb", *_WORKING[grasp])]
-            centres = []
+            by_pose: list[list[np.ndarray]] = []
             with SimHand.from_config(self.r.config) as kin:
                 pads = [kin.pad(link) for link in links]
                 for qk in q:
                     kin.reset(qk)
-                    centres.append([kin.link_position(link, p) for link, (p, _) in zip(links, pads, strict=True)])
-            centres = np.array(centres)  # (K, 1 + fingers, 3): the pad spheres' centres
+                    by_pose.append([kin.link_position(link, p) for link, (p, _) in zip(links, pads, strict=True)])
+            centres = np.array(by_pose)  # (K, 1 + fingers, 3): the pad spheres' centres
             radius = np.array([r for _, r in pads])
             gaps = np.linalg.norm(centres[:, 1:] - centres[:, :1], axis=-1) - radius[0] - radius[1:]  # (K, fingers)
             nearest = gaps.argmin(axis=1)
@@ -226,7 +226,8 @@ class GraspSuite:
         T_world_base[:3, :3], T_world_base[:3, 3] = R_WORLD_BASE, p_world_base_path[0]
         session = self.r.new_session()
         steps = max(1, round(1.0 / (demo.fps * self.r.config.sim.timestep)))
-        lifts, hold_contacts, hold_force = [], 0, 0.0
+        lifted: list[float] = []  # m, the object's rise after each frame
+        hold_contacts, hold_force = 0, 0.0
         with SimHand.from_config(self.r.config, T_world_base=T_world_base) as hand:
             pads = {self._tips[f"wrist_{f}"] for f in ("thumb", "index", "middle", "ring")}
             for link in (i for i, name in hand.link_names.items() if name in pads):
@@ -245,11 +246,11 @@ class GraspSuite:
                 hand.drive(q, steps)
                 if observer is not None:
                     observer(hand.client, k)
-                lifts.append(pb.getBasePositionAndOrientation(body, physicsClientId=hand.client)[0][2] - z0)
+                lifted.append(pb.getBasePositionAndOrientation(body, physicsClientId=hand.client)[0][2] - z0)
                 if k == len(demo.keypoints) - round(HOLD_S * demo.fps / 2):
                     contacts = contacts_between(hand.client, hand.body, body, hand.link_names)
                     hold_contacts, hold_force = len(contacts), sum(c.normal_force for c in contacts)
-        lifts = np.array(lifts)
+        lifts = np.array(lifted)
         n_hold = round(HOLD_S * demo.fps)
         success = bool((lifts[-n_hold:] >= SUCCESS_LIFT_M).all())
         reached = np.nonzero(lifts >= SUCCESS_LIFT_M)[0]
