@@ -3,6 +3,8 @@ metres, beside the robot. Keypoints come in any frame the service takes them in 
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
 from handretarget.errors import InvalidInput
@@ -19,7 +21,9 @@ JOINT_COLOUR, BONE_COLOUR = (45, 45, 55), (120, 130, 150)  # dark and grey: red 
 POINT_SIZE_M = 0.008
 
 
-def wrist_keypoints(values: np.ndarray, frame: str | None, side: str, image_size=None) -> np.ndarray | None:
+def wrist_keypoints(
+    values: np.ndarray, frame: str | None, side: Literal["right", "left"], image_size=None
+) -> np.ndarray | None:
     """Keypoints (21, 3) as given (``frame``: world, wrist, or image landmarks with ``image_size``) → (21, 3)
     metres in the wrist frame; None where they span no palm (nothing to draw)."""
     p = np.asarray(values, dtype=np.float64)[None]
@@ -35,12 +39,17 @@ def wrist_keypoints(values: np.ndarray, frame: str | None, side: str, image_size
         return None
 
 
+def _xyz(offset) -> tuple[float, float, float]:
+    x, y, z = (float(c) for c in offset)
+    return (x, y, z)
+
+
 class HumanHand:
     """The keypoints under ``root``, at ``offset`` (3,) m in the scene's world; ``show(None)`` hides them."""
 
     def __init__(self, server: viser.ViserServer, offset, root: str = "/human"):
         self.server = server
-        self._root = server.scene.add_frame(root, show_axes=False, position=tuple(float(x) for x in offset))
+        self._root = server.scene.add_frame(root, show_axes=False, position=_xyz(offset))
         zeros = np.zeros((21, 3), np.float32)
         self._points = server.scene.add_point_cloud(f"{root}/keypoints", points=zeros, colors=JOINT_COLOUR,
                                                     point_size=POINT_SIZE_M, point_shape="circle")  # fmt: skip
@@ -50,7 +59,7 @@ class HumanHand:
         self._root.visible = False
 
     def move(self, offset) -> None:
-        self._root.position = tuple(float(x) for x in offset)
+        self._root.position = _xyz(offset)
 
     def show(self, p_wrist: np.ndarray | None) -> None:
         """p_wrist (21, 3) m in the wrist frame, or None: no hand."""

@@ -8,7 +8,9 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from typing import Literal
 
+from handretarget.config import MapperConfig
 from handretarget.record import FrameRecord
 from handretarget.viewer.human_scene import wrist_keypoints
 from handretarget.viewer.viewer import Viewer, ViewFrame, decode_jpeg
@@ -28,7 +30,7 @@ def caption(source: str, record: FrameRecord) -> str:
     return f"**{source}**{seq} · {how}"
 
 
-def view_frame(record: FrameRecord, side: str, source: str) -> ViewFrame:
+def view_frame(record: FrameRecord, side: Literal["right", "left"], source: str) -> ViewFrame:
     """What the viewer shows of a recorded frame: its command, its keypoints in the wrist frame (other human
     inputs are not drawn), its camera image."""
     human = record.human
@@ -43,7 +45,7 @@ class LiveViewer:
     """``config_of(robot)``: the robot's config (its URDF, joints, wrist frame). Close it to stop the thread
     and the viser server."""
 
-    def __init__(self, viewer: Viewer, config_of: Callable[[str], object], max_fps: float = 30.0):
+    def __init__(self, viewer: Viewer, config_of: Callable[[str], MapperConfig], max_fps: float = 30.0):
         self.viewer, self._config_of, self._period = viewer, config_of, 1.0 / max_fps
         self._latest: tuple[str, FrameRecord, str] | None = None
         self._ready = threading.Condition()
@@ -62,9 +64,10 @@ class LiveViewer:
         while True:
             with self._ready:
                 self._ready.wait_for(lambda: self._latest is not None or self._closed)
-                if self._closed:
+                latest, self._latest = self._latest, None
+                if self._closed or latest is None:  # wait_for returns once either holds: no frame means closed
                     return
-                (robot, record, source), self._latest = self._latest, None
+            robot, record, source = latest
             start = time.monotonic()
             try:
                 config = self._config_of(robot)

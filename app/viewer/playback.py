@@ -14,6 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from handretarget.config import MapperConfig
 from handretarget.errors import InvalidInput
 from handretarget.viewer.human_scene import wrist_keypoints
 from handretarget.viewer.viewer import Viewer, ViewFrame, panel_image
@@ -57,7 +58,7 @@ def read_video_frames(path: str | Path, count: int) -> list[np.ndarray]:
     cap = cv2.VideoCapture(str(path))
     if not Path(path).is_file() or not cap.isOpened():
         raise InvalidInput(f"{path}: not a readable video")
-    frames = []
+    frames: list[np.ndarray] = []
     try:
         while len(frames) < count:
             ok, bgr = cap.read()
@@ -73,8 +74,8 @@ class Playback:
     """``qpos`` (T, N) rad in ``viewer``; ``keypoints`` (T, 21, 3) world metres or None; ``frames``: one RGB
     image per frame (or fewer), or None. ``seek(t)`` shows frame t; ``play``/``pause`` run it at ``fps``."""
 
-    def __init__(self, viewer: Viewer, config, qpos: np.ndarray, *, keypoints=None, fps: float = DEFAULT_FPS,
-                 frames: list[np.ndarray] | None = None, name: str = "") -> None:  # fmt: skip
+    def __init__(self, viewer: Viewer, config: MapperConfig, qpos: np.ndarray, *, keypoints=None,
+                 fps: float = DEFAULT_FPS, frames: list[np.ndarray] | None = None, name: str = "") -> None:  # fmt: skip
         self.viewer, self.config, self.qpos = viewer, config, np.asarray(qpos, dtype=np.float64)
         self.keypoints, self.fps, self.frames, self.name = keypoints, fps, frames or [], name
         self.t = 0
@@ -113,7 +114,8 @@ class Playback:
             self.t = int(np.clip(t, 0, len(self.qpos) - 1))
             self.viewer.show(self.config, self.frame(self.t))
             if int(self._slider.value) != self.t:
-                self._slider.value = self.t
+                # viser defines the setter apart from its getter, which mypy reads as a read-only property
+                self._slider.value = self.t  # type: ignore[misc]
 
     def play(self) -> None:
         self._button.label = "Pause"

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from handretarget.config import MapperConfig
 from handretarget.errors import InvalidInput
 from handretarget.extras import missing_extra
 from handretarget.network import is_loopback
@@ -89,7 +90,7 @@ class Viewer:
         with gui.add_folder("joints", expand_by_default=True):
             self._joints = gui.add_markdown("*no command yet*")
         self.scene: HandScene | None = None
-        self.human: HumanHand | None = None
+        self.human = HumanHand(self.server, np.zeros(3))  # hidden until a frame has keypoints; placed by use
         self.q_shown: np.ndarray | None = None  # the last command shown: a frame without one keeps it
         self._closed = False
 
@@ -101,7 +102,7 @@ class Viewer:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}/"
 
-    def use(self, config) -> HandScene:
+    def use(self, config: MapperConfig) -> HandScene:
         """Show ``config``'s robot (built once; another config replaces it)."""
         if self.scene is not None and self.scene.config.name == config.name:
             return self.scene
@@ -112,10 +113,7 @@ class Viewer:
         lo, hi = self.scene.extent()
         # the human hand on the robot's −y side, wrists level, fingers up; the camera in front of both palms
         offset = np.array([0.0, lo[1] - HUMAN_GAP_M, 0.0])
-        if self.human is None:
-            self.human = HumanHand(self.server, offset)
-        else:
-            self.human.move(offset)
+        self.human.move(offset)
         centre = 0.5 * (np.minimum(lo, offset - 0.05) + np.maximum(hi, offset + [0.0, 0.05, 0.15]))
         size = float(np.max(np.maximum(hi, offset + 0.15) - np.minimum(lo, offset - 0.05)))
         camera = self.server.initial_camera
@@ -124,7 +122,7 @@ class Viewer:
         camera.up = (0.0, 0.0, 1.0)
         return self.scene
 
-    def show(self, config, frame: ViewFrame) -> None:
+    def show(self, config: MapperConfig, frame: ViewFrame) -> None:
         scene = self.use(config)
         colliding, q = scene.colliding, self.q_shown
         if frame.qpos is not None and np.isfinite(frame.qpos).all():
