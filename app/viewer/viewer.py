@@ -32,6 +32,9 @@ except ImportError as exc:
 log = logging.getLogger(__name__)
 IMAGE_WIDTH = 320  # the camera image in the panel is shown at this width (pixels)
 HUMAN_GAP_M = 0.15  # from the robot's side to the human hand's wrist, across the palm
+# viser's stop() waits 6 s for its event loop; a browser that does not answer the close handshake holds it for
+# websockets' close timeout (10 s), and the loop's last message would then reach stdout after our redirect ends
+STOP_WAIT_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -148,3 +151,6 @@ class Viewer:
             self.scene = None
         with contextlib.redirect_stdout(sys.stderr):
             self.server.stop()
+            loop = getattr(self.server._websock_server, "_server_thread", None)  # the thread its stop() joins
+            if loop is not None:
+                loop.join(timeout=STOP_WAIT_S)
