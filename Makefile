@@ -19,19 +19,21 @@ serve: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/handretarget demo
 
-# Two pytest workers (pytest-xdist): the suite is CPU-bound and CI has two cores; `pytest` alone runs serially.
+# ruff, mypy (the typecheck target: an error fails the build), then two pytest workers (pytest-xdist): the suite is
+# CPU-bound and CI has two cores; `pytest` alone runs serially.
 test: $(STAMP)
 	$(PY) -m ruff check app tests urdf fixtures bench examples
+	$(MAKE) --no-print-directory typecheck
 	$(PY) -m pytest -n 2
 
 lint: $(STAMP)
 	$(PY) -m ruff check app tests urdf fixtures bench examples
 
 # mypy reads the package through a link named handretarget: the import name is mapped onto app/ (setup.py) by an
-# editable install's import hook, which mypy cannot follow. Not yet part of test: retarget, server, cli, teleop,
-# experiments, viewer and sim/render.py still have errors.
+# editable install's import hook, which mypy cannot follow. The link lives in the ignored .venv/, so the target
+# makes it on every run (absolute, so it holds wherever VENV points).
 typecheck: $(STAMP)
-	mkdir -p $(VENV)/typecheck && ln -sfn ../../app $(VENV)/typecheck/handretarget
+	mkdir -p $(VENV)/typecheck && ln -sfn "$(CURDIR)/app" $(VENV)/typecheck/handretarget
 	MYPYPATH=$(VENV)/typecheck $(PY) -m mypy -p handretarget
 
 bench: $(STAMP)
