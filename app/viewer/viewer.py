@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from handretarget.config import MapperConfig
 from handretarget.errors import InvalidInput
 from handretarget.extras import missing_extra
 from handretarget.network import is_loopback
@@ -31,6 +32,9 @@ except ImportError as exc:
 log = logging.getLogger(__name__)
 IMAGE_WIDTH = 320  # the camera image in the panel is shown at this width (pixels)
 HUMAN_GAP_M = 0.15  # from the robot's side to the human hand's wrist, across the palm
+# viser's stop() waits 6 s for its event loop; a browser that does not answer the close handshake holds it for
+# websockets' close timeout (10 s), and the loop's last message would then reach stdout after our redirect ends
+STOP_WAIT_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -89,7 +93,7 @@ class Viewer:
         with gui.add_folder("joints", expand_by_default=True):
             self._joints = gui.add_markdown("*no command yet*")
         self.scene: HandScene | None = None
-        self.human: HumanHand | None = None
+        self.human = HumanHand(self.server, np.zeros(3))  # hidden until a frame has keypoints; placed by use
         self.q_shown: np.ndarray | None = None  # the last command shown: a frame without one keeps it
         self._closed = False
 
@@ -101,7 +105,7 @@ class Viewer:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}/"
 
-    def use(self, config) -> HandScene:
+    def use(self, config: MapperConfig) -> HandScene:
         """Show ``config``'s robot (built once; another config replaces it)."""
         if self.scene is not None and self.scene.config.name == config.name:
             return self.scene
@@ -112,10 +116,7 @@ class Viewer:
         lo, hi = self.scene.extent()
         # the human hand on the robot's −y side, wrists level, fingers up; the camera in front of both palms
         offset = np.array([0.0, lo[1] - HUMAN_GAP_M, 0.0])
-        if self.human is None:
-            self.human = HumanHand(self.server, offset)
-        else:
-            self.human.move(offset)
+        self.human.move(offset)
         centre = 0.5 * (np.minimum(lo, offset - 0.05) + np.maximum(hi, offset + [0.0, 0.05, 0.15]))
         size = float(np.max(np.maximum(hi, offset + 0.15) - np.minimum(lo, offset - 0.05)))
         camera = self.server.initial_camera
@@ -124,7 +125,7 @@ class Viewer:
         camera.up = (0.0, 0.0, 1.0)
         return self.scene
 
-    def show(self, config, frame: ViewFrame) -> None:
+    def show(self, config: MapperConfig, frame: ViewFrame) -> None:
         scene = self.use(config)
         colliding, q = scene.colliding, self.q_shown
         if frame.qpos is not None and np.isfinite(frame.qpos).all():
@@ -150,3 +151,6 @@ class Viewer:
             self.scene = None
         with contextlib.redirect_stdout(sys.stderr):
             self.server.stop()
+            loop = getattr(self.server._websock_server, "_server_thread", None)  # the thread its stop() joins
+            if loop is not None:
+                loop.join(timeout=STOP_WAIT_S)
