@@ -12,6 +12,7 @@ the remote hand executes also go out over UDP. Each command is shown in the view
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import anyio
 from fastapi import APIRouter, WebSocket
@@ -106,6 +107,7 @@ async def teleop(
         if sum(given) != 1 or (message.device is None) != (message.reading is None):
             raise InvalidInput("teleop message: give exactly one of keypoints (21, 3), glove (18 raw values), or "
                                "device with its reading")  # fmt: skip
+        reading: dict[str, Any]
         if message.keypoints is not None:
             kind, reading = "keypoints", {"keypoints": message.keypoints, "frame": message.frame or "world"}
         elif message.glove is not None:
