@@ -27,12 +27,11 @@ MAX_BASE_OFFSET_M = 0.3  # how far a client may move the hand's base from its st
 class TeleopStep:
     seq: int
     t: float
-    qpos: np.ndarray  # (N,) the command sent
     master: SceneState | None  # the predictive display's answer to it (None without a display)
     slave: SceneState | None  # the remote hand's latest state, as executed by t (None before any)
     feedback: SceneState | None  # the latest remote state that has come back to the operator by t
     in_flight: int  # commands on their way up
-    result: RetargetResult  # the solve that gave the command (its cost, iterations, convergence)
+    result: RetargetResult  # the command sent (qpos) and the solve that gave it
 
 
 class TeleopLink:
@@ -77,7 +76,7 @@ class TeleopLink:
                 self.udp.update(s.delivered.packet.seq, s.delivered.t_release, s.delivered.packet.qpos)
         log = self.teleop.slave_log
         slave = log[-1].state if log else None
-        return TeleopStep(cmd.seq, t, q, master, slave, self._feedback, self.teleop.uplink.pending, result)
+        return TeleopStep(cmd.seq, t, master, slave, self._feedback, self.teleop.uplink.pending, result)
 
     def close(self) -> None:
         for s in (self.teleop.master, self.teleop.slave):

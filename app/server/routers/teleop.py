@@ -127,7 +127,7 @@ async def teleop(
             result = stream.read(name, kind, reading, t=message.t, seq=message.seq, clock=t)
             step = link.send(result, t, offset)
         return TeleopStateMessage(
-            robot=name, joint_names=link.mapper.joint_names, qpos=[float(x) for x in step.qpos],
+            robot=name, joint_names=link.mapper.joint_names, qpos=[float(x) for x in step.result.qpos],
             master=state_json(step.master), slave=state_json(step.slave), feedback=state_json(step.feedback),
             in_flight=step.in_flight, clock_s=step.t,
         )  # fmt: skip
