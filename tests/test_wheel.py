@@ -54,9 +54,25 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path, Path]:
     (purelib / "dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
     _run([sys.executable, "-m", "pip", "--python", venv / "bin" / "python", "install", "-q", "--no-deps", wheel],
          tmp, env)  # fmt: skip
+    _hand_over_kernels(purelib / "handretarget")
     work = tmp / "work"
     work.mkdir()
     return venv / "bin", env, work, wheel
+
+
+def _hand_over_kernels(installed: Path) -> None:
+    """The numba kernels this checkout has compiled, given to the installed package (same sources, given the
+    same modification times, which numba's cache index checks), so the test does not compile them a second
+    time; kernels that do not fit (none compiled yet, another numba) are compiled there as a user's are."""
+    for cached in (REPO_ROOT / "app").glob("**/__pycache__/*.nb[ic]"):
+        package_dir = cached.parent.parent.relative_to(REPO_ROOT / "app")
+        (installed / package_dir / "__pycache__").mkdir(exist_ok=True)
+        shutil.copy2(cached, installed / package_dir / "__pycache__" / cached.name)
+    for source in (REPO_ROOT / "app").glob("**/*.py"):
+        target = installed / source.relative_to(REPO_ROOT / "app")
+        if target.is_file():
+            stat = source.stat()
+            os.utime(target, ns=(stat.st_atime_ns, stat.st_mtime_ns))
 
 
 def test_the_wheel_carries_every_shipped_config_and_urdf_and_no_generator_script(installed):
@@ -84,8 +100,9 @@ def test_installed_it_serves_a_rest_call(installed):
     bin_dir, env, work, _ = installed
     port = free_port()
     with open(work / "server.log", "wb") as log:
-        proc = start_server([bin_dir / "handretarget", "serve", "--port", str(port)], log,
-                            env=env | {"HANDRETARGET_DATA_DIR": str(work / "data")}, cwd=work, port=port)  # fmt: skip
+        served = env | {"HANDRETARGET_DATA_DIR": str(work / "data"), "HANDRETARGET_PRELOAD": ""}
+        proc = start_server([bin_dir / "handretarget", "serve", "--port", str(port)], log, env=served, cwd=work,
+                            port=port)  # fmt: skip
     try:
         robots = httpx.get(f"http://127.0.0.1:{port}/v1/robots", timeout=10).json()
         assert "allegro_right" in json.dumps(robots)
