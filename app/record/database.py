@@ -18,13 +18,14 @@ from pathlib import Path
 import numpy as np
 
 from handretarget.errors import InvalidInput, StorageError
-from handretarget.record.frame import HUMAN_KINDS, FrameRecord, HumanInput, SolverStatus, StoredFrame
+from handretarget.human.state import PARTS
+from handretarget.record.frame import FrameRecord, HumanInput, SolverStatus, StoredFrame
 
 DB_NAME = "recording.sqlite"
 SCHEMA_VERSION = 1
 SYNCHRONOUS = ("FULL", "NORMAL")  # NORMAL survives a killed process but not a power cut (measured: benchmarks)
 
-_KINDS = ", ".join(f"'{k}'" for k in HUMAN_KINDS)
+_KINDS = ", ".join(f"'{k}'" for k in PARTS)
 DDL = f"""
 CREATE TABLE recording (
     id TEXT PRIMARY KEY,
@@ -170,8 +171,8 @@ def _array(blob: bytes, shape: tuple[int, ...]) -> np.ndarray:
 
 def frame_row(episode: int, seq: int, f: FrameRecord) -> tuple:
     h, s = f.human, f.solver
-    if h is not None and h.kind not in HUMAN_KINDS:
-        raise InvalidInput(f"human.kind: {h.kind!r} is not one of {list(HUMAN_KINDS)}")
+    if h is not None and h.kind not in PARTS:
+        raise InvalidInput(f"human.kind: {h.kind!r} is not one of {list(PARTS)}")
     qpos = None if f.qpos is None else np.asarray(f.qpos, dtype=np.float64)
     if qpos is not None and qpos.ndim != 1:
         raise InvalidInput(f"qpos: one command (N,) per frame, got shape {qpos.shape}")
