@@ -1,6 +1,8 @@
 """The same arithmetic before and after a change: every shipped config's commands on the shared recording,
-through the library (batch, streaming) and the service (REST batch, a session's REST frames, the WebSocket
-with and without a session), written to one .npz; ``--compare`` gives max |Δq| per config and path.
+through the library (batch, streaming) and the service (REST batch, a session's REST frames one hand and
+one-hand batches at a time, the WebSocket with and without a session; the three-finger hand also through
+/v1/teleop, keypoints and glove, alone and on a session), written to one .npz; ``--compare`` gives max
+|Δq| per config and path.
 
     python bench/same_arithmetic.py out/after.npz [--frames 60] [--urdf-dir ~/dex-urdf/robots/hands]
     python bench/same_arithmetic.py --compare out/before.npz out/after.npz
@@ -52,6 +54,14 @@ def _service(name: str, kps: np.ndarray, data_dir: Path) -> dict[str, np.ndarray
                                               "t": t / 30}).json()["qpos"]  # fmt: skip
             for t, k in enumerate(kps)
         ])
+        one_sid = client.post("/v1/sessions", json={"robot": name}).json()["session"]
+        out["rest_session_batches_of_one"] = np.stack([  # (1, 21, 3) with a t: one hand's t, not a batch's
+            client.post("/v1/retarget", json={"session": one_sid, "keypoints": [k.tolist()], "frame": "wrist",
+                                              "t": t / 30}).json()["qpos"][0]  # fmt: skip
+            for t, k in enumerate(kps)
+        ])
+        if name == "three_finger":  # the teleoperation link, on its own and on a session, keypoints and glove
+            out |= _teleop(client, kps)
         ws_sid = client.post("/v1/sessions", json={"robot": name}).json()["session"]
         for path, query in (("ws_session", f"session={ws_sid}"), ("ws", f"robot={name}")):
             answers = []
@@ -61,6 +71,25 @@ def _service(name: str, kps: np.ndarray, data_dir: Path) -> dict[str, np.ndarray
                                              "t": t / 30, "seq": t}))  # fmt: skip
                     answers.append(json.loads(ws.receive_text())["qpos"])
             out[path] = np.asarray(answers)
+    return out
+
+
+def _teleop(client, kps: np.ndarray) -> dict[str, np.ndarray]:
+    glove = _mod("human.glove")
+    model = glove.Glove(glove.GloveCalibration.load("cyberglove_18"))
+    raw = model.raw_from_angles(np.linspace(0.0, 1.0, len(kps))[:, None] * np.full(20, 0.5))
+    sid = client.post("/v1/sessions", json={"robot": "three_finger", "warm_start": False,
+                                            "filter": {"kind": "none"}}).json()["session"]  # fmt: skip
+    out = {}
+    for path, query in (("teleop", ""), ("teleop_session", f"&session={sid}")):
+        for given in ("keypoints", "glove"):
+            answers = []
+            with client.websocket_connect(f"/v1/teleop?robot=three_finger&display=false{query}") as ws:
+                for t, (k, r) in enumerate(zip(kps, raw, strict=True)):
+                    hand = {"glove": r.tolist()} if given == "glove" else {"keypoints": k.tolist(), "frame": "wrist"}
+                    ws.send_text(json.dumps({"type": "teleop", "seq": t, "t": t / 30, **hand}))
+                    answers.append(json.loads(ws.receive_text())["qpos"])
+            out[f"{path}_{given}"] = np.asarray(answers)
     return out
 
 

@@ -81,6 +81,7 @@ def test_the_wheel_carries_every_shipped_config_and_urdf_and_no_generator_script
     assert {f"handretarget/models/{c}.yaml" for c in available_configs()} <= names
     assert {f"handretarget/urdf/{p.name}" for p in (REPO_ROOT / "urdf").glob("*.urdf")} <= names
     assert "handretarget/fixtures/synthetic_sequences.npz" in names
+    assert {f"handretarget/models/gloves/{p.name}" for p in (REPO_ROOT / "models" / "gloves").glob("*.yaml")} <= names
     data_dirs = ("handretarget/urdf/", "handretarget/fixtures/", "handretarget/models/")
     assert not [n for n in names if n.startswith(data_dirs) and n.endswith(".py")]
     assert not [n for n in names if n.startswith("app/")]

@@ -40,6 +40,7 @@ EXIT_USAGE = 2
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="handretarget", description="Human hand keypoints → robot hand joints.")
+    parser.set_defaults(urdf_dir=None)  # a nested subcommand's own --urdf-dir fills it (SUPPRESS keeps None there)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = (
         retarget_cmd, bench_cmd, demo_cmd, video_cmd, serve_cmd, check_cmd, render_cmd, calibrate_cmd, exo_cmd,
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     logging.basicConfig(level=logging.WARNING, format="handretarget: %(levelname)s: %(name)s: %(message)s")
     before = os.environ.get(URDF_DIR_VAR)
-    if getattr(args, "urdf_dir", None):
+    if args.urdf_dir:
         os.environ[URDF_DIR_VAR] = str(Path(args.urdf_dir).expanduser().resolve())  # child processes see it too
     try:
         return args.run(args)

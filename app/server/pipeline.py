@@ -6,10 +6,6 @@ its warm start and filter (``handretarget.stream.Stream``).
 
 from __future__ import annotations
 
-import math
-import time
-from dataclasses import replace
-
 import numpy as np
 
 from handretarget.errors import InvalidInput
@@ -18,8 +14,8 @@ from handretarget.result import BatchResult, RetargetResult
 from handretarget.server.detectors import Detectors
 from handretarget.server.errors import PayloadTooLarge
 from handretarget.server.registry import RobotRegistry
-from handretarget.stream import Seen, Stream, no_command_reason
-from handretarget.stream.seen import unsolvable_reason
+from handretarget.stream import Seen, Stream
+from handretarget.stream.seen import look
 from handretarget.vision.images import declared_size, decode_image
 
 
@@ -41,7 +37,8 @@ def retarget_keypoints(
     p, single = as_keypoints(keypoints)  # (T, 21, 3), finite
     if max_frames is not None and p.shape[0] > max_frames:
         raise PayloadTooLarge(f"keypoints: {p.shape[0]} hands in one request; at most {max_frames}")
-    b = _retarget(robots, stream, robot, p, frame=frame, landmarks=landmarks, image_size=image_size, t=t, seq=seq)
+    b = _retarget(robots, stream, robot, p, frame=frame, landmarks=landmarks, image_size=image_size,
+                  t=t if single else None, seq=seq)  # t is one hand's time: T hands in one request have none
     return b.frame(0) if single else b
 
 
@@ -102,18 +99,6 @@ def process_frame(
     rgb, size = read_image(data, max_pixels, decode_min_side)
     if stream is not None:
         return stream.see(robot, rgb, image=lambda: data, size=size, t=t, seq=seq)
-    with detectors.borrowed(mirrored=mirrored) as detector:
-        start = time.perf_counter()
-        found = detector.detect(rgb)
-        detect_ms = (time.perf_counter() - start) * 1e3
-    detection = None if found is None else replace(found, image_size=size)  # the image's own size
-    reason = no_command_reason(detection, robot, robots.get(robot).config.hand)
-    result, solve_ms = None, math.nan
-    if reason is None and detection is not None:
-        start = time.perf_counter()
-        try:
-            result = retarget_hand(robots, None, robot, detection.p_world)
-            solve_ms = (time.perf_counter() - start) * 1e3
-        except InvalidInput as exc:
-            reason = unsolvable_reason(exc)
-    return Seen(detection, result, reason, detect_ms, solve_ms)
+    with detectors.borrowed(mirrored=mirrored) as detector:  # cold: the batch path, as POST /v1/retarget
+        return look(detector, rgb, size, robot, robots.get(robot).config.hand,
+                    lambda p: retarget_hand(robots, None, robot, p))  # fmt: skip

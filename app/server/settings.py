@@ -49,7 +49,7 @@ class Settings(BaseModel):
     udp_port: int | None = Field(None, ge=1, le=65535, description="UDP port for them; unset: no UDP output.")
     udp_rate_hz: float = Field(200.0, gt=0, le=10_000, allow_inf_nan=False, description="UDP send rate (Hz).")
     udp_format: Literal["json", "binary"] = Field("json", description="UDP packet layout (app/teleop/udp.py).")
-    glove: str = Field("cyberglove_18", description="Glove calibration (models/gloves/<name>.yaml) for /v1/teleop.")
+    glove: str = Field("cyberglove_18", description="Glove calibration (models/gloves/<name>.yaml), every glove's.")
     data_dir: Path = Field(
         Path("~/.handretarget"), validate_default=True,  # so that the default's ~ is expanded too
         description="Where the server keeps what it stores (exoskeleton calibrations, recordings).",

@@ -2,8 +2,8 @@
 state (the mappers' sessions, the tracking detector, its outputs); ``seen`` is an image's outcome and the one
 place that says why an image gave no command; ``outputs`` are where a stream's frames go."""
 
-from handretarget.stream.outputs import CommandOutput, Output, Shown, Written
+from handretarget.stream.outputs import CommandOutput, Into, Output, Shown, Written
 from handretarget.stream.seen import NO_HAND, Seen, no_command_reason
 from handretarget.stream.stream import Stream
 
-__all__ = ["NO_HAND", "CommandOutput", "Output", "Seen", "Shown", "Stream", "Written", "no_command_reason"]
+__all__ = ["NO_HAND", "CommandOutput", "Into", "Output", "Seen", "Shown", "Stream", "Written", "no_command_reason"]

@@ -11,6 +11,7 @@ import numpy as np
 from handretarget.record import FrameRecord, RecordingWriter
 
 if TYPE_CHECKING:
+    from handretarget.stream.stream import Stream
     from handretarget.viewer.live import LiveViewer  # imports viser: only a stream with a viewer loads it
 
 
@@ -34,6 +35,17 @@ class Shown:
     def publish(self, robot: str, records: list[FrameRecord]) -> None:
         if records:
             self.viewer.publish(robot, records[-1], self.label)
+
+
+class Into:
+    """Another stream as an output: its outputs and its recording get the frames (a teleoperation link solves
+    on sessions of its own and records into the HTTP session it is bound to)."""
+
+    def __init__(self, stream: Stream):
+        self.stream = stream
+
+    def publish(self, robot: str, records: list[FrameRecord]) -> None:
+        self.stream.publish(robot, records)
 
 
 class Written:

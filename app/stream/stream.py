@@ -13,11 +13,9 @@ around several calls).
 
 from __future__ import annotations
 
-import math
 import threading
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import replace
+from collections.abc import Callable, Mapping, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -31,7 +29,7 @@ from handretarget.record.build import hand_frame, image_frame, keypoint_frames
 from handretarget.retarget.base import Mapper, RetargetResult, Session
 from handretarget.retarget.filters import FilterParams
 from handretarget.stream.outputs import CommandOutput, Output
-from handretarget.stream.seen import Seen, no_command_reason, unsolvable_reason
+from handretarget.stream.seen import Seen, look
 from handretarget.vision.detector import HandDetector
 
 
@@ -50,28 +48,31 @@ class Stream:
         filter: FilterParams | None = None,
         warm_start: bool = True,
         outputs: Sequence[Output] = (),
-        commands: Sequence[CommandOutput] = (),
+        commands: Mapping[str, Sequence[CommandOutput]] | None = None,
         devices: DeviceOptions | None = None,
         label: str = "stream",
     ):
         """``mappers``: robot name → its mapper (None: a stream that only detects); ``detector``: makes the
         tracking detector, on the first image; ``filter``: every session's output filter instead of its
-        config's; ``warm_start`` False: each frame solved from the rest pose; ``devices``: what its input
-        devices are read with; ``label``: the stream's name where it is shown."""
+        config's; ``warm_start`` False: each frame solved from the rest pose; ``commands``: per robot, where
+        its commands go (a robot's commands reach its own outputs only); ``devices``: what its input devices
+        are read with; ``label``: the stream's name where it is shown."""
         self.lock = threading.RLock()
         self._mappers, self._make_detector = mappers, detector
         self.filter, self.warm_start, self.label = filter, warm_start, label
-        self.outputs, self.commands = list(outputs), list(commands)
+        self.outputs = list(outputs)
+        self.commands = {robot: list(c) for robot, c in (commands or {}).items()}
         self.recorder: Recording | None = None  # attached and detached while the stream runs
         self._sessions: dict[str, Session] = {}
         self._device_options = devices
         self._devices: dict[tuple[str, str], Device] = {}
         self._detector: HandDetector | None = None
-        self._start, self._count = time.monotonic(), 0
+        self._start, self._count, self._closed = time.monotonic(), 0, False
 
     @classmethod
-    def of(cls, mapper: Mapper, **options) -> Stream:
-        """A stream of one robot, named by its config (``mapper.config.name``); ``options`` as ``Stream``'s."""
+    def of(cls, mapper: Mapper, *, commands: Sequence[CommandOutput] = (), **options) -> Stream:
+        """A stream of one robot, named by its config (``mapper.config.name``), its ``commands`` going to
+        ``commands``; ``options`` as ``Stream``'s."""
         name = mapper.config.name
 
         def only(robot: str) -> Mapper:
@@ -79,7 +80,7 @@ class Stream:
                 raise InvalidInput(f"robot: {robot!r}; this stream drives {name!r} only")
             return mapper
 
-        return cls(only, **options)
+        return cls(only, commands={name: commands}, **options)
 
     def mapper(self, robot: str) -> Mapper:
         if self._mappers is None:
@@ -88,6 +89,7 @@ class Stream:
 
     def session(self, robot: str) -> Session:
         with self.lock:
+            self._check_open()
             if robot not in self._sessions:
                 self._sessions[robot] = self.mapper(robot).new_session(self.filter, warm_start=self.warm_start)
             return self._sessions[robot]
@@ -112,13 +114,15 @@ class Stream:
              clock: float | None = None) -> RetargetResult:  # fmt: skip
         """One reading of the input device ``kind`` (its fields: a mapping or the device's ``Fields``) → the
         command for ``robot``, published with the reading as given; InvalidInput for a bad reading."""
-        return self.solve_reading(robot, self.device(kind, self.mapper(robot).config.hand).read(data), t=t,
-                                  seq=seq, clock=clock)  # fmt: skip
+        with self.lock:  # a device may keep state between readings: one reading at a time
+            reading = self.device(kind, self.mapper(robot).config.hand).read(data)
+            return self.solve_reading(robot, reading, t=t, seq=seq, clock=clock)
 
     def device(self, kind: str, side: Side) -> Device:
         """The stream's device of ``kind`` for a ``side`` hand, opened on first use (a device may keep state
         between readings, as a detector does)."""
         with self.lock:
+            self._check_open()
             if (kind, side) not in self._devices:
                 self._devices[kind, side] = open_device(kind, side, self._device_options)
             return self._devices[kind, side]
@@ -162,19 +166,10 @@ class Stream:
         size = size or (rgb.shape[1], rgb.shape[0])
         follows = self.mapper(robot).config.hand
         with self.lock:
-            start = time.perf_counter()
-            found = self.detector().detect(rgb)
-            detect_ms = (time.perf_counter() - start) * 1e3
-            detection = None if found is None else replace(found, image_size=size)
-            reason, result, solve_ms = no_command_reason(detection, robot, follows), None, math.nan
-            if reason is None and detection is not None:
-                start = time.perf_counter()
-                try:
-                    result = self.session(robot).retarget(detection.p_world, frame="world", timestamp=t)
-                    solve_ms = (time.perf_counter() - start) * 1e3
-                except InvalidInput as exc:
-                    reason = unsolvable_reason(exc)
-            seen = Seen(detection, result, reason, detect_ms, solve_ms)
+            session = self.session(robot)
+            seen = look(self.detector(), rgb, size, robot, follows,
+                        lambda p: session.retarget(p, frame="world", timestamp=t))  # fmt: skip
+            detection, result, reason, solve_ms = seen.detection, seen.result, seen.reason, seen.solve_ms
 
             def records() -> list[FrameRecord]:
                 return [image_frame(image(), size, detection, result, solve_ms, reason, t=t, seq=seq)]
@@ -184,6 +179,7 @@ class Stream:
 
     def detector(self) -> HandDetector:
         with self.lock:
+            self._check_open()
             if self._detector is None:
                 if self._make_detector is None:
                     raise InvalidInput(f"{self.label}: this stream takes no images (it has no hand detector)")
@@ -196,20 +192,41 @@ class Stream:
         on disk when this returns, or its error raised."""
         for r in results:
             at = t if t is not None else time.monotonic() - self._start
-            for c in self.commands:
+            for c in self.commands.get(robot, ()):
                 c.update(self._count if seq is None else seq, at, r.qpos)
             self._count += 1
+        self.publish(robot, records)
+
+    def publish(self, robot: str, records: Callable[[], list[FrameRecord]] | list[FrameRecord]) -> None:
+        """Frame records to the outputs, the recording last (on disk when this returns, or its error raised);
+        ``records`` may be what builds them, called only if an output takes them."""
         takers = [*self.outputs, *([] if self.recorder is None else [self.recorder])]
         if takers:
-            built = records()
+            built = records() if callable(records) else records
             for output in takers:
                 output.publish(robot, built)
 
     def close(self, reason: str = "its stream ended") -> None:
-        """Stop the attached recording and release the detector; the stream may not be used afterwards."""
+        """Stop the attached recording and release the detector and the devices, each whatever the others do;
+        a frame after this is refused (InvalidInput), and a second close does nothing."""
         with self.lock:
-            if self.recorder is not None:
-                self.recorder.stop(reason)
-            if self._detector is not None:
-                self._detector.close()
-                self._detector = None
+            if self._closed:
+                return
+            self._closed = True
+            recorder = self.recorder
+            parts = [*([] if recorder is None else [lambda: recorder.stop(reason)]),
+                     *([] if self._detector is None else [self._detector.close]),
+                     *(d.close for d in self._devices.values())]  # fmt: skip
+            self._detector, self._devices = None, {}
+            errors = []
+            for close in parts:
+                try:
+                    close()
+                except Exception as exc:  # the rest are still released; the first error is raised after
+                    errors.append(exc)
+            if errors:
+                raise errors[0]
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise InvalidInput(f"{self.label}: the stream has ended (its session was deleted or expired)")

@@ -23,7 +23,9 @@ from handretarget.human.exoskeleton.calibration import TRACKED, arcs_of
 from handretarget.human.exoskeleton.reconstruct import Reconstructor
 from handretarget.human.exoskeleton.udp_input import ExoFrame, decode_frame
 from handretarget.human.hand_model import JOINT_NAMES
+from handretarget.record import HumanInput
 from handretarget.retarget.base import Mapper
+from handretarget.stream import Stream
 from handretarget.teleop.udp import Format, UdpSender
 
 log = logging.getLogger(__name__)
@@ -84,21 +86,30 @@ class UdpRelay(FrameListener):
     def __init__(self, reconstructor: Reconstructor, listen: tuple[str, int], out: tuple[str, int],
                  rate_hz: float = 200.0, fmt: Format = "json", mapper: Mapper | None = None):  # fmt: skip
         self.reconstructor = reconstructor
-        self._session = None if mapper is None else mapper.new_session()
+        self._stream = None if mapper is None else Stream.of(mapper, label="exoskeleton relay")
+        self._robot = None if mapper is None else mapper.config.name
         names = list(JOINT_NAMES) if mapper is None else mapper.joint_names
         self._sender = UdpSender(names, out[0], out[1], rate_hz, fmt)
-        super().__init__(listen, self._relay)
+        try:
+            super().__init__(listen, self._relay)
+        except BaseException:  # the port is taken: the sender's thread must not outlive the refusal
+            self._sender.close()
+            raise
 
     def _relay(self, frame: ExoFrame) -> None:
-        if self._session is None:
+        if self._stream is None or self._robot is None:
             q = self.reconstructor.joint_angles(frame.T_W_EE).joint_angles[0]
-        else:
-            q = self._session.retarget(self.reconstructor.state(frame.T_W_EE)).qpos
+        else:  # the filter without a clock, as the relay always ran it; the datagram's own t goes out with q
+            human = HumanInput(kind="fingertip_poses", values=frame.T_W_EE, frame="world")
+            q = self._stream.solve(self._robot, self.reconstructor.state(frame.T_W_EE), human=human,
+                                   seq=frame.seq).qpos  # fmt: skip
         self._sender.update(frame.seq, frame.t, q)
 
     def close(self) -> None:
         super().close()
         self._sender.close()
+        if self._stream is not None:
+            self._stream.close()
 
 
 class SweepRecorder(FrameListener):

@@ -85,3 +85,36 @@ def test_teleop_takes_a_device_reading_as_it_takes_the_glove_field(client):
         both = {"glove": values[0], "device": "glove", "reading": {"values": values[0]}}
         ws.send_json({"type": "teleop", "seq": 1, **both})
         assert "exactly one of" in ws.receive_json()["error"]["message"]
+
+
+def test_a_device_file_the_service_has_never_seen_reaches_every_route(client, robots, monkeypatch):
+    """What a new file in handretarget/human/devices does (registered by its kind): every route takes it."""
+    from tests.human.test_devices import Sliders
+
+    monkeypatch.setitem(DEVICES, "sliders", Sliders)
+    assert "sliders" in client.get("/v1/devices").json()["devices"]
+    rest = client.post("/v1/hand", json={"robot": ROBOT, "device": "sliders", "reading": {"flex": 0.4}})
+    assert rest.status_code == 200, rest.text
+    with client.websocket_connect(f"/v1/stream?robot={ROBOT}") as ws:
+        ws.send_json({"type": "hand", "device": "sliders", "reading": {"flex": 0.4}, "seq": 1})
+        streamed = ws.receive_json()
+    with client.websocket_connect("/v1/teleop?display=false") as ws:
+        ws.send_json({"type": "teleop", "device": "sliders", "reading": {"flex": 0.4}, "seq": 1})
+        assert ws.receive_json()["type"] == "teleop_state"
+    expected = Stream(robots.get).read(ROBOT, "sliders", {"flex": 0.4}).qpos
+    assert np.array(streamed["qpos"]).tobytes() == expected.tobytes() and np.ptp(expected) > 0.1
+
+
+def test_teleop_on_a_session_solves_as_unbound_whatever_the_session_s_own_filter(client):
+    """The session is recorded into; the link's hand keeps the config's filter and warm start."""
+    values = _glove_values(4)
+    sid = client.post("/v1/sessions", json={"robot": "three_finger", "warm_start": False,
+                                            "filter": {"kind": "none"}}).json()["session"]  # fmt: skip
+    got = {}
+    for query in ("", f"&session={sid}"):
+        with client.websocket_connect(f"/v1/teleop?delay_s=0.05&display=false{query}") as ws:
+            for k, v in enumerate(values):
+                ws.send_json({"type": "teleop", "seq": k, "t": k / 30, "glove": v})
+                got.setdefault(query, []).append(ws.receive_json()["qpos"])
+    assert np.array(got[""]).tobytes() == np.array(got[f"&session={sid}"]).tobytes()
+    assert np.ptp(np.array(got[""]), axis=0).max() > 0.05  # the robot moved

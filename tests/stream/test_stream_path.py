@@ -73,11 +73,12 @@ def test_two_robots_on_one_stream_answer_as_their_own_sessions(mappers, syntheti
 
 def test_outputs_get_every_frame_in_order_the_recording_last_and_commands_every_command(mappers, synthetic_sequences):
     kps = synthetic_sequences["wave"][:3]
-    log, commands = [], Commands()
-    stream = Stream(mappers, outputs=[Taken(log, "viewer")], commands=[commands])
+    log, commands, other = [], Commands(), Commands()
+    stream = Stream(mappers, outputs=[Taken(log, "viewer")], commands={"right": [commands], "pinch": [other]})
     stream.recorder = Taken(log, "recording")
     results = stream.solve_many("right", list(kps), frame="wrist", seq=7)
     stream.solve("right", kps[0], frame="wrist", t=2.5, seq=8)
+    assert other.sent == []  # a robot's commands reach its own command outputs only
     assert log == [("viewer", "right", 3), ("recording", "right", 3), ("viewer", "right", 1), ("recording", "right", 1)]
     assert [s for s, _, _ in commands.sent] == [7, 7, 7, 8] and commands.sent[-1][1] == 2.5
     np.testing.assert_array_equal(commands.sent[1][2], results[1].qpos)
@@ -106,21 +107,48 @@ def test_an_image_gives_a_command_or_says_why_not(mappers, synthetic_sequences):
     assert len(log) == 4  # every image is published, with or without a command
 
 
-def test_close_stops_the_recording_and_releases_the_detector(mappers):
+def test_close_stops_the_recording_and_releases_the_detector_then_refuses_frames(mappers, synthetic_sequences):
     made = []
-    stream = Stream(mappers, detector=lambda: made.append(Scripted([None])) or made[-1])
+    stream = Stream(mappers, detector=lambda: made.append(Scripted([None, None])) or made[-1])
     stream.recorder = recording = Taken([], "recording")
     stream.see("right", np.zeros((3, 4, 3), np.uint8), image=lambda: b"x")
     stream.close("its session ended")
     assert recording.stopped == "its session ended" and made[0].closed
+    with pytest.raises(InvalidInput, match="the stream has ended"):
+        stream.see("right", np.zeros((3, 4, 3), np.uint8), image=lambda: b"x")
+    with pytest.raises(InvalidInput, match="the stream has ended"):
+        stream.solve("right", synthetic_sequences["pinch"][0], frame="wrist")
+    assert len(made) == 1  # no second detector made after the close
+    stream.close()  # a second close does nothing
 
 
-def test_without_warm_start_every_frame_is_a_first_frame(mappers, synthetic_sequences):
+def test_close_releases_the_detector_even_when_the_recording_cannot_stop(mappers):
+    class Broken(Taken):
+        def stop(self, reason):
+            raise OSError("disk gone")
+
+    made = []
+    stream = Stream(mappers, detector=lambda: made.append(Scripted([None])) or made[-1])
+    stream.recorder = Broken([], "recording")
+    stream.see("right", np.zeros((3, 4, 3), np.uint8), image=lambda: b"x")
+    with pytest.raises(OSError, match="disk gone"):
+        stream.close()
+    assert made[0].closed
+
+
+def test_without_warm_start_every_frame_is_a_first_frame_and_the_filter_still_runs(mappers, synthetic_sequences):
     kps = synthetic_sequences["pinch"][:5]
     stream = Stream(mappers, warm_start=False, filter=FilterParams())  # FilterParams(): unfiltered
     for k in kps:
         first = mappers("right").new_session(FilterParams()).retarget(k, frame="wrist")
         np.testing.assert_array_equal(stream.solve("right", k, frame="wrist").qpos, first.qpos)
+    smooth = FilterParams(kind="one_euro")
+    filtered, cold = Stream(mappers, warm_start=False, filter=smooth), mappers("right").new_session(smooth)
+    for t, k in enumerate(kps):
+        q = filtered.solve("right", k, frame="wrist", t=t / 30)
+        raw = mappers("right").new_session(FilterParams()).retarget(k, frame="wrist").qpos
+        np.testing.assert_array_equal(q.qpos_raw, raw)  # solved cold every frame
+        np.testing.assert_array_equal(q.qpos, cold._filter(raw, t / 30))  # and filtered across frames
 
 
 def test_wild_timestamps_never_give_a_non_finite_command_in_the_library_session(mappers, synthetic_sequences):

@@ -67,3 +67,6 @@ class Device(ABC):
     @abstractmethod
     def reading(self, fields: Any) -> Reading:
         """A validated reading → the hand."""
+
+    def close(self) -> None:  # noqa: B027 (most devices hold nothing: not abstract)
+        """Release what the device holds (a connection, a tracker); the stream that opened it calls this."""

@@ -50,6 +50,7 @@ from handretarget.server.messages import (
 from handretarget.server.queries import ExoQuery, parse_query
 from handretarget.server.sessions import server_stream
 from handretarget.server.transport import Message
+from handretarget.stream import Stream
 from handretarget.teleop.udp import UdpSender
 
 router = APIRouter()
@@ -99,7 +100,12 @@ async def exo_stream(
     if settings.udp_port is not None:
         udp = UdpSender(list(JOINT_NAMES), settings.udp_host, settings.udp_port, settings.udp_rate_hz,
                         settings.udp_format)  # fmt: skip
-    await websocket.accept(subprotocol=accepted_subprotocol(websocket))
+    try:
+        await websocket.accept(subprotocol=accepted_subprotocol(websocket))
+    except BaseException:  # a client gone before the handshake: release what was made for it
+        with anyio.CancelScope(shield=True):
+            await run_in_threadpool(_release, udp, None if bound is not None else stream)
+        raise
 
     def calibrate_recorded(message: ExoCalibrateMessage) -> CalibrationMessage:
         nonlocal current
@@ -153,11 +159,18 @@ async def exo_stream(
         await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
     finally:
         with anyio.CancelScope(shield=True):
-            if udp is not None:
-                await run_in_threadpool(udp.close)
-            if stream is not None and bound is None:
-                await run_in_threadpool(stream.close)
+            await run_in_threadpool(_release, udp, None if bound is not None else stream)
 
 
 def _not_here(message: Message) -> BadMessage:
     return BadMessage(f"type: {message.type!r}; /v1/exoskeleton takes 'exo' and 'exo_calibrate' messages")
+
+
+def _release(udp: UdpSender | None, stream: Stream | None) -> None:
+    """The connection's UDP sender and its own stream (not a bound session's), the stream whatever the sender does."""
+    try:
+        if udp is not None:
+            udp.close()
+    finally:
+        if stream is not None:
+            stream.close()

@@ -35,6 +35,7 @@ from handretarget.server.queries import TeleopQuery, parse_query
 from handretarget.server.sessions import server_stream
 from handretarget.server.transport import Message
 from handretarget.sim.capabilities import HasGrasp
+from handretarget.stream import Into, Stream
 from handretarget.teleop.delay import DelayParams
 from handretarget.teleop.link import TeleopLink, state_json
 from handretarget.teleop.udp import UdpSender
@@ -86,16 +87,19 @@ async def teleop(
     except RetargetError as exc:
         await websocket.send_denial_response(error_response(exc))
         return
-    # the bound session's stream (its recording); or, unbound, a stream of its own
-    stream = bound.stream if bound is not None else server_stream(
-        robots, detectors, devices=sessions.devices,
-        viewer=viewer, label=f"teleop {id(websocket) % 10**6:06d}"
-    )
+    # A stream of its own (the config's filter and warm start, as the link expects), publishing to the bound
+    # session's stream (its recording, its viewer label) or, unbound, to the viewer.
+    label = f"teleop {id(websocket) % 10**6:06d}"
+    if bound is not None:
+        stream = Stream(robots.get, outputs=[Into(bound.stream)], devices=sessions.devices, label=label)
+    else:
+        stream = server_stream(robots, detectors, devices=sessions.devices, viewer=viewer, label=label)
     try:
         await websocket.accept(subprotocol=accepted_subprotocol(websocket))
     except BaseException:
         with anyio.CancelScope(shield=True):
             await run_in_threadpool(link.close)
+            await run_in_threadpool(stream.close)
         raise
 
     def prepare(message: Message) -> _Prepared:
@@ -137,8 +141,7 @@ async def teleop(
     finally:
         with anyio.CancelScope(shield=True):
             await run_in_threadpool(link.close)
-            if bound is None:
-                await run_in_threadpool(stream.close)
+            await run_in_threadpool(stream.close)  # its own: the bound session's stream stays
 
 
 def _not_here(message: Message) -> BadMessage:
