@@ -1,10 +1,11 @@
 """``Stream``: one stream's state from input to robot, whatever the device — the mappers' sessions (warm start
 and output filter, per robot), the tracking hand detector its images need, and where its frames go.
 
-Every way in runs on it: the service's WebSockets and sessions, ``handretarget live``, ``record``, ``video``
-and the dataset worker. A device turns what it reads into a hand (keypoints, or a one-frame ``HandState``)
-and the ``HumanInput`` the recording keeps; the stream does the rest: solve on the robot's session, then
-publish (the outputs: viewer, recording; the command outputs: UDP). It keeps one session per robot, so one
+Every way in runs on it: the service's WebSockets and sessions, ``handretarget live``, ``record``, ``video``,
+``exo``'s relay and the dataset worker. An input device (``handretarget.human.devices``, opened by the stream
+on first use) turns a reading into a hand (keypoints, or a one-frame ``HandState``) and the part a recording
+keeps; the stream does the rest: solve on the robot's session, then publish (the outputs: viewer,
+recording; the command outputs, per robot: UDP). It keeps one session per robot, so one
 stream can drive two robots (two hands) without a second copy.
 
 Frames are solved one at a time, in order: every call holds ``lock`` (re-entrant, so a caller may hold it
