@@ -33,6 +33,9 @@ def start_browser():
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", f"--window-size={WINDOW[0]},{WINDOW[1]}",
                 "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--hide-scrollbars"):  # fmt: skip
         options.add_argument(arg)  # WebGL in software: the machine has no GPU
+    # No speculative connections: one Chromium opens and never uses would hold each viewer's stop for the
+    # handshake timeout of viser's WebSocket server (6 s and more per viewer closed).
+    options.add_experimental_option("prefs", {"net.network_prediction_options": 2})
     return webdriver.Chrome(options=options, service=webdriver.ChromeService(executable_path=CHROMEDRIVER))
 
 
