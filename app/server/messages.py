@@ -37,7 +37,7 @@ from handretarget.server.schemas import (
     Seq,
     Timestamp,
 )
-from handretarget.server.transport import Binary, Header, Message, pump
+from handretarget.server.transport import Binary, Header, Incoming, Message, pump
 
 P = TypeVar("P")
 _STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" for 1, no true for 1.0
@@ -46,7 +46,7 @@ _STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" 
 
 
 @dataclass(frozen=True, kw_only=True)
-class KeypointsMessage(Message):
+class KeypointsMessage(Incoming):
     """One hand; T hands (T, 21, 3) are well formed, and ``/v1/stream`` refuses them as one message."""
 
     __pydantic_config__ = _STRICT
@@ -61,7 +61,7 @@ class KeypointsMessage(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
-class HandMessage(Message):
+class HandMessage(Incoming):
     """One reading of an input device (``GET /v1/devices`` lists the kinds and their fields)."""
 
     __pydantic_config__ = _STRICT
@@ -92,7 +92,7 @@ class ImageMessage(Binary):
 
 
 @dataclass(frozen=True, kw_only=True)
-class TeleopCommandMessage(Message):
+class TeleopCommandMessage(Incoming):
     """``/v1/teleop``: one hand, as keypoints or as raw glove values, and where to move the hand's base."""
 
     __pydantic_config__ = _STRICT
@@ -108,7 +108,7 @@ class TeleopCommandMessage(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
-class ExoMessage(Message):
+class ExoMessage(Incoming):
     """``/v1/exoskeleton``: one exoskeleton frame, the thumb, index and middle fingertip poses."""
 
     __pydantic_config__ = _STRICT
@@ -119,7 +119,7 @@ class ExoMessage(Message):
 
 
 @dataclass(frozen=True, kw_only=True)
-class ExoCalibrateMessage(Message):
+class ExoCalibrateMessage(Incoming):
     """``/v1/exoskeleton``: calibrate from the frames recorded on this connection, and switch to it."""
 
     __pydantic_config__ = _STRICT
@@ -128,7 +128,7 @@ class ExoCalibrateMessage(Message):
     seq: Seq | None = None
 
 
-INCOMING: dict[str, type[Message]] = {
+INCOMING: dict[str, type[Incoming]] = {
     m.type: m
     for m in (KeypointsMessage, HandMessage, FrameHeader, TeleopCommandMessage, ExoMessage, ExoCalibrateMessage)
 }

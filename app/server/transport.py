@@ -44,17 +44,26 @@ class Message:
 
 
 @dataclass(frozen=True, kw_only=True)
-class Header(Message):
+class Incoming(Message):
+    """A client's message: its ``seq`` and ``t`` (a subclass gives them their wire types) are echoed in the
+    reply to it."""
+
+    seq: int | None = None
+    t: float | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Header(Incoming):
     """A text message that only describes the binary message after it: it gets no reply of its own, and its
     fields (``seq`` among them) go to that one binary message."""
 
 
 @dataclass(frozen=True, kw_only=True)
-class Binary(Message):
+class Binary(Incoming):
     """A binary message (never JSON); a subclass adds the fields its header may give."""
 
     data: bytes
-    seq: int
+    seq: int | None = None  # always set: from its header, or one more than the previous message's
 
 
 # ---- decoding ---------------------------------------------------------------------------------------------
@@ -84,10 +93,10 @@ def loads(text: str | bytes) -> Any:
         raise BadMessage(f"message: not valid JSON ({exc})") from None
 
 
-_ADAPTERS: dict[type[Message], TypeAdapter[Message]] = {}
+_ADAPTERS: dict[type[Incoming], TypeAdapter[Incoming]] = {}
 
 
-def _adapter(cls: type[Message]) -> TypeAdapter[Message]:
+def _adapter(cls: type[Incoming]) -> TypeAdapter[Incoming]:
     """Built once per class, not per connection (a dict, not functools.cache: mypy takes a class whose
     instances hash, as a frozen dataclass's do, for an unhashable key)."""
     if cls not in _ADAPTERS:
@@ -102,13 +111,13 @@ class Decoder:
     class's own config); ``binary`` is the class of a binary message, None to refuse them.
     """
 
-    def __init__(self, incoming: Mapping[str, type[Message]], *, binary: type[Binary] | None, max_bytes: int):
+    def __init__(self, incoming: Mapping[str, type[Incoming]], *, binary: type[Binary] | None, max_bytes: int):
         self.incoming, self.binary, self.max_bytes = incoming, binary, max_bytes
         self.last_seq: int | None = None  # of the message being decoded, for an error reply
         self._previous_seq = 0  # the last seq a message carried or was given
         self._header: Header | None = None
 
-    def decode(self, raw: Mapping) -> Message | None:
+    def decode(self, raw: Mapping) -> Incoming | None:
         """A message to prepare, or None for a header (it waits for its binary message)."""
         self.last_seq = None
         data, text = raw.get("bytes"), raw.get("text")
@@ -137,9 +146,8 @@ class Decoder:
         if isinstance(message, Header):
             self._header = message
             return None
-        seq = getattr(message, "seq", None)  # a message type may have none
-        if seq is not None:
-            self._previous_seq = seq
+        if message.seq is not None:
+            self._previous_seq = message.seq
         return message
 
     def _binary(self, data: bytes) -> Binary:
@@ -194,15 +202,15 @@ class LatestSlot(Generic[T]):
 
 @dataclass(frozen=True)
 class _Pending(Generic[P]):
-    message: Message
+    message: Incoming
     payload: P
     received_at: float  # time.perf_counter()
 
 
-def _stamp(reply: Message, message: Message | None, seq: int | None, received_at: float, dropped: int) -> Message:
+def _stamp(reply: Message, message: Incoming | None, seq: int | None, received_at: float, dropped: int) -> Message:
     values = {
-        "seq": getattr(message, "seq", seq),
-        "t": getattr(message, "t", None),
+        "seq": seq if message is None else message.seq,
+        "t": None if message is None else message.t,
         "server_ms": round((time.perf_counter() - received_at) * 1e3, 3),
         "dropped": dropped,
     }
@@ -225,7 +233,7 @@ async def _in_worker(fn: Callable[..., T], *args: Any) -> T:
 async def pump(
     websocket: WebSocket,
     *,
-    incoming: Mapping[str, type[Message]],
+    incoming: Mapping[str, type[Incoming]],
     binary: type[Binary] | None = None,
     prepare: Callable[[Message], P],
     solve: Callable[[Message, P], Message],
