@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 PKG = "handretarget" if importlib.util.find_spec("handretarget") else "app"
-RECORDING = Path(__file__).resolve().parents[1] / ".." / "shared" / "fixtures" / "human_hand_right_wrist_frame.npz"
 
 
 def _mod(name: str):
@@ -94,7 +93,7 @@ def _teleop(client, kps: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def measure(frames: int) -> dict[str, np.ndarray]:
-    kps = np.load(RECORDING)["keypoints"][:frames]
+    kps = np.load(_mod("cli.io").RECORDING)["keypoints"][:frames]  # the shared recording beside the tree
     config = _mod("config")
     out, missing = {}, []
     with tempfile.TemporaryDirectory() as tmp:

@@ -10,15 +10,13 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
 
+from handretarget.cli.io import RECORDING
 from handretarget.retarget.mappers import load_mapper
 from handretarget.stream import Stream
-
-RECORDING = Path(__file__).resolve().parents[1] / ".." / "shared" / "fixtures" / "human_hand_right_wrist_frame.npz"
 
 
 def _median_ms(solve, kps: np.ndarray) -> float:
