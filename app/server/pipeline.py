@@ -14,8 +14,7 @@ from handretarget.result import BatchResult, RetargetResult
 from handretarget.server.detectors import Detectors
 from handretarget.server.errors import PayloadTooLarge
 from handretarget.server.registry import RobotRegistry
-from handretarget.stream import Seen, Stream
-from handretarget.stream.seen import look
+from handretarget.stream import Seen, Stream, look
 from handretarget.vision.images import declared_size, decode_image
 
 

@@ -3,7 +3,7 @@ state (the mappers' sessions, the tracking detector, its outputs); ``seen`` is a
 place that says why an image gave no command; ``outputs`` are where a stream's frames go."""
 
 from handretarget.stream.outputs import CommandOutput, Into, Output, Shown, Written
-from handretarget.stream.seen import NO_HAND, Seen, no_command_reason
+from handretarget.stream.seen import NO_HAND, Seen, look
 from handretarget.stream.stream import Stream
 
-__all__ = ["NO_HAND", "CommandOutput", "Into", "Output", "Seen", "Shown", "Stream", "Written", "no_command_reason"]
+__all__ = ["NO_HAND", "CommandOutput", "Into", "Output", "Seen", "Shown", "Stream", "Written", "look"]
