@@ -64,7 +64,7 @@ def main() -> None:
     def solve(k: int) -> str:
         m = decoded[k]
         res = pipeline.retarget_hand(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
-        return messages.ResultMessage(**wire.command(ROBOT, names, res)).to_json()
+        return wire.command(messages.ResultMessage, ROBOT, names, res).to_json()
 
     calls = []  # the stream's solve_compiled arguments, recorded while solve_and_reply is timed
 

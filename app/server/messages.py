@@ -38,6 +38,7 @@ from handretarget.server.schemas import (
     Timestamp,
 )
 from handretarget.server.transport import Binary, Header, Incoming, Message, pump
+from handretarget.server.wire import CommandOut, FrameOut
 
 P = TypeVar("P")
 _STRICT = ConfigDict(extra="forbid")  # and the fields are strict types: no "1" for 1, no true for 1.0
@@ -138,25 +139,20 @@ INCOMING: dict[str, type[Incoming]] = {
 
 
 @dataclass(frozen=True, kw_only=True)
-class ResultMessage(Message):
+class ResultMessage(CommandOut, Message):
+    """The HTTP answer's fields (``wire.CommandOut``), and the stream's stamps."""
+
     type: ClassVar[str] = "result"
-    seq: int | None = None
     t: float | None = None
-    robot: str | None = None
-    joint_names: list[str] | None = None
-    qpos: list[float] | None = None
-    cost: float | None = None
-    converged: bool | None = None
-    iterations: int | None = None
     server_ms: float | None = None  # receipt of the message → reply ready
     dropped: int = 0  # messages on this connection overwritten before they were solved, so far
 
 
 @dataclass(frozen=True, kw_only=True)
-class FrameResultMessage(ResultMessage):
+class FrameResultMessage(ResultMessage, FrameOut):
+    """An image's answer (``wire.FrameOut``): ``hand`` is null, not left out, when there is none."""
+
     _keep_null: ClassVar[frozenset[str]] = frozenset({"hand"})
-    hand: dict | None = None  # None: no hand in the image, and ``reason`` says so
-    reason: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -16,7 +16,7 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields, is_dataclass, replace
 from typing import Any, ClassVar, Generic, TypeVar
 
 import anyio
@@ -35,11 +35,11 @@ class Message:
     _keep_null: ClassVar[frozenset[str]] = frozenset()  # fields sent as null rather than left out
 
     def to_json(self) -> str:
-        body = {"type": self.type}
-        for f in fields(self):  # shallow, unlike asdict: the values are already JSON types
+        body: dict[str, Any] = {"type": self.type}
+        for f in fields(self):  # shallow, unlike asdict: the values are JSON types, or a dataclass of them
             v = getattr(self, f.name)
             if v is not None or f.name in self._keep_null:
-                body[f.name] = v
+                body[f.name] = asdict(v) if is_dataclass(v) and not isinstance(v, type) else v
         return json.dumps(body, allow_nan=False, separators=(",", ":"))
 
 

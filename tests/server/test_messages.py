@@ -101,14 +101,15 @@ def test_optional_fields_may_be_null_and_t_hands_are_well_formed():
 
 
 def test_encoding_leaves_out_nulls_but_keeps_hand():
-    r = json.loads(ResultMessage(seq=1, qpos=[0.5], dropped=2).to_json())
-    assert r == {"type": "result", "seq": 1, "qpos": [0.5], "dropped": 2}
-    f = json.loads(FrameResultMessage(seq=2, reason="no hand detected").to_json())
-    assert f == {"type": "result", "seq": 2, "dropped": 0, "hand": None, "reason": "no hand detected"}
+    r = json.loads(ResultMessage(robot="r", joint_names=["j"], seq=1, qpos=[0.5], dropped=2).to_json())
+    assert r == {"type": "result", "robot": "r", "joint_names": ["j"], "seq": 1, "qpos": [0.5], "dropped": 2}
+    f = json.loads(FrameResultMessage(robot="r", joint_names=[], seq=2, reason="no hand detected").to_json())
+    assert f == {"type": "result", "robot": "r", "joint_names": [], "seq": 2, "dropped": 0, "hand": None,
+                 "reason": "no hand detected"}  # fmt: skip
     e = json.loads(ErrorMessage(error={"code": "c", "message": "m"}).to_json())
     assert e == {"type": "error", "error": {"code": "c", "message": "m"}}
     with pytest.raises(ValueError):
-        ResultMessage(cost=float("nan")).to_json()  # never NaN on the wire
+        ResultMessage(robot="r", joint_names=[], cost=float("nan")).to_json()  # never NaN on the wire
 
 
 def test_error_reply_is_the_http_error_body():

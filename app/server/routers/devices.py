@@ -9,7 +9,8 @@ from fastapi import APIRouter
 from handretarget.human.devices import DEVICES, open_device
 from handretarget.server import wire
 from handretarget.server.deps import RobotsDep, SessionsDep
-from handretarget.server.schemas import DevicesResponse, HandRequest, RetargetResponse, error_responses
+from handretarget.server.schemas import DevicesResponse, HandRequest, error_responses
+from handretarget.server.wire import CommandOut
 
 router = APIRouter(prefix="/v1", tags=["devices"])
 
@@ -19,8 +20,8 @@ def list_devices() -> DevicesResponse:
     return DevicesResponse(devices={kind: cls.Fields.model_json_schema() for kind, cls in DEVICES.items()})
 
 
-@router.post("/hand", response_model=RetargetResponse, responses=error_responses(401, 404, 409, 422))
-def post_hand(body: HandRequest, robots: RobotsDep, sessions: SessionsDep) -> RetargetResponse:
+@router.post("/hand", response_model=CommandOut, responses=error_responses(401, 404, 409, 422))
+def post_hand(body: HandRequest, robots: RobotsDep, sessions: SessionsDep) -> CommandOut:
     """A sync route: FastAPI runs it in its thread pool, off the event loop."""
     bound, robot = sessions.resolve(body.session, body.robot)
     if bound is not None:
@@ -29,5 +30,4 @@ def post_hand(body: HandRequest, robots: RobotsDep, sessions: SessionsDep) -> Re
         mapper = robots.get(robot)
         reading = open_device(body.device, mapper.config.hand, sessions.devices).read(body.reading)
         res = mapper.retarget_batch(reading.hand, frame=reading.frame).frame(0)
-    return RetargetResponse(**wire.command(robot, robots.get(robot).joint_names, res), seq=body.seq,
-                            session=body.session)  # fmt: skip
+    return wire.command(CommandOut, robot, robots.get(robot).joint_names, res, seq=body.seq, session=body.session)

@@ -16,7 +16,8 @@ from handretarget.errors import InvalidImage
 from handretarget.server import pipeline, wire
 from handretarget.server.deps import DetectorsDep, RobotsDep, SessionsDep, SettingsDep
 from handretarget.server.errors import UnsupportedMediaType
-from handretarget.server.schemas import FrameResponse, error_responses
+from handretarget.server.schemas import error_responses
+from handretarget.server.wire import FrameOut
 
 router = APIRouter(prefix="/v1", tags=["frames"])
 
@@ -60,7 +61,7 @@ async def read_image_body(request: Request, max_bytes: int) -> bytes:
 
 @router.post(
     "/frames",
-    response_model=FrameResponse,
+    response_model=FrameOut,
     responses=error_responses(400, 401, 404, 409, 413, 415, 422, 503),
     openapi_extra=FRAME_BODY,
 )
@@ -75,7 +76,7 @@ async def post_frame(
     seq: Annotated[int | None, Query(ge=-(2**63), le=2**63 - 1, description="Echoed.")] = None,
     t: Annotated[float | None, Query(allow_inf_nan=False, description="Client timestamp (s).")] = None,
     mirrored: Annotated[bool, Query(description="Without a session: the image is a selfie view.")] = False,
-) -> FrameResponse:
+) -> FrameOut:
     data = await read_image_body(request, settings.max_body_bytes)
     bound, robot_name = await run_in_threadpool(sessions.resolve, session, robot)
     seen = await run_in_threadpool(
@@ -91,5 +92,4 @@ async def post_frame(
         t=t,
         seq=seq,
     )
-    return FrameResponse(**wire.frame(robot_name, robots.get(robot_name).joint_names, seen), seq=seq,
-                         session=session)  # fmt: skip
+    return wire.frame(FrameOut, robot_name, robots.get(robot_name).joint_names, seen, seq=seq, session=session)

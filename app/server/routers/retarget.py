@@ -6,15 +6,16 @@ from fastapi import APIRouter
 
 from handretarget.server import pipeline, wire
 from handretarget.server.deps import RobotsDep, SessionsDep, SettingsDep
-from handretarget.server.schemas import RetargetRequest, RetargetResponse, error_responses
+from handretarget.server.schemas import RetargetRequest, error_responses
+from handretarget.server.wire import CommandOut
 
 router = APIRouter(prefix="/v1", tags=["retarget"])
 
 
-@router.post("/retarget", response_model=RetargetResponse, responses=error_responses(401, 404, 409, 413, 422))
+@router.post("/retarget", response_model=CommandOut, responses=error_responses(401, 404, 409, 413, 422))
 def retarget(
     body: RetargetRequest, robots: RobotsDep, sessions: SessionsDep, settings: SettingsDep
-) -> RetargetResponse:
+) -> CommandOut:
     """A sync route: FastAPI runs it in its thread pool, off the event loop (the solver releases the GIL)."""
     bound, robot = sessions.resolve(body.session, body.robot)
     res = pipeline.retarget_keypoints(
@@ -29,5 +30,4 @@ def retarget(
         seq=body.seq,
         max_frames=settings.max_batch_frames,
     )
-    return RetargetResponse(**wire.command(robot, robots.get(robot).joint_names, res), seq=body.seq,
-                            session=body.session)  # fmt: skip
+    return wire.command(CommandOut, robot, robots.get(robot).joint_names, res, seq=body.seq, session=body.session)

@@ -92,7 +92,7 @@ async def stream(
             sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
         if isinstance(message, HandMessage):
             res = state.read(name, message.device, fields, t=message.t, seq=message.seq)
-            return ResultMessage(**wire.command(name, names, res))
+            return wire.command(ResultMessage, name, names, res)
         if isinstance(message, ImageMessage):
             seen = pipeline.process_frame(
                 message.data,
@@ -105,7 +105,7 @@ async def stream(
                 t=message.t,
                 seq=message.seq,
             )
-            return FrameResultMessage(**wire.frame(name, names, seen))
+            return wire.frame(FrameResultMessage, name, names, seen)
         if not isinstance(message, KeypointsMessage):  # prepare refused it already
             raise _not_here(message)
         res = pipeline.retarget_hand(
@@ -119,7 +119,7 @@ async def stream(
             t=message.t,
             seq=message.seq,
         )
-        return ResultMessage(**wire.command(name, names, res))
+        return wire.command(ResultMessage, name, names, res)
 
     try:
         await serve(websocket, prepare=prepare, solve=solve, max_bytes=settings.max_body_bytes)
