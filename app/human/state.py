@@ -21,6 +21,11 @@ from handretarget.errors import InvalidInput, MissingInput
 
 Part = Literal["keypoints", "joint_angles", "fingertip_poses"]
 PARTS: tuple[Part, ...] = ("keypoints", "joint_angles", "fingertip_poses")
+# What an input gives as it was measured, the name a recording keeps it under: keypoints (21, 3) and joint
+# angles (20,) are parts' names too; an exoskeleton's end-effector poses (3, 4, 4) in its world frame are not
+# the fingertip_poses part ((T, 5, 4, 4) in {B3}), which its calibration derives from them.
+InputKind = Literal["keypoints", "joint_angles", "exo_poses"]
+INPUT_KINDS: tuple[InputKind, ...] = ("keypoints", "joint_angles", "exo_poses")
 _FIELD = {"keypoints": "p_wrist_keypoints", "joint_angles": "joint_angles", "fingertip_poses": "T_aux_tips"}
 
 

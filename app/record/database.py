@@ -18,14 +18,17 @@ from pathlib import Path
 import numpy as np
 
 from handretarget.errors import InvalidInput, StorageError
-from handretarget.human.state import PARTS
+from handretarget.human.state import INPUT_KINDS, InputKind
 from handretarget.record.frame import FrameRecord, HumanInput, SolverStatus, StoredFrame
 
 DB_NAME = "recording.sqlite"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # a writer creates this; a reader also reads the versions in _RENAMED_KINDS
+# Version 1 stored an exoskeleton's world poses under the name of the {B3} fingertip_poses part; they read
+# back under their own name. Nothing else differs, so a version-1 file is read as it is, never rewritten.
+_RENAMED_KINDS: dict[int, dict[str, InputKind]] = {1: {"fingertip_poses": "exo_poses"}, SCHEMA_VERSION: {}}
 SYNCHRONOUS = ("FULL", "NORMAL")  # NORMAL survives a killed process but not a power cut (measured: benchmarks)
 
-_KINDS = ", ".join(f"'{k}'" for k in PARTS)
+_KINDS = ", ".join(f"'{k}'" for k in INPUT_KINDS)
 DDL = f"""
 CREATE TABLE recording (
     id TEXT PRIMARY KEY,
@@ -120,10 +123,12 @@ def connect(path: Path, *, readonly: bool, synchronous: str = "FULL") -> sqlite3
     return db
 
 
-def check_schema(db: sqlite3.Connection, path: Path) -> None:
+def check_schema(db: sqlite3.Connection, path: Path) -> dict[str, InputKind]:
+    """The file's input kinds that read back under another name (none for the current version)."""
     version = db.execute("PRAGMA user_version").fetchone()[0]
-    if version != SCHEMA_VERSION:
-        raise InvalidInput(f"{path}: not a recording of schema version {SCHEMA_VERSION} (found {version})")
+    if version not in _RENAMED_KINDS:
+        raise InvalidInput(f"{path}: not a recording of schema version {sorted(_RENAMED_KINDS)} (found {version})")
+    return _RENAMED_KINDS[version]
 
 
 @contextlib.contextmanager
@@ -171,8 +176,8 @@ def _array(blob: bytes, shape: tuple[int, ...]) -> np.ndarray:
 
 def frame_row(episode: int, seq: int, f: FrameRecord) -> tuple:
     h, s = f.human, f.solver
-    if h is not None and h.kind not in PARTS:
-        raise InvalidInput(f"human.kind: {h.kind!r} is not one of {list(PARTS)}")
+    if h is not None and h.kind not in INPUT_KINDS:
+        raise InvalidInput(f"human.kind: {h.kind!r} is not one of {list(INPUT_KINDS)}")
     qpos = None if f.qpos is None else np.asarray(f.qpos, dtype=np.float64)
     if qpos is not None and qpos.ndim != 1:
         raise InvalidInput(f"qpos: one command (N,) per frame, got shape {qpos.shape}")
@@ -189,12 +194,14 @@ def frame_row(episode: int, seq: int, f: FrameRecord) -> tuple:
     )  # fmt: skip
 
 
-def stored_frame(row: tuple) -> StoredFrame:
+def stored_frame(row: tuple, renamed: dict[str, InputKind]) -> StoredFrame:
+    """``renamed``: ``check_schema``'s answer for the file the row comes from."""
     r = dict(zip(FRAME_COLUMNS, row, strict=True))
     human = None
     if r["human_kind"] is not None:
         values = _array(r["human"], tuple(json.loads(r["human_shape"])))
-        human = HumanInput(kind=r["human_kind"], values=values, frame=r["human_frame"])
+        kind = renamed[r["human_kind"]] if r["human_kind"] in renamed else r["human_kind"]
+        human = HumanInput(kind=kind, values=values, frame=r["human_frame"])
     solver = None
     if r["converged"] is not None:
         solver = SolverStatus(converged=bool(r["converged"]), cost=r["cost"], iterations=r["iterations"],

@@ -11,15 +11,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handretarget.human.state import Part
+from handretarget.human.state import InputKind
 
 
 @dataclass(frozen=True, kw_only=True)
 class HumanInput:
     """The human hand as the server was given it, or as the detector saw it in the frame's image."""
 
-    kind: Part  # a recorded input's kind is the HandState part it is: one word for each
-    values: np.ndarray  # float64: keypoints (21, 3) m; joint_angles (20,) rad; fingertip_poses (3, 4, 4) or (3, 7)
+    kind: InputKind  # human.state.INPUT_KINDS: what the input measured, under one name each
+    values: np.ndarray  # float64: keypoints (21, 3) m; joint_angles (20,) rad; exo_poses (3, 4, 4) or (3, 7)
     frame: str | None = None  # keypoints: world | wrist | image (normalised, see image_size); poses: world
 
 

@@ -46,7 +46,7 @@ class EpisodeArrays:
     iterations: np.ndarray  # (T,) int64, 0 where no solve ran
     solve_ms: np.ndarray  # (T,) float64, NaN where no solve ran
     has_image: np.ndarray  # (T,) bool: the frame carries its camera image (``RecordingReader.images``)
-    human_kind: np.ndarray  # (T,) str: keypoints | joint_angles | fingertip_poses, '' where no hand
+    human_kind: np.ndarray  # (T,) str: keypoints | joint_angles | exo_poses, '' where no hand
     human: dict[str, np.ndarray] = field(default_factory=dict)  # kind → (T, *shape), NaN where another kind
     reason: list[str | None] = field(default_factory=list)  # why a frame has no command
 
@@ -62,7 +62,7 @@ class RecordingReader:
         with storage_errors(f"recording {self.directory.name}"):
             self._db = connect(path, readonly=True)
             try:
-                check_schema(self._db, path)
+                self._renamed = check_schema(self._db, path)
             except BaseException:
                 self._db.close()
                 raise
@@ -121,7 +121,7 @@ class RecordingReader:
             self._check_episode(episode)
             cursor = self._db.execute(f"{select_frames(images)} WHERE episode = ? ORDER BY seq", (episode,))
             for row in cursor:
-                yield stored_frame(row)
+                yield stored_frame(row, self._renamed)
 
     def images(self, episode: int) -> Iterator[tuple[int, bytes]]:
         """(seq, encoded image as received) for each frame of the episode that has one, in seq order."""

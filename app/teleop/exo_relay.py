@@ -100,7 +100,7 @@ class UdpRelay(FrameListener):
         if self._stream is None or self._robot is None:
             q = self.reconstructor.joint_angles(frame.T_W_EE).joint_angles[0]
         else:  # the filter without a clock, as the relay always ran it; the datagram's own t goes out with q
-            human = HumanInput(kind="fingertip_poses", values=frame.T_W_EE, frame="world")
+            human = HumanInput(kind="exo_poses", values=frame.T_W_EE, frame="world")
             q = self._stream.solve(self._robot, self.reconstructor.state(frame.T_W_EE), human=human,
                                    seq=frame.seq).qpos  # fmt: skip
         self._sender.update(frame.seq, frame.t, q)

@@ -52,7 +52,7 @@ def make_frames(seed: int = 0) -> list[FrameRecord]:
                     solver=SolverStatus(converged=False, cost=None, iterations=0, ms=0.25)),
         FrameRecord(timestamp=1000.4, human=HumanInput(kind="joint_angles", values=rng.normal(size=20)), qpos=q(),
                     solver=solver(), check={"collisions": [["link_a", "link_b", 0.001]], "limit_margin": -0.01}),
-        FrameRecord(timestamp=1000.5, t=2.0, client_seq=2**63 - 1, human=HumanInput(kind="fingertip_poses",
+        FrameRecord(timestamp=1000.5, t=2.0, client_seq=2**63 - 1, human=HumanInput(kind="exo_poses",
                     values=rng.normal(size=(3, 4, 4)), frame="world"), qpos=q(), solver=solver()),
     ]  # fmt: skip
 

@@ -18,7 +18,7 @@ import pytest
 
 from handretarget.errors import InvalidInput, StorageError, UnknownRecording
 from handretarget.record import FrameRecord, RecordingStore, StoredFrame, resolve_under
-from handretarget.record.database import DB_NAME
+from handretarget.record.database import DB_NAME, DDL, FRAME_COLUMNS
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -80,8 +80,8 @@ def test_arrays_are_the_frames_as_columns(store, meta, frames):
         assert a.qpos[i].tobytes() == frames[i].qpos.tobytes()
     assert a.has_image.tolist() == [True, True, False, False, False, False]
     assert images == [(0, frames[0].image), (1, frames[1].image)]
-    assert a.human_kind.tolist() == ["keypoints", "", "keypoints", "keypoints", "joint_angles", "fingertip_poses"]
-    assert a.human["keypoints"].shape == (T, 21, 3) and a.human["fingertip_poses"].shape == (T, 3, 4, 4)
+    assert a.human_kind.tolist() == ["keypoints", "", "keypoints", "keypoints", "joint_angles", "exo_poses"]
+    assert a.human["keypoints"].shape == (T, 21, 3) and a.human["exo_poses"].shape == (T, 3, 4, 4)
     assert np.isnan(a.human["keypoints"][[1, 4, 5]]).all()
     assert a.human["keypoints"][2].tobytes() == frames[2].human.values.tobytes()
     assert a.human["joint_angles"][4].tobytes() == frames[4].human.values.tobytes()
@@ -262,3 +262,37 @@ def test_a_database_that_is_not_a_recording_is_refused(store):
     sqlite3.connect(directory / DB_NAME).execute("CREATE TABLE x (y)").connection.close()
     with pytest.raises(InvalidInput, match="schema version"):
         store.reader("e" * 32)
+
+
+def test_a_version_1_recording_reads_its_exoskeleton_poses_under_their_own_name(store, meta, frames):
+    """Version 1 named exoskeleton poses fingertip_poses (the {B3} part's name); such a file still reads, as is."""
+    w = store.create(meta)
+    w.begin_episode("a")
+    w.append(frames)
+    w.close()
+    path = store.root / w.id / DB_NAME
+    old = path.with_name("v1.sqlite")
+    v1_ddl = DDL.replace("'exo_poses'", "'fingertip_poses'").replace("user_version = 2", "user_version = 1")
+    assert v1_ddl != DDL and "user_version = 1" in v1_ddl
+    db = sqlite3.connect(old)
+    db.executescript(v1_ddl)
+    db.execute("ATTACH ? AS new", (str(path),))
+    for table in ("recording", "episodes"):
+        db.execute(f"INSERT INTO {table} SELECT * FROM new.{table}")
+    old_kind = "REPLACE(human_kind, 'exo_poses', 'fingertip_poses')"
+    columns = ", ".join(old_kind if c == "human_kind" else c for c in FRAME_COLUMNS)
+    db.execute(f"INSERT INTO frames ({', '.join(FRAME_COLUMNS)}) SELECT {columns} FROM new.frames")
+    assert db.execute("SELECT COUNT(*) FROM frames WHERE human_kind = 'fingertip_poses'").fetchone() == (1,)
+    db.commit()
+    db.execute("DETACH new")
+    db.close()
+    for p in path.parent.glob(DB_NAME + "*"):
+        p.unlink()
+    old.rename(path)
+    with store.reader(w.id) as rec:
+        stored = list(rec.frames(0))
+        kinds = rec.arrays(0).human_kind.tolist()
+    assert kinds == ["keypoints", "", "keypoints", "keypoints", "joint_angles", "exo_poses"]
+    h = stored[5].human
+    assert h is not None and (h.kind, h.frame) == ("exo_poses", frames[5].human.frame)
+    assert h.values.tobytes() == frames[5].human.values.tobytes()

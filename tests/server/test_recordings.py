@@ -291,7 +291,7 @@ def test_exoskeleton_frames_on_a_recorded_session_are_recorded_with_their_poses(
         recorded = list(r.frames(0))
     assert [f.client_seq for f in recorded] == [0, 1, 2, 3]
     for f, frame, reply in zip(recorded, frames, replies, strict=True):
-        assert f.human.kind == "fingertip_poses" and f.human.values.tobytes() == frame.tobytes()
+        assert f.human.kind == "exo_poses" and f.human.values.tobytes() == frame.tobytes()
         assert f.qpos.tobytes() == np.array(reply["qpos"]).tobytes()
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from handretarget.errors import InvalidInput
-from handretarget.human.state import HandState, Part
+from handretarget.human.state import HandState, InputKind
 
 Side = Literal["right", "left"]
 
@@ -32,7 +32,7 @@ class Reading(NamedTuple):
 
     hand: HandState | np.ndarray  # a one-frame HandState, or keypoints (21, 3) in ``frame``
     frame: Literal["world", "wrist"]  # the keypoints' frame (a HandState is in the wrist frame)
-    given: Part  # what the device measured: the recording keeps it as given
+    given: InputKind  # what the device measured: the recording keeps it as given
     values: np.ndarray  # float64, that part as given: keypoints (21, 3), joint angles (20,), ...
     given_frame: str | None = None  # keypoints: world | wrist
 

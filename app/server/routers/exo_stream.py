@@ -146,7 +146,7 @@ async def exo_stream(
         if stream is not None and robot_name is not None:
             if bound is not None:
                 sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
-            poses = HumanInput(kind="fingertip_poses", values=read_poses(message.poses)[0][0], frame="world")
+            poses = HumanInput(kind="exo_poses", values=read_poses(message.poses)[0][0], frame="world")
             robot = stream.solve(robot_name, hand, human=poses, t=message.t, seq=message.seq)
         return HumanJointsMessage(
             calibration=prepared.id, joint_names=list(JOINT_NAMES), joint_angles=angles.tolist(),
