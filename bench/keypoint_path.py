@@ -1,5 +1,5 @@
 """Where a keypoint message's server time goes, piece by piece, in one process: decoding the JSON message
-(``Decoder.decode``: parse and schema), the solve on a stream with its reply (``pipeline.retarget_hand``,
+(``Decoder.decode``: parse and schema), the solve on a stream with its reply (``pipeline.retarget_keypoints``,
 the ``result`` message's JSON), the compiled solve inside it alone (``solve_compiled``, the stream's own
 1000 calls replayed) and the hop to the solver's worker thread; p50 and p99 over 1000 messages.
 
@@ -63,7 +63,7 @@ def main() -> None:
 
     def solve(k: int) -> str:
         m = decoded[k]
-        res = pipeline.retarget_hand(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
+        res = pipeline.retarget_keypoints(robots, stream, ROBOT, m.keypoints, frame="wrist", t=m.t, seq=m.seq)
         return wire.command(messages.ResultMessage, ROBOT, names, res).to_json()
 
     calls = []  # the stream's solve_compiled arguments, recorded while solve_and_reply is timed

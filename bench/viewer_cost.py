@@ -1,5 +1,5 @@
 """What the browser viewer costs a stream: the per-frame time of keypoints solved on a stream (the server's
-``retarget_hand``, as ``/v1/stream`` calls it) without a viewer and with one drawing every frame it can,
+``retarget_keypoints``, as ``/v1/stream`` calls it) without a viewer and with one drawing every frame it can,
 in alternating blocks in one run; p50 and p99, and how many frames the viewer drew.
 
     .venv/bin/python bench/viewer_cost.py [--frames 600] [--blocks 6]
@@ -29,7 +29,7 @@ def block(robots, detectors, hands, viewer) -> list[float]:
     ms = []
     for k, p in enumerate(hands):
         start = time.perf_counter()
-        pipeline.retarget_hand(robots, stream, ROBOT, p, frame="wrist", t=k / 30, seq=k)
+        pipeline.retarget_keypoints(robots, stream, ROBOT, p, frame="wrist", t=k / 30, seq=k)
         ms.append((time.perf_counter() - start) * 1e3)
         time.sleep(max(0.0, 1 / 60 - ms[-1] / 1e3))  # a 60 fps camera's pace, as a live stream arrives
     return ms

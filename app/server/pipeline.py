@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from handretarget.errors import InvalidInput
 from handretarget.human.keypoints import as_keypoints
 from handretarget.result import BatchResult, RetargetResult
 from handretarget.server.detectors import Detectors
@@ -39,26 +38,6 @@ def retarget_keypoints(
     b = _retarget(robots, stream, robot, p, frame=frame, landmarks=landmarks, image_size=image_size,
                   t=t if single else None, seq=seq)  # t is one hand's time: T hands in one request have none
     return b.frame(0) if single else b
-
-
-def retarget_hand(
-    robots: RobotRegistry,
-    stream: Stream | None,
-    robot: str,
-    keypoints,
-    *,
-    frame: str = "world",
-    landmarks: str = "world",
-    image_size=None,
-    t: float | None = None,
-    seq: int | None = None,
-) -> RetargetResult:
-    """``retarget_keypoints`` of one hand (21, 3); T hands are refused before anything is solved."""
-    p, single = as_keypoints(keypoints)
-    if not single:
-        raise InvalidInput(f"keypoints: one hand (21, 3), got {p.shape}")
-    return _retarget(robots, stream, robot, p, frame=frame, landmarks=landmarks, image_size=image_size, t=t,
-                     seq=seq).frame(0)  # fmt: skip
 
 
 def _retarget(robots: RobotRegistry, stream: Stream | None, robot: str, p: np.ndarray, *, frame: str,
@@ -100,4 +79,4 @@ def process_frame(
         return stream.see(robot, rgb, image=lambda: data, size=size, t=t, seq=seq)
     with detectors.borrowed(mirrored=mirrored) as detector:  # cold: the batch path, as POST /v1/retarget
         return look(detector, rgb, size, robot, robots.get(robot).config.hand,
-                    lambda p: retarget_hand(robots, None, robot, p))  # fmt: skip
+                    lambda p: robots.get(robot).retarget_batch(p[None]).frame(0))  # fmt: skip

@@ -91,8 +91,8 @@ async def stream(
         if bound is not None:
             sessions.touch(bound)  # streaming on a session keeps it (and its recording) alive
         if isinstance(message, HandMessage):
-            res = state.read(name, message.device, fields, t=message.t, seq=message.seq)
-            return wire.command(ResultMessage, name, names, res)
+            read = state.read(name, message.device, fields, t=message.t, seq=message.seq)
+            return wire.command(ResultMessage, name, names, read)
         if isinstance(message, ImageMessage):
             seen = pipeline.process_frame(
                 message.data,
@@ -108,7 +108,7 @@ async def stream(
             return wire.frame(FrameResultMessage, name, names, seen)
         if not isinstance(message, KeypointsMessage):  # prepare refused it already
             raise _not_here(message)
-        res = pipeline.retarget_hand(
+        res = pipeline.retarget_keypoints(  # one hand: prepare refused T hands
             robots,
             state,
             name,
