@@ -24,6 +24,7 @@ own. Mapping to ``JOINT_NAMES``:
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -117,14 +118,21 @@ class GloveCalibration(BaseModel):
                 f"unknown glove calibration {str(name_or_path)!r}: not a file, and not one of "
                 f"{available_calibrations()}"
             )
-        raw = read_mapping(path, "a mapping with 'gain' and 'offset' at the top level")
-        try:
-            return cls.model_validate(raw)
-        except ValidationError as exc:
-            problems = "; ".join(
-                f"{'.'.join(str(p) for p in e['loc']) or '(top level)'}: {e['msg']}" for e in exc.errors()
-            )
-            raise ConfigError(f"{path}: {problems}") from exc
+        stat = path.stat()
+        return _load(path.resolve(), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _load(path: Path, mtime_ns: int, size: int) -> GloveCalibration:
+    """Parsed once per version of a file (reading the YAML costs more than the reading it calibrates): a
+    stateless ``POST /v1/hand`` opens a glove per request. The calibration is frozen, so sharing it is safe; an edited file
+    has another mtime or size and is read again. A failure is not cached."""
+    raw = read_mapping(path, "a mapping with 'gain' and 'offset' at the top level")
+    try:
+        return GloveCalibration.model_validate(raw)
+    except ValidationError as exc:
+        problems = "; ".join(f"{'.'.join(str(p) for p in e['loc']) or '(top level)'}: {e['msg']}" for e in exc.errors())
+        raise ConfigError(f"{path}: {problems}") from exc
 
 
 def _check_array(x, name: str, width: int, what: str) -> np.ndarray:

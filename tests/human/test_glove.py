@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -212,3 +214,15 @@ def test_calibration_is_frozen_and_kept_out_of_the_robot_configs(calibration):
     with pytest.raises(ValueError):
         calibration.gain = (1.0,) * 18
     assert (GLOVES_DIR / "cyberglove_18.yaml").is_file() and "cyberglove_18" not in available_configs()
+
+
+def test_a_calibration_file_edited_on_disk_is_read_again(tmp_path):
+    path = write_calibration(tmp_path, f"gain: {[1.0] * 18}\noffset: {[0.0] * 18}\n")
+    assert GloveCalibration.load(path).gain == (1.0,) * 18
+    assert GloveCalibration.load(path) is GloveCalibration.load(path)  # parsed once while unchanged
+    path.write_text(f"gain: {[2.0] * 18}\noffset: {[0.0] * 18}\n")  # same size: the mtime tells
+    os.utime(path, ns=(path.stat().st_atime_ns, path.stat().st_mtime_ns + 10**9))
+    assert GloveCalibration.load(path).gain == (2.0,) * 18
+    path.write_text("gain: [1.0\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        GloveCalibration.load(path)
