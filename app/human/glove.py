@@ -125,8 +125,8 @@ class GloveCalibration(BaseModel):
 @functools.lru_cache(maxsize=32)
 def _load(path: Path, mtime_ns: int, size: int) -> GloveCalibration:
     """Parsed once per version of a file (reading the YAML costs more than the reading it calibrates): a
-    stateless ``POST /v1/hand`` opens a glove per request. The calibration is frozen, so sharing it is safe; an edited file
-    has another mtime or size and is read again. A failure is not cached."""
+    stateless ``POST /v1/hand`` opens a glove per request. The calibration is frozen, so sharing it is safe;
+    an edited file has another mtime or size and is read again. A failure is not cached."""
     raw = read_mapping(path, "a mapping with 'gain' and 'offset' at the top level")
     try:
         return GloveCalibration.model_validate(raw)
