@@ -3,9 +3,11 @@ source checkout and inside the package in a wheel (``setup.py`` maps them there)
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+MODELS_VAR = "HANDRETARGET_MODELS"
 
 
 def shipped_dir(name: str) -> Path:
@@ -13,3 +15,11 @@ def shipped_dir(name: str) -> Path:
     wheel, else the checkout's folder beside the package."""
     inside = PACKAGE_DIR / name
     return inside if inside.is_dir() else PACKAGE_DIR.parent / name
+
+
+def model_dirs() -> list[Path]:
+    """Where a config or glove name is looked up, first match winning: the folders ``HANDRETARGET_MODELS``
+    lists (separated by ``os.pathsep``), then the shipped ``models/``, so a user's config can extend a shipped
+    one. Read at each lookup: a server or a test that sets the variable later sees it."""
+    given = [Path(p).expanduser() for p in os.environ.get(MODELS_VAR, "").split(os.pathsep) if p.strip()]
+    return [*given, shipped_dir("models")]

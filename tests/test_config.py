@@ -110,3 +110,30 @@ def test_a_config_reads_its_urdf_from_the_folder_the_user_names(tmp_path, monkey
     retarget = ["retarget", str(tmp_path / "in.npz"), "-o", str(out), "--config", str(config), "--frame", "wrist"]
     assert main(retarget) == 2 and "which is not set" in capsys.readouterr().err and not out.exists()
     assert main([*retarget, "--urdf-dir", str(folder)]) == 0 and out.is_file()
+
+
+def test_a_folder_of_the_users_configs_comes_first_and_its_configs_extend_shipped_ones(tmp_path, monkeypatch,
+                                                                                         capsys) -> None:  # fmt: skip
+    """HANDRETARGET_MODELS adds folders in front of the shipped configs (docs/configs.md); it used to replace
+    them, so ``extends: leap_right`` of a config in the folder failed."""
+    from handretarget.cli.main import main
+    from handretarget.config import available_configs
+    from handretarget.retarget.mappers import load_mapper
+
+    mine, more = tmp_path / "mine", tmp_path / "more"
+    mine.mkdir(), more.mkdir()
+    urdf = (MODELS_DIR / "../urdf/leap_hand_right.urdf").resolve()
+    (mine / "my_leap.yaml").write_text(f"extends: leap_right\nname: my_leap\nurdf: {urdf}\n")
+    (more / "my_leap.yaml").write_text("extends: allegro_right\nname: my_leap\n")  # later folder: not taken
+    monkeypatch.setenv("HANDRETARGET_MODELS", os.pathsep.join([str(mine), str(more)]))
+    names = available_configs()
+    assert {"my_leap", "leap_right", "allegro_right"} <= set(names) and names.count("my_leap") == 1
+    hands = np.load(SYNTHETIC)["wave"][:5]
+    q_mine = load_mapper("my_leap").retarget_batch(hands, frame="wrist").qpos
+    q_shipped = load_mapper("leap_right").retarget_batch(hands, frame="wrist").qpos
+    assert q_mine.shape == (5, 16) and np.array_equal(q_mine, q_shipped)
+    np.savez(tmp_path / "five.npz", keypoints=hands)
+    out = tmp_path / "out.npz"
+    retarget = ["retarget", str(tmp_path / "five.npz"), "-o", str(out), "--config", "my_leap", "--frame", "wrist"]
+    assert main(retarget) == 0
+    assert np.array_equal(np.load(out)["qpos"], q_shipped), capsys.readouterr().err
