@@ -4,7 +4,8 @@
   is ``<!-- not run: REASON -->``.
 - ``<!-- output: MODE -->`` above a block right after a run block makes it that block's shown output,
   checked in MODE: ``exact``, ``numbers`` (every number free) or ``within P%`` (every number within P %,
-  or 1e-3 absolute).
+  or 1e-3 absolute); in the last two a run of spaces counts as one, since a table's columns widen with its
+  numbers.
 """
 
 from __future__ import annotations
@@ -104,7 +105,7 @@ def matches(shown: str, printed: str, mode: str) -> str | None:
     a, b = (_lines(shown), _lines(printed))
     if mode == "exact":
         return None if a == b else _first_difference(a, b)
-    text_a, text_b = [_NUMBER.sub("#", x) for x in a], [_NUMBER.sub("#", x) for x in b]
+    text_a, text_b = [_free(x) for x in a], [_free(x) for x in b]
     if text_a != text_b:
         return _first_difference(a, b)
     if mode == "numbers":
@@ -116,6 +117,11 @@ def matches(shown: str, printed: str, mode: str) -> str | None:
             if abs(fx - fy) > max(1e-3, rel * abs(fx)):
                 return f"{x} shown, {y} printed, in line {la!r} (printed {lb!r})"
     return None
+
+
+def _free(line: str) -> str:
+    """The line with its numbers out, and its runs of spaces as one (a table's columns widen with them)."""
+    return re.sub(r" +", " ", _NUMBER.sub("#", line))
 
 
 def _lines(text: str) -> list[str]:

@@ -1,7 +1,7 @@
 """Every runnable block of README.md and docs/*.md runs as written, and prints what the docs show.
 
 The blocks of one file run in order as one bash script (a variable or file one block makes is there for
-the next), in a fresh directory holding the repo's folders as links and ``../shared``; a ``python`` block
+the next), in a fresh directory holding copies of the repo's folders and ``../shared``; a ``python`` block
 runs as its own script from there. A file whose blocks call ``127.0.0.1:8000`` gets a server started for it
 on a free port, and its blocks are pointed at that port. Markers: ``markdown_blocks``.
 """
@@ -24,7 +24,7 @@ from tests.docs.markdown_blocks import Block, blocks, matches
 
 REPO = Path(__file__).resolve().parents[2]
 DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
-LINKED = ("models", "fixtures", "urdf", "examples", "bench", "docs")
+COPIED = ("models", "fixtures", "urdf", "examples", "bench", "docs")
 SERVER = re.compile(r"(127\.0\.0\.1|localhost):8000\b")
 MARK = "@@doc-block {}@@"
 TIMEOUT_S = 600
@@ -45,8 +45,8 @@ def _environment(home: Path) -> dict[str, str]:
 def _workdir(tmp: Path) -> Path:
     work = tmp / "work"
     work.mkdir(parents=True)
-    for name in LINKED:
-        (work / name).symlink_to(REPO / name)
+    for name in COPIED:  # copies, so that a block writing into models/ or docs/ cannot change the repo
+        shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns(".venv*", "__pycache__", "*.pyc"))
     shared = (REPO / ".." / "shared").resolve()
     if shared.is_dir():
         (tmp / "shared").symlink_to(shared)
@@ -88,14 +88,15 @@ def _script(runnable: list[Block], work: Path, port: int | None) -> str:
         text = b.commands()
         if port is not None:
             text = SERVER.sub(f"127.0.0.1:{port}", text)
-        parts.append(f"echo '{MARK.format(b.line)}'; echo '{MARK.format(b.line)}' >&2")
+        # the newline first: a block whose last output has none (curl -s) must not glue the marker to it
+        parts.append(f"echo; echo '{MARK.format(b.line)}'; echo; echo '{MARK.format(b.line)}' >&2")
         if b.lang == "python":
             script = work.parent / f"block_{b.line}.py"
             script.write_text(text)
             parts.append(f"python {script}")
         else:
             parts.append(text)
-    parts.append(f"echo '{MARK.format('end')}'")
+    parts.append(f"echo; echo '{MARK.format('end')}'")
     return "\n".join(parts) + "\n"
 
 
