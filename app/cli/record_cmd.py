@@ -21,6 +21,7 @@ from handretarget.dataset.trajectory import track
 from handretarget.errors import InvalidInput, StorageError
 from handretarget.record import RecordingMeta, RecordingStore
 from handretarget.retarget.mappers import load_mapper
+from handretarget.server.record_schemas import RecordingResponse
 from handretarget.stream import Stream, Written
 from handretarget.vision.video_file import open_video, read_frames
 
@@ -29,8 +30,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "record",
         help="detect and retarget a video into a recording (one episode), as the server records a stream",
-        description="Writes DIR/<id>/recording.sqlite and prints the recording (as GET /v1/recordings/{id}) "
-        "as JSON on stdout.",
+        description="Writes DIR/<id>/recording.sqlite and prints the recording as JSON on stdout, as GET "
+        "/v1/recordings/{id} shows it (state stopped; session, episode and stopped_reason null).",
     )
     p.add_argument("input", metavar="VIDEO", help="a video file cv2 can read (e.g. .mp4)")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the recordings directory (made if absent)")
@@ -68,6 +69,6 @@ def run(args: argparse.Namespace) -> int:
     if info.frames == 0:
         store.delete(writer.id)
         raise InvalidInput(f"{args.input}: no frames could be read")
-    print(json.dumps(info.to_json()))
+    print(json.dumps(RecordingResponse.from_file(info).model_dump(mode="json")))
     print(f"handretarget: {info.frames} frames recorded in {store.path(writer.id)}", file=sys.stderr)
     return 0

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from handretarget.errors import InvalidInput
 from handretarget.record import RecordingStore
+from handretarget.server.record_schemas import RecordingList, RecordingResponse
 
 
 def add_parser(sub) -> None:
@@ -24,5 +25,6 @@ def run(args: argparse.Namespace) -> int:
     root = Path(args.directory).expanduser()
     if not root.is_dir():
         raise InvalidInput(f"{root}: no such directory")
-    print(json.dumps({"recordings": [info.to_json() for info in RecordingStore(root).list()]}))
+    listed = RecordingList(recordings=[RecordingResponse.from_file(info) for info in RecordingStore(root).list()])
+    print(json.dumps(listed.model_dump(mode="json")))
     return 0

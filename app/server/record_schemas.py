@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field, Strict
 
-from handretarget.record import ID_PATTERN
+from handretarget.record import ID_PATTERN, RecordingInfo
 from handretarget.server.exo_schemas import CalibrationId, Operator
 from handretarget.server.schemas import SessionId, _Request
 
@@ -57,6 +57,27 @@ class RecordingResponse(BaseModel):
     stopped_reason: str | None = Field(description="Why this server stopped it, e.g. a full disk; null if unknown.")
     frames: int
     episodes: list[EpisodeResponse]
+
+    @classmethod
+    def of(cls, info: RecordingInfo, *, state: Literal["recording", "stopped"], session: str | None = None,
+           episode: int | None = None, stopped_reason: str | None = None) -> RecordingResponse:  # fmt: skip
+        """The body of ``GET /v1/recordings/{id}``: the stored ``info`` and what its writer knows beyond the file."""
+        return cls(
+            id=info.id, state=state, session=session, episode=episode, robot=info.robot, joint_names=info.joint_names,
+            config_hash=info.config_hash, operator=info.operator, calibration=info.calibration, created=info.created,
+            stopped=info.stopped, stopped_by=info.stopped_by, stopped_reason=stopped_reason, frames=info.frames,
+            episodes=[EpisodeResponse(**e.to_json()) for e in info.episodes],
+        )  # fmt: skip
+
+    @classmethod
+    def from_file(cls, info: RecordingInfo) -> RecordingResponse:
+        """As the file alone tells it (the command line; no server): recording while a writer holds it
+        (``stopped`` unset), with the episode it holds open. The session it records and why a server stopped it
+        are not in the file: null."""
+        if info.stopped is not None:
+            return cls.of(info, state="stopped")
+        open_episodes = [e.index for e in info.episodes if e.closed is None]
+        return cls.of(info, state="recording", episode=open_episodes[-1] if open_episodes else None)
 
 
 class RecordingList(BaseModel):

@@ -31,16 +31,12 @@ IndexPath = Annotated[int, Path(ge=0, le=2**31, description="The episode's index
 
 
 def _response(view: RecordingView) -> RecordingResponse:
-    info, recorder = view.info, view.recorder
-    live = recorder if view.live else None
-    return RecordingResponse(
-        id=info.id, state="stopped" if live is None else "recording", session=None if live is None else live.session_id,
-        episode=None if live is None else live.writer.episode, robot=info.robot, joint_names=info.joint_names,
-        config_hash=info.config_hash, operator=info.operator, calibration=info.calibration, created=info.created,
-        stopped=info.stopped, stopped_by=info.stopped_by,
-        stopped_reason=None if recorder is None else recorder.stopped_reason, frames=info.frames,
-        episodes=[EpisodeResponse(**e.to_json()) for e in info.episodes],
-    )  # fmt: skip
+    recorder = view.recorder
+    stopped_reason = None if recorder is None else recorder.stopped_reason
+    if recorder is None or not view.live:
+        return RecordingResponse.of(view.info, state="stopped", stopped_reason=stopped_reason)
+    return RecordingResponse.of(view.info, state="recording", session=recorder.session_id,
+                                episode=recorder.writer.episode, stopped_reason=stopped_reason)  # fmt: skip
 
 
 def _episode(recordings: Recordings, recording_id: str, index: int) -> EpisodeResponse:
