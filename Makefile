@@ -16,8 +16,9 @@ $(STAMP): pyproject.toml
 serve: $(STAMP)
 	$(VENV)/bin/handretarget serve
 
+# The demo writes its joints into a new temporary directory and prints where; DEMO_OUTPUT=FILE.npz puts them there.
 demo: $(STAMP)
-	$(VENV)/bin/handretarget demo
+	$(VENV)/bin/handretarget demo $(if $(DEMO_OUTPUT),-o $(DEMO_OUTPUT))
 
 # ruff, mypy (the typecheck target: an error fails the build), then two pytest workers (pytest-xdist): the suite is
 # CPU-bound and CI has two cores; `pytest` alone runs serially.

@@ -36,7 +36,7 @@ def read_keypoints(path: Path | None) -> np.ndarray:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("input", nargs="?", type=Path, help=f"an .npz with 'keypoints' (default: {FIXTURE.name})")
     parser.add_argument("--frame", default="wrist", choices=("wrist", "world"), help="frame of the keypoints")
     parser.add_argument("--config", default="allegro_right")

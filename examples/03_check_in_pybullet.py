@@ -35,7 +35,7 @@ def spans(frames: list[int]) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--motion", default="pinch", choices=("open_close", "pinch", "wave"))
     parser.add_argument("--frames", type=int, default=120, help="the motion's first N frames")
     parser.add_argument("--config", default="allegro_right_pinch")

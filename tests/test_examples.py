@@ -63,6 +63,13 @@ def motions() -> dict[str, np.ndarray]:
         return {name: data[name] for name in ("open_close", "pinch", "wave")}
 
 
+@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "examples").glob("[0-9][0-9]_*.py")))
+def test_help_says_the_whole_first_paragraph_of_the_docstring(name):
+    first = " ".join((ROOT / "examples" / name).read_text().split('"""')[1].split("\n\n")[0].split())
+    assert first.endswith(".")
+    assert first in " ".join(run_example(name, "--help").split())  # argparse rewraps it; the words stay
+
+
 def test_01_retarget_the_fixture_and_save(tmp_path, allegro, motions):
     out = tmp_path / "qpos.npz"
     got = figures(run_example("01_retarget_recording.py", "-o", str(out)))

@@ -7,6 +7,7 @@ working on a fresh machine, with or without shared/ beside the repository.
 from __future__ import annotations
 
 import argparse
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -21,14 +22,17 @@ from handretarget.quality import quality_metrics
 from handretarget.retarget.mappers import load_mapper
 from handretarget.retarget.vector import Retargeter
 
-DEFAULT_OUTPUT = Path("out") / "demo_qpos.npz"
+OUTPUT_NAME = "demo_qpos.npz"
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("demo", help="stream the built-in input, print a summary, write out/demo_qpos.npz")
+    p = sub.add_parser("demo", help="stream the built-in input, print a summary, write the joints (.npz)")
     add_config(p)
     p.add_argument("--threads", type=positive_int, default=DEFAULT_THREADS, help="torch CPU threads (default: 2)")
-    p.add_argument("-o", "--output", type=Path, default=DEFAULT_OUTPUT, help=f"default: {DEFAULT_OUTPUT}")
+    p.add_argument(
+        "-o", "--output", type=Path, metavar="FILE.npz",
+        help=f"where the joints go (default: {OUTPUT_NAME} in a new temporary directory, printed)",
+    )  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -58,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
         quality = _quality_rows(quality_metrics(r, r.to_wrist_keypoints(inp.keypoints, **kwargs)[0], stream.qpos))
     else:
         quality = [("quality", f"n/a: scored against target vectors, which the {r.config.mapper} mapper has none of")]
-    path = write_result(args.output, r.joint_names, stream)
+    output = args.output or Path(tempfile.mkdtemp(prefix="handretarget-demo-")) / OUTPUT_NAME
+    path = write_result(output, r.joint_names, stream)
     print(f"handretarget demo: {r.config.name}, {inp.description}, streamed with {torch.get_num_threads()} threads")
     for label, value in (
         ("frames", f"{len(stream.qpos)}"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -208,6 +209,29 @@ def test_demo_summarises_and_writes(capsys, tmp_path, keypoints, monkeypatch):
         assert label in out
     assert "test hand" in out and "  frames            4\n" in out
     assert np.load(tmp_path / "demo.npz")["qpos"].shape == (4, 16)
+
+
+def test_demo_without_output_writes_into_a_new_temporary_directory_it_prints(capsys, tmp_path, keypoints,
+                                                                               monkeypatch):  # fmt: skip
+    monkeypatch.setattr(demo_cmd, "default_input", lambda: KeypointInput(keypoints[:4], "wrist", "test hand"))
+    work, temp = tmp_path / "work", tmp_path / "tmp"
+    work.mkdir()
+    temp.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    threads = torch.get_num_threads()
+    written = []
+    try:
+        for _ in range(2):
+            assert main(["demo"]) == 0
+            (line,) = [w for w in capsys.readouterr().out.splitlines() if w.strip().startswith("wrote")]
+            written.append(Path(line.split(maxsplit=1)[1]))
+    finally:
+        torch.set_num_threads(threads)
+    assert list(work.iterdir()) == []  # nothing in the working directory
+    assert [p.name for p in written] == ["demo_qpos.npz"] * 2 and written[0].parent != written[1].parent
+    assert all(p.parent.parent == temp and p.parent.name.startswith("handretarget-demo-") for p in written)
+    assert np.load(written[0])["qpos"].shape == (4, 16)
 
 
 def test_bench_takes_any_mapper_and_says_it_cannot_score_one_without_target_vectors(capsys, small_npz):
