@@ -35,7 +35,7 @@ OPTIONS = {  # name → (model_complexity, decode min_side: None = full resoluti
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--video", default="../shared/fixtures/human_hand_video.mp4")
     p.add_argument("--frames", type=int, default=300)
     args = p.parse_args()

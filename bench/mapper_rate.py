@@ -37,7 +37,7 @@ def timed(fn, items) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=2000)
     args = parser.parse_args()
     glove = Glove(GloveCalibration.load("cyberglove_18"))

@@ -133,7 +133,7 @@ def bench_server(directory: Path, args) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--dir", help="where to write (default: a temporary directory); the disk is what is measured")
     parser.add_argument("--frames", type=int, default=1000, help="keypoint frames per store run")
     parser.add_argument("--jpeg-frames", type=int, default=200, help="JPEG frames per store run")

@@ -127,7 +127,7 @@ def compare(before: Path, after: Path) -> int:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("out", nargs="?", type=Path)
     parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--urdf-dir", help="the brought hands' URDF folder (HANDRETARGET_URDF_DIR)")

@@ -29,7 +29,7 @@ def _median_ms(solve, kps: np.ndarray) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", default="allegro_right")
     parser.add_argument("--rounds", type=int, default=7)
     args = parser.parse_args()

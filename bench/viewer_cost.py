@@ -36,7 +36,7 @@ def block(robots, detectors, hands, viewer) -> list[float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=600)
     parser.add_argument("--blocks", type=int, default=6)
     args = parser.parse_args()
