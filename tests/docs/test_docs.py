@@ -140,10 +140,13 @@ def test_the_runnable_blocks_run_and_print_what_the_doc_shows(doc: Path, tmp_pat
 def test_every_block_that_does_not_run_says_why() -> None:
     """The markers parse (a malformed one raises), and a code block in a language we do not run is not left
     unmarked where it holds commands: a bare fence of shell lines should say sh."""
+    commands = re.compile(r"^(\$ |handretarget |curl |python |\.venv/bin/|make )", re.M)
     for doc in DOCS:
         for b in blocks(doc):
             if b.lang in ("bash", "shell", "py", "python3"):
                 raise AssertionError(f"{b.where}: fence it as sh or python so the docs test runs or marks it")
+            if b.lang in ("", "text") and b.output_mode is None and commands.search(b.text):
+                raise AssertionError(f"{b.where}: commands in a bare fence; fence them as sh (run or marked)")
 
 
 @pytest.mark.skipif(shutil.which("bash") is None, reason="bash")
