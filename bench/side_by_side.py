@@ -2,7 +2,7 @@
 
     bash bench/dex_setup.sh                              # once: dex-retargeting in bench/.venv-dex
     .venv/bin/python bench/side_by_side.py [--hand allegro|leap|inspire|ability|schunk_svh|shadow]
-        [--urdf-dir DIR] [--config NAME_OR_PATH] [--rounds 3] [--json OUT.json]
+        [--urdf-dir DIR] [--config NAME_OR_PATH] [--rounds 3] [--json OUT.json] [--markdown]
 
 ``--hand allegro`` (the default): ours is models/allegro_right.yaml, dex-retargeting's its packaged Allegro
 configs. ``--hand leap``: ours is models/leap_right.yaml with its ``urdf:`` pointed at the reference LEAP URDF,
@@ -50,6 +50,9 @@ row (``motion_lag_frames``). The length target's scale β is our config's for ev
 dex-retargeting's scaling_factor too; 1.27 on the LEAP, where dex's configs keep 1.6; ours estimated from the
 hand's size elsewhere); the caption prints dex-retargeting's beside it, and the lengths are ours: the
 vectors of our config.
+
+``--markdown`` adds the machine, date and load of the run above the tables and, below them, ours against
+every dex-retargeting mode on the first input, figure by figure (docs/benchmarks.md pastes it).
 """
 
 from __future__ import annotations
@@ -72,6 +75,7 @@ import torch
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from handretarget.cli.markdown import Machine, table  # noqa: E402
 from handretarget.cli.runs import run_stream  # noqa: E402
 from handretarget.config import load_config  # noqa: E402
 from handretarget.quality import LIMIT_SLACK, lag_frames, quality_metrics  # noqa: E402
@@ -248,7 +252,9 @@ def main() -> int:
     p.add_argument("--config", help="our config, a name in models/ or a YAML path (default: the hand's shipped one)")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--json", type=Path, help="also write every figure here")
+    p.add_argument("--markdown", action="store_true", help="add the machine line and ours against each dex mode")
     args = p.parse_args()
+    machine = Machine()
     hand = HANDS[args.hand]
     urdf = hand_urdf(hand, args.urdf_dir)  # argparse applies `type` to a string default too
     if not RECORDING.is_file():
@@ -284,7 +290,7 @@ def main() -> int:
                     r, keypoints, last[lib]["qpos"], urdf, q_ref, both
                 )
             report[name] = {"beta_ours": r.config.objective.beta, "joints_compared": len(both), "rows": rows}
-    print(format_tables(report))
+    print(format_markdown(report, machine) if args.markdown else format_tables(report))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))
     return 0
@@ -333,6 +339,47 @@ def format_tables(report: dict) -> str:
                 f"{v['lag_frames']:.2f} | {v['motion_lag_frames']:.2f} |"
             )
     return "\n".join(out)
+
+
+def format_markdown(report: dict, machine: Machine) -> str:
+    """What docs/benchmarks.md pastes: the machine line, the tables, ours against each dex-retargeting mode."""
+    return f"{machine.line(torch.get_num_threads())}\n{format_tables(report)}\n\n{format_against(report)}"
+
+
+AGAINST = (  # (figure, how to read it from a row, its format, True where higher is better)
+    ("stream p50 ms", lambda v: v.get("p50"), ".3f", False),
+    ("stream p99 ms", lambda v: v.get("p99"), ".3f", False),
+    ("batch frames/s (ours: sequence)", lambda v: v.get("fps_sequence", v.get("fps")), ",.0f", True),
+    ("wrist→tip err mean mm", lambda v: v["wrist_tip_mm"][0], ".1f", False),
+    ("wrist→tip err p95 mm", lambda v: v["wrist_tip_mm"][1], ".2f", False),
+    ("thumb→finger err mean mm", lambda v: v["thumb_finger_mm"][0], ".1f", False),
+    ("pinch kept %", lambda v: None if v["pinch"]["share"] is None else 100 * v["pinch"]["share"], ".0f", True),
+    ("jitter rad", lambda v: v["jitter"], ".5f", False),
+    ("limit viol.", lambda v: v["limit_violations"], "d", False),
+    ("self-coll. frames", lambda v: v["self_collision_frames"], "d", False),
+    ("motion lag frames", lambda v: v["motion_lag_frames"], ".2f", False),
+)
+DEX_DEFAULT = "vector_lowpass"  # what a dex-retargeting user gets from its packaged configs
+
+
+def format_against(report: dict) -> str:
+    """``ours`` against each dex-retargeting mode on the first input, a figure at a time: the modes it beats
+    (strictly: a tie is not a win), compared unrounded. Ratios come from one run, so a loaded machine slows
+    both sides."""
+    name, part = next(iter(report.items()))
+    rows = part["rows"]
+    lines = []
+    for figure, read, spec, higher in AGAINST:
+        ours_v, dex_v = read(rows["ours"]), {m: read(rows[m]) for m in DEX_MODES}
+        beaten = [m for m, x in dex_v.items() if ours_v is not None and x is not None and (
+            ours_v > x if higher else ours_v < x)]  # fmt: skip
+        default = dex_v[DEX_DEFAULT]
+        ratio = "" if ours_v is None or not default else f" ({ours_v / default:.3g}× its default)"
+        verdict = "every mode" if len(beaten) == len(DEX_MODES) else ", ".join(beaten) or "none"
+        cells = ["—" if x is None else format(x, spec) for x in (ours_v, *dex_v.values())]
+        lines.append([figure, *cells, verdict + ratio])
+    header = ["", "ours", *DEX_MODES, "ours better than"]
+    return f"Ours against dex-retargeting, {name}, the same run:\n\n{table(header, lines)}"
 
 
 if __name__ == "__main__":

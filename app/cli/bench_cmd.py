@@ -1,4 +1,5 @@
-"""``handretarget bench``: streaming latency, batch throughput and quality, as one JSON object on stdout."""
+"""``handretarget bench``: streaming latency, batch throughput and quality, as one JSON object on stdout, or as
+the Markdown table docs/benchmarks.md shows (``--markdown``)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 import torch
 
 from handretarget.cli.io import default_input, read_keypoints
+from handretarget.cli.markdown import Machine, table
 from handretarget.cli.options import add_config, add_keypoint_options, keypoint_kwargs, positive_int
 from handretarget.cli.runs import run_stream
 from handretarget.quality import quality_metrics
@@ -36,6 +38,8 @@ def add_parser(sub) -> None:
     add_config(p)
     add_keypoint_options(p, frame_default=None)
     p.add_argument("--threads", type=positive_int, default=DEFAULT_THREADS, help="torch CPU threads (default: 2)")
+    p.add_argument("--markdown", action="store_true", help="print the figures as a Markdown table instead, with "
+                   "the machine, date and load they were measured at")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -114,7 +118,56 @@ def _sim_check(r: Mapper, qpos: np.ndarray) -> dict:
     return summary
 
 
+MARKDOWN_ROWS = (
+    "per frame p50 / p99", f"throughput (median of {BATCH_RUNS} calls)", "converged",
+    "wrist→tip length error, mean / p95", "thumb→finger length error, mean / p95",
+    "human pinch pairs (< 2 cm) kept < 2 cm", "jitter, mean \\|Δ²q\\|", "lag behind the human motion",
+    "joint-limit violations", "self-collision frames (PyBullet check)", "tracking error at 30 fps, median / max",
+)  # fmt: skip
+MARKDOWN_HEADER = ("", "streaming (`retarget`, warm start)", "batch (`retarget_batch`, cold)",
+                   "batch, `sequence=True` (warm-started runs)")  # fmt: skip
+
+
+def _column(path: dict, frames: int) -> list[str]:
+    """One path's figures in ``MARKDOWN_ROWS`` order; "—" where the path has no such figure."""
+    q, sim = path["quality"], path.get("sim")
+    none = "—"
+    if q is None:
+        quality = [none] * 6
+    else:
+        kept, pairs = q["pinch_preserved"]["share"], q["pinch_preserved"]["human_pinch_pairs"]
+        wrist, thumb = q["wrist_tip_error_mm"], q["thumb_finger_error_mm"]
+        quality = [
+            f"{wrist['mean']:.1f} / {wrist['p95']:.1f} mm", f"{thumb['mean']:.1f} / {thumb['p95']:.1f} mm",
+            none if kept is None else f"{round(kept * pairs)} / {pairs}", f"{q['jitter']:.4f} rad",
+            f"{q['motion_lag_frames']:.2f} frames", str(q["limit_violations"]),
+        ]  # fmt: skip
+    if sim is None:
+        check = [none, none]
+    else:
+        tracking = sim["tracking_error_rad"]
+        check = [f"{sim['self_collision_frames']} / {sim['frames']}",
+                 f"{tracking['median'] * 1e3:.2f} mrad / {tracking['max']:.2f} rad"]  # fmt: skip
+    return [
+        f"{path['p50_ms']:.3f} / {path['p99_ms']:.3f} ms" if "p50_ms" in path else none,
+        f"{path['frames_per_s']:,.0f} frames/s" if "frames_per_s" in path else none,
+        f"{round(path['converged_share'] * frames)} / {frames}",
+        *quality,
+        *check,
+    ]
+
+
+def format_markdown(report: dict, machine: Machine) -> str:
+    """The report as one table, a column per path, under a line naming the config, input and machine."""
+    inp = report["input"]
+    columns = [_column(report[k], inp["frames"]) for k in ("stream", "batch", "batch_sequence")]
+    caption = (f"`{report['config']}`, {inp['source']} ({inp['frames']} frames, {inp['frame']} frame); torch "
+               f"{report['torch']}. {machine.line(report['torch_threads'])}")  # fmt: skip
+    return f"{caption}\n\n{table(MARKDOWN_HEADER, list(zip(MARKDOWN_ROWS, *columns, strict=True)))}"
+
+
 def run(args: argparse.Namespace) -> int:
+    machine = Machine()
     torch.set_num_threads(args.threads)
     keypoints, frame, description = load_bench_input(args.input, args.frame)
     r = load_mapper(args.config)
@@ -130,5 +183,5 @@ def run(args: argparse.Namespace) -> int:
         "torch_threads": torch.get_num_threads(),
         **figures,
     }
-    print(json.dumps(report, indent=2))
+    print(format_markdown(report, machine) if args.markdown else json.dumps(report, indent=2))
     return 0

@@ -35,6 +35,7 @@ def add_parser(sub) -> None:
         "project's generated Allegro",
     )
     g.add_argument("--json", action="store_true", help="print every trial and the rows as JSON instead")
+    g.add_argument("--markdown", action="store_true", help="the table, then each object's failed seeds")
     g.set_defaults(run=run_grasp)
     d = which.add_parser(
         "delay",
@@ -118,6 +119,28 @@ def format_table(rows) -> str:
     return "\n".join(lines)
 
 
+def format_failures(rows, results) -> str:
+    """Each object's failed seeds, in the table's order (what to rerun, ``--objects NAME --seed S --trials 1``,
+    or trace), the total, and the objects below the paper's rate."""
+    lines = ["Failed trials, by seed:", ""]
+    held = []
+    for row in rows:
+        seeds = [str(r.seed) for r in results if r.object == row.object and not r.success]
+        name = row.object.replace("_", " ")
+        if seeds:
+            lines.append(f"- {name}: {', '.join(seeds)} ({len(seeds)} of {row.trials})")
+        else:
+            held.append(name)
+    if held:
+        lines.append(f"- no failure: {', '.join(held)}")
+    wins, trials = sum(r.success for r in results), len(results)
+    paper = np.mean([row.paper_success_pct for row in rows])
+    lines += ["", f"All objects: {wins}/{trials} ({100 * wins / trials:.0f} %); the paper's mean {paper:.0f} %."]
+    below = [row.object.replace("_", " ") for row in rows if row.success_pct < row.paper_success_pct]
+    lines.append(f"Below the paper's rate: {', '.join(below) or 'none'}.")
+    return "\n".join(lines)
+
+
 def run_grasp(args: argparse.Namespace) -> int:
     objects = _objects(args.objects)
     from tqdm import tqdm
@@ -130,6 +153,8 @@ def run_grasp(args: argparse.Namespace) -> int:
     rows = summarise(results)
     if args.json:
         print(json.dumps({"trials": [vars(r) for r in results], "rows": [vars(r) for r in rows]}))
+    elif args.markdown:
+        print(f"{format_table(rows)}\n\n{format_failures(rows, results)}")
     else:
         print(format_table(rows))
     return 0
