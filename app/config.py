@@ -28,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from handretarget.errors import ConfigError, UnknownRobot, UrdfMissing
 from handretarget.retarget.filters import FilterParams
+from handretarget.retarget.limiter import LimitParams
 from handretarget.robot.urdf import check_movable_joints
 from handretarget.shipped import model_dirs, shipped_dir
 from handretarget.sim.params import SimParams
@@ -54,6 +55,7 @@ class MapperConfig(BaseModel):
         "joint_names (checked when the config is loaded).",
     )
     filter: FilterParams = FilterParams()
+    limits: LimitParams = LimitParams()
     sim: SimParams = SimParams()
 
     @field_validator("joint_names", "held", mode="before")

@@ -17,7 +17,7 @@ fingers:
   - {human: ring, tip: link_11.0_tip, tip_rpy: [0.0, -1.5707963267948966, 0.0]}
 # Flexion joints kept out of hyperextension (their URDF lower limits are below 0): a fingertip target nearer
 # than the straight finger reaches is then met by curling forward, not by a zig-zag through the MCP and DIP.
-limits:
+ik_ranges:
   joint_1.0: [0.0, 1.61]
   joint_2.0: [0.0, 1.709]
   joint_3.0: [0.0, 1.618]

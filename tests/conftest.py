@@ -19,6 +19,7 @@ from handretarget.human.hand_model import POSE_KINDS
 from handretarget.human.state import HandState
 from handretarget.result import BatchResult, RetargetResult
 from handretarget.retarget.base import MapperBase
+from handretarget.retarget.limiter import LimitParams
 from handretarget.retarget.vector import Retargeter
 
 # Small batched matrices gain nothing from intra-op threads, and on a 2-core machine shared with other jobs
@@ -182,12 +183,14 @@ def tip_poses(heights) -> np.ndarray:
 
 @pytest.fixture
 def mapper() -> TipHeight:
-    return TipHeight(TipConfig(name="tips", urdf=MODELS_DIR, hand="right", joint_names=("a", "b", "c")))
+    return TipHeight(TipConfig(name="tips", urdf=MODELS_DIR, hand="right", joint_names=("a", "b", "c"),
+                               limits=LimitParams(velocity=1e3)))
 
 
 @pytest.fixture
 def tip_mapper() -> TipHeight:
-    return TipHeight(TipConfig(name="tips", urdf=MODELS_DIR, hand="right", joint_names=("a", "b", "c")))
+    return TipHeight(TipConfig(name="tips", urdf=MODELS_DIR, hand="right", joint_names=("a", "b", "c"),
+                               limits=LimitParams(velocity=1e3)))
 
 
 @pytest.fixture(scope="session")

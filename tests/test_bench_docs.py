@@ -48,6 +48,7 @@ RERUN = "rerun"
 SIDE_BY_SIDE = "side_by_side"  # needs dex-retargeting's environment and minutes: its formatter on a made-up run
 CHECKS = {
     "handretarget experiments reconstruction --trials 20": RERUN,
+    "python bench/command_limits.py --markdown": RERUN,
     "handretarget bench --markdown": Short("--input {short} --frame wrist", labels=True),
     "handretarget bench --markdown --config allegro_right_pinch": Short("--input {short} --frame wrist", labels=True),
     "handretarget experiments grasp --trials 20 --markdown": Short("--trials 1 --objects tissue", labels=False),
@@ -80,7 +81,12 @@ def tables(text: str, labels: bool) -> list[tuple[str, ...]]:
 
 
 def run_in_process(command: str, capsys) -> str:
+    """A ``handretarget`` command in this process; a ``python bench/…`` script in its own, from the repo root."""
     argv = shlex.split(command)
+    if argv[0] == "python":
+        run = subprocess.run([sys.executable, *argv[1:]], cwd=REPO, capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, f"{command}: {run.stderr[-2000:]}"
+        return regen.body_of(run.stdout)
     assert argv[0] == "handretarget", command
     capsys.readouterr()
     assert main(argv[1:]) == 0, command

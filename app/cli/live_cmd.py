@@ -80,7 +80,8 @@ def run(args: argparse.Namespace) -> int:
         outputs = [*([] if viewer is None else [Shown(viewer, f"camera {args.camera}")]),
                    *([] if writer is None else [Written(writer)])]  # fmt: skip
         stream = Stream.of(r, detector=tracking_detector(args), outputs=outputs,
-                           commands=[] if udp is None else [udp], label=f"camera {args.camera}")  # fmt: skip
+                           commands=[] if udp is None else [udp], label=f"camera {args.camera}",
+                           clock=time.monotonic)  # fmt: skip
         print(f"handretarget live: {camera.kind} {args.camera} ({fps:g} fps), robot {r.config.name}"
               + (f", udp to {args.udp[0]}:{args.udp[1]}" if udp else "")
               + (f", recording {writer.id}" if writer else "")

@@ -9,6 +9,7 @@ steps: ``step`` (one streamed frame, from what the previous frame left) and ``so
 
 from __future__ import annotations
 
+import functools
 import os
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar, Literal, Protocol
@@ -16,12 +17,14 @@ from typing import Any, ClassVar, Literal, Protocol
 import numpy as np
 
 from handretarget.config import MapperConfig, load_config
-from handretarget.errors import InvalidInput
+from handretarget.errors import ConfigError, InvalidInput
 from handretarget.human.derive import complete
 from handretarget.human.state import HandState, Part
 from handretarget.human.wrist_frame import read_hand_state
 from handretarget.result import BatchResult, RetargetResult
 from handretarget.retarget.filters import FilterParams, JointFilter
+from handretarget.retarget.limiter import DEFAULT_VELOCITY, RAMP_S, CommandLimiter, per_joint
+from handretarget.robot.urdf import read_urdf_velocities
 
 Frame = Literal["world", "wrist"]
 Landmarks = Literal["world", "image"]
@@ -56,16 +59,22 @@ class Mapper(Protocol):
 
 class Session:
     """A mapper's streaming state: its warm start (whatever its ``step`` carries; with ``warm_start`` False each
-    frame starts afresh) and the output filter (the config's, or ``filter``). ``reset`` forgets both."""
+    frame starts afresh), the output filter (the config's, or ``filter``) and the command limiter after it
+    (``handretarget.retarget.limiter``; the config's ``limits``). ``reset`` forgets all three."""
 
     def __init__(self, mapper: MapperBase, filter: FilterParams | None = None, *, warm_start: bool = True):
         self._mapper, self._warm_start = mapper, warm_start
         self._filter = JointFilter(mapper.config.filter if filter is None else filter)
+        self._limiter = mapper.limiter()
+        self._step_s = 1.0 / self._filter.params.rate_hz  # a frame's time when none is given
         self.reset()
 
     def reset(self) -> None:
         self._previous: Any = None
         self._filter.reset()
+        if self._limiter is not None:
+            self._limiter.reset()
+        self._clock = 0.0  # the limiter's time of the last frame, where frames come without one
 
     def retarget(
         self,
@@ -75,9 +84,13 @@ class Session:
         landmarks: Landmarks = "world",
         image_size: tuple[int, int] | None = None,
         timestamp: float | None = None,
+        arrival: float | None = None,
     ) -> RetargetResult:
         """One hand — keypoints (21, 3) as ``read`` takes them, or a one-frame HandState — → joints,
-        warm-started from this session's previous answer."""
+        warm-started from this session's previous answer, filtered, then limited in velocity and acceleration.
+
+        The limiter's time step runs on ``timestamp`` (the client's, s) when given, else on ``arrival`` (when
+        the frame arrived, for a live stream), else one frame at the filter's ``rate_hz`` after the last."""
         state = self._mapper.read(hand, frame=frame, landmarks=landmarks, image_size=image_size)
         if not state.single:
             got = state.p_wrist_keypoints.shape if state.p_wrist_keypoints is not None else f"{len(state)} frames"
@@ -89,6 +102,10 @@ class Session:
         if not np.isfinite(q).all():  # odd timestamps can blow up one_euro's speed estimate: restart it
             self._filter.reset()
             q = self._filter(q_raw, timestamp)
+        if self._limiter is not None:
+            given = timestamp if timestamp is not None else arrival
+            self._clock = self._clock + self._step_s if given is None else float(given)
+            q = self._limiter(q, self._clock)
         return RetargetResult(
             qpos=q,
             cost=float(step.cost),
@@ -115,6 +132,28 @@ class MapperBase(ABC):
     @property
     def joint_names(self) -> list[str]:
         return list(self.config.joint_names)
+
+    @functools.cached_property
+    def velocity_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(v_max (N,) rad/s, a_max (N,) rad/s²): the config's ``limits``, else the URDF's ``<limit velocity>``
+        (``DEFAULT_VELOCITY`` where it gives none) and that over ``RAMP_S``."""
+        names, lim = self.joint_names, self.config.limits
+        # the URDF only where the config leaves a joint's velocity to it
+        given_all = isinstance(lim.velocity, (int, float)) or (isinstance(lim.velocity, dict)
+                                                                and set(names) <= set(lim.velocity))  # fmt: skip
+        urdf = np.zeros(len(names)) if given_all else read_urdf_velocities(self.config.urdf, names)
+        try:
+            v = per_joint(lim.velocity, names, np.where(urdf > 0, urdf, DEFAULT_VELOCITY), "velocity")
+            return v, per_joint(lim.acceleration, names, v / RAMP_S, "acceleration")
+        except ValueError as exc:
+            raise ConfigError(f"{self.config.name}: {exc}") from None
+
+    def limiter(self) -> CommandLimiter | None:
+        """A new stream's command limiter; None where the config turns it off (``limits: {enabled: false}``)."""
+        if not self.config.limits.enabled:
+            return None
+        v, a = self.velocity_limits
+        return CommandLimiter(v, a, self.lower, self.upper, max_step_s=self.config.limits.max_step_s)
 
     @classmethod
     def load(cls, name_or_path: str | os.PathLike, **kwargs):

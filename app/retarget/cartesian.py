@@ -105,7 +105,7 @@ class CartesianConfig(MapperConfig):
     fingers: tuple[CartesianFinger, ...]
     calibration: CalibrationPose = CalibrationPose()
     q_rest: tuple[float, ...] | None = Field(None, description="Start and regularisation centre; default zeros.")
-    limits: dict[str, tuple[float, float]] = Field(
+    ik_ranges: dict[str, tuple[float, float]] = Field(
         default_factory=dict, description="rad, joint → [low, high] within the URDF's: where the IK may go. A "
         "fingertip target nearer than the straight finger reaches is met by bending forward or by a zig-zag "
         "through hyperextension; [0, upper] on the flexion joints keeps the first.",
@@ -113,14 +113,24 @@ class CartesianConfig(MapperConfig):
     objective: CartesianObjective = CartesianObjective()
     solver: SolverParams = SolverParams()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _old_limits(cls, raw):
+        """``limits: {joint: [lo, hi]}`` was this field's name before ``limits`` became the command limits."""
+        old = raw.get("limits") if isinstance(raw, dict) else None
+        if isinstance(old, dict) and any(isinstance(v, (list, tuple)) for v in old.values()):
+            raise ValueError("limits: {joint: [low, high]} (where the IK may go) is now called ik_ranges; "
+                             "limits: holds the command's velocity and acceleration limits")
+        return raw
+
     @model_validator(mode="after")
     def _shapes(self) -> CartesianConfig:
         humans = [f.human for f in self.fingers]
         if not humans or "middle" not in humans or len(set(humans)) != len(humans):
             raise ValueError(f"fingers: each human finger at most once, the middle among them; got {humans}")
-        for joint, (lo, hi) in self.limits.items():
+        for joint, (lo, hi) in self.ik_ranges.items():
             if joint not in self.joint_names or not (np.isfinite([lo, hi]).all() and lo < hi):
-                raise ValueError(f"limits.{joint}: [low, high] with low < high, for one of {list(self.joint_names)}")
+                raise ValueError(f"ik_ranges.{joint}: [low, high] with low < high, for one of {list(self.joint_names)}")
         for name, q, n in (("q_rest", self.q_rest, len(self.joint_names)),
                            ("calibration.robot", self.calibration.robot, len(self.joint_names)),
                            ("calibration.human", self.calibration.human, N_JOINTS)):  # fmt: skip
@@ -152,10 +162,10 @@ class CartesianMapper(MapperBase):
         points = [config.wrist_link, config.aux_link, *(p for a in axes for p in a)]
         model = load_kinematic_model(config.urdf, config.joint_names, config.wrist_link, points, config.held)
         lower, upper = model.lower.numpy().copy(), model.upper.numpy().copy()
-        for joint, (lo, hi) in config.limits.items():
+        for joint, (lo, hi) in config.ik_ranges.items():
             i = config.joint_names.index(joint)
             if lo < lower[i] - 1e-12 or hi > upper[i] + 1e-12:
-                raise ConfigError(f"{config.name}: limits.{joint}: [{lo}, {hi}] must lie within the URDF's "
+                raise ConfigError(f"{config.name}: ik_ranges.{joint}: [{lo}, {hi}] must lie within the URDF's "
                                   f"[{lower[i]:.4g}, {upper[i]:.4g}]")  # fmt: skip
             lower[i], upper[i] = lo, hi
         model = replace(model, lower=torch.tensor(lower), upper=torch.tensor(upper))

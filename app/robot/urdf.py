@@ -36,6 +36,7 @@ class UrdfJoint:
     mimic: str | None = None  # the joint this one follows (<mimic joint=...>), if any
     multiplier: float = 1.0  # a mimic joint's value: multiplier·(the followed joint) + offset
     offset: float = 0.0
+    velocity: float = 0.0  # <limit velocity>, rad/s or m/s; 0 where the URDF gives none
 
     @property
     def movable(self) -> bool:
@@ -107,6 +108,7 @@ def read_urdf(urdf: str | Path) -> tuple[str, list[str], list[UrdfJoint]]:
                     mimic=mimic_attrs["joint"] if mimic is not None else None,
                     multiplier=float(mimic_attrs.get("multiplier", 1.0)),
                     offset=float(mimic_attrs.get("offset", 0.0)),
+                    velocity=float(limit.get("velocity", 0.0)),
                 )
             )
     except (ET.ParseError, KeyError, AttributeError, ValueError) as exc:
@@ -420,3 +422,13 @@ def read_urdf_limits(urdf: str | Path, joint_names: Sequence[str]):
         np.array([by_name[j].lower for j in joint_names], dtype=np.float64),
         np.array([by_name[j].upper for j in joint_names], dtype=np.float64),
     )
+
+
+def read_urdf_velocities(urdf: str | Path, joint_names: Sequence[str]) -> np.ndarray:
+    """(N,) numpy: each named joint's ``<limit velocity>`` (rad/s or m/s), 0 where the URDF gives none."""
+    _, _, joints = read_urdf(urdf)
+    by_name = {j.name: j for j in joints}
+    missing = [j for j in joint_names if j not in by_name]
+    if missing:
+        raise ConfigError(f"joint_names: {missing} are not joints of {urdf}")
+    return np.array([by_name[j].velocity for j in joint_names], dtype=np.float64)

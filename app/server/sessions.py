@@ -33,7 +33,8 @@ def server_stream(robots: RobotRegistry, detectors: Detectors, *, mirrored: bool
     """A stream of this server: its robots, a tracking detector of its own, the viewer if the server shows one.
     ``options``: filter, warm_start, devices (``Stream``)."""
     return Stream(robots.get, detector=lambda: detectors.tracking(mirrored=mirrored), label=label,
-                  outputs=[] if viewer is None else [Shown(viewer, label)], **options)  # fmt: skip
+                  outputs=[] if viewer is None else [Shown(viewer, label)], clock=time.monotonic,
+                  **options)  # fmt: skip
 
 
 @dataclass(eq=False)

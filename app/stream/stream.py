@@ -52,15 +52,18 @@ class Stream:
         commands: Mapping[str, Sequence[CommandOutput]] | None = None,
         devices: DeviceOptions | None = None,
         label: str = "stream",
+        clock: Callable[[], float] | None = None,
     ):
         """``mappers``: robot name → its mapper (None: a stream that only detects); ``detector``: makes the
         tracking detector, on the first image; ``filter``: every session's output filter instead of its
         config's; ``warm_start`` False: each frame solved from the rest pose; ``commands``: per robot, where
         its commands go (a robot's commands reach its own outputs only); ``devices``: what its input devices
-        are read with; ``label``: the stream's name where it is shown."""
+        are read with; ``label``: the stream's name where it is shown; ``clock``: a live stream's clock (s),
+        which times the command limiter's step for a frame that comes without the client's ``t``; without
+        one (a file) such frames are one frame apart at the filter's rate."""
         self.lock = threading.RLock()
         self._mappers, self._make_detector = mappers, detector
-        self.filter, self.warm_start, self.label = filter, warm_start, label
+        self.filter, self.warm_start, self.label, self.clock = filter, warm_start, label, clock
         self.outputs = list(outputs)
         self.commands = {robot: list(c) for robot, c in (commands or {}).items()}
         self.recorder: Recording | None = None  # attached and detached while the stream runs
@@ -144,11 +147,13 @@ class Stream:
         t_each = t if len(hands) == 1 else None
         clock_each = (t if clock is None else clock) if len(hands) == 1 else None
         read = {"frame": frame, "landmarks": landmarks, "image_size": image_size}
+        # T hands of one request have one arrival: they are a frame's time apart
+        arrival = self.clock() if self.clock is not None and len(hands) == 1 else None
         with self.lock:
             session, results, ms = self.session(robot), [], []
             for hand in hands:
                 start = time.perf_counter()
-                results.append(session.retarget(hand, timestamp=clock_each, **read))
+                results.append(session.retarget(hand, timestamp=clock_each, arrival=arrival, **read))
                 ms.append((time.perf_counter() - start) * 1e3)
 
             def records() -> list[FrameRecord]:
@@ -168,8 +173,9 @@ class Stream:
         follows = self.mapper(robot).config.hand
         with self.lock:
             session = self.session(robot)
+            arrival = None if self.clock is None else self.clock()
             seen = look(self.detector(), rgb, size, robot, follows,
-                        lambda p: session.retarget(p, frame="world", timestamp=t))  # fmt: skip
+                        lambda p: session.retarget(p, frame="world", timestamp=t, arrival=arrival))  # fmt: skip
             detection, result, reason, solve_ms = seen.detection, seen.result, seen.reason, seen.solve_ms
 
             def records() -> list[FrameRecord]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import socket
 import threading
+import time
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -86,7 +87,7 @@ class UdpRelay(FrameListener):
     def __init__(self, reconstructor: Reconstructor, listen: tuple[str, int], out: tuple[str, int],
                  rate_hz: float = 200.0, fmt: Format = "json", mapper: Mapper | None = None):  # fmt: skip
         self.reconstructor = reconstructor
-        self._stream = None if mapper is None else Stream.of(mapper, label="exoskeleton relay")
+        self._stream = None if mapper is None else Stream.of(mapper, label="exoskeleton relay", clock=time.monotonic)
         self._robot = None if mapper is None else mapper.config.name
         names = list(JOINT_NAMES) if mapper is None else mapper.joint_names
         self._sender = UdpSender(names, out[0], out[1], rate_hz, fmt)

@@ -267,8 +267,10 @@ def test_demo_streams_a_joint_mapper_and_says_why_there_is_no_quality(capsys, tm
     assert "  quality           n/a: scored against target vectors, which the joint mapper has none of\n" in out
     assert "wrist→tip error" not in out
     written = np.load(tmp_path / "demo.npz")["qpos"]
-    expected = load_mapper("allegro_right_joint").retarget_batch(keypoints[:4], frame="wrist").qpos
-    np.testing.assert_array_equal(written, expected)  # closed form: the stream is the batch
+    m = load_mapper("allegro_right_joint")
+    limiter, batch = m.limiter(), m.retarget_batch(keypoints[:4], frame="wrist").qpos
+    expected = [limiter(q, (k + 1) / 30) for k, q in enumerate(batch)]  # a frame at 30 Hz apart
+    np.testing.assert_array_equal(written, expected)  # closed form: the stream is the batch, limited
 
 
 def test_default_input_falls_back_to_the_generated_sequences(tmp_path, monkeypatch):

@@ -71,5 +71,7 @@ def test_shipped_allegro_filters_and_a_session_may_choose_another(right_retarget
     a = [shipped.retarget(p, frame="wrist") for p in hands]
     b = [plain.retarget(p, frame="wrist") for p in hands]
     np.testing.assert_array_equal([x.qpos_raw for x in a], [x.qpos_raw for x in b])  # the same solves
-    assert all(np.array_equal(x.qpos, x.qpos_raw) for x in b)
+    limiter = right_retargeter.limiter()  # unfiltered: only the command limiter, a frame at 30 Hz apart
+    limited = [limiter(x.qpos_raw, (k + 1) / 30) for k, x in enumerate(b)]
+    np.testing.assert_allclose([x.qpos for x in b], limited, rtol=0, atol=1e-12)  # its clock adds 1/30 a frame
     assert max(np.abs(x.qpos - x.qpos_raw).max() for x in a) > 1e-3  # the filter moved the output

@@ -106,7 +106,7 @@ def test_out_of_reach_is_flagged_with_the_nearest_answer(mapper) -> None:
 def test_sequence_is_the_stream_and_trajectory_is_refused(mapper, synthetic_sequences) -> None:
     seq = synthetic_sequences["open_close"]
     mapper.reset()
-    streamed = np.array([mapper.retarget(p, frame="wrist").qpos for p in seq])
+    streamed = np.array([mapper.retarget(p, frame="wrist").qpos_raw for p in seq])  # the solves, not limited
     np.testing.assert_allclose(mapper.retarget_batch(seq, frame="wrist", sequence=True).qpos, streamed, atol=1e-12)
     with pytest.raises(InvalidInput, match="trajectory"):
         mapper.retarget_batch(seq, frame="wrist", trajectory=True)

@@ -43,8 +43,10 @@ def test_the_linear_map_its_clipping_and_its_sign(tmp_path: Path) -> None:
                  "sign": -1}  # fmt: skip
     m = load_mapper(write(tmp_path, joints))
     for theta, forward, backward in ((0.0, 0.2, 1.2), (0.25, 0.45, 0.95), (1.0, 1.2, 0.2)):
+        m.reset()  # each a first frame: the command limiter passes it as solved
         q = m.retarget(angles(index_mcp=theta)).qpos
         assert q[1] == pytest.approx(forward) and q[2] == pytest.approx(backward)
+    m.reset()
     far = m.retarget(angles(index_mcp=5.0)).qpos  # beyond the human range: clipped to the URDF's limits
     assert far[1] == pytest.approx(m.upper[1]) and far[2] == pytest.approx(m.lower[2])
 

@@ -141,14 +141,16 @@ def test_without_warm_start_every_frame_is_a_first_frame_and_the_filter_still_ru
     stream = Stream(mappers, warm_start=False, filter=FilterParams())  # FilterParams(): unfiltered
     for k in kps:
         first = mappers("right").new_session(FilterParams()).retarget(k, frame="wrist")
-        np.testing.assert_array_equal(stream.solve("right", k, frame="wrist").qpos, first.qpos)
+        np.testing.assert_array_equal(stream.solve("right", k, frame="wrist").qpos_raw, first.qpos)
     smooth = FilterParams(kind="one_euro")
     filtered, cold = Stream(mappers, warm_start=False, filter=smooth), mappers("right").new_session(smooth)
+    limiter = mappers("right").limiter()
     for t, k in enumerate(kps):
         q = filtered.solve("right", k, frame="wrist", t=t / 30)
         raw = mappers("right").new_session(FilterParams()).retarget(k, frame="wrist").qpos
         np.testing.assert_array_equal(q.qpos_raw, raw)  # solved cold every frame
-        np.testing.assert_array_equal(q.qpos, cold._filter(raw, t / 30))  # and filtered across frames
+        # and filtered, then limited, across frames
+        np.testing.assert_array_equal(q.qpos, limiter(cold._filter(raw, t / 30), t / 30))
 
 
 def test_wild_timestamps_never_give_a_non_finite_command_in_the_library_session(mappers, synthetic_sequences):

@@ -12,6 +12,7 @@ the remote hand executes also go out over UDP. Each command is shown in the view
 from __future__ import annotations
 
 import logging
+import time
 from typing import Any
 
 import anyio
@@ -91,7 +92,8 @@ async def teleop(
     # session's stream (its recording, its viewer label) or, unbound, to the viewer.
     label = f"teleop {id(websocket) % 10**6:06d}"
     if bound is not None:
-        stream = Stream(robots.get, outputs=[Into(bound.stream)], devices=sessions.devices, label=label)
+        stream = Stream(robots.get, outputs=[Into(bound.stream)], devices=sessions.devices, label=label,
+                        clock=time.monotonic)
     else:
         stream = server_stream(robots, detectors, devices=sessions.devices, viewer=viewer, label=label)
     try:
