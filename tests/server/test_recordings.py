@@ -337,14 +337,15 @@ def test_streaming_on_a_session_keeps_it_and_its_recording_alive(make_client, ha
     """Frames over the WebSocket use the session: past its idle time it still records; idle, it ends."""
     import time
 
-    client = make_client(session_idle_s=0.6)
+    # 1.5 s idle: a loaded CI machine can stall for more than 0.6 s between creating the session and connecting
+    client = make_client(session_idle_s=1.5)
     session, rec = start(client, task="long take")
     with client.websocket_connect(f"/v1/stream?session={session}") as ws:
-        for seq in range(15):  # 1.5 s of streaming, well past the 0.6 s idle time
+        for seq in range(25):  # 2.5 s of streaming, well past the 1.5 s idle time
             ws.send_json(kp(hand, seq))
             assert ws.receive_json()["type"] == "result"
             time.sleep(0.1)
     got = client.get(f"/v1/recordings/{rec['id']}").json()
-    assert got["state"] == "recording" and got["frames"] == 15
-    time.sleep(1.5)  # now idle: the session expires and stops its recording
+    assert got["state"] == "recording" and got["frames"] == 25
+    time.sleep(3.0)  # now idle: the session expires and stops its recording
     assert client.get(f"/v1/recordings/{rec['id']}").json()["state"] == "stopped"

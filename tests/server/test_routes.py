@@ -159,7 +159,7 @@ def test_frames_on_a_session_use_its_tracking_detector(client, factory, hand_jpe
 
 
 def test_sessions_are_bounded_and_expire(make_client, hand):
-    client = make_client(max_sessions=2, session_idle_s=0.2)
+    client = make_client(max_sessions=2, session_idle_s=1.0)  # not less: a loaded machine may stall that long
     ids = [client.post("/v1/sessions", json={}).json()["session"] for _ in range(2)]
     full = client.post("/v1/sessions", json={})
     assert full.status_code == 429 and full.json()["error"]["code"] == "too_many_sessions"
@@ -167,7 +167,7 @@ def test_sessions_are_bounded_and_expire(make_client, hand):
     assert client.post("/v1/sessions", json={}).status_code == 201
     store = client.app.state.sessions
     assert len(store) == 2
-    time.sleep(0.5)  # idle 0.2 s; the lifespan's sweeper runs every 0.05 s here
+    time.sleep(1.5)  # idle 1 s; the lifespan's sweeper runs every idle / 4 = 0.25 s here
     assert len(store) == 0
     r = client.post("/v1/retarget", json={"keypoints": hand.tolist(), "session": ids[1]})
     assert r.status_code == 404 and r.json()["error"]["code"] == "unknown_session"
