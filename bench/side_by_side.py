@@ -51,8 +51,11 @@ dex-retargeting's scaling_factor too; 1.27 on the LEAP, where dex's configs keep
 hand's size elsewhere); the caption prints dex-retargeting's beside it, and the lengths are ours: the
 vectors of our config.
 
-``--markdown`` adds the machine, date and load of the run above the tables and, below them, ours against
-every dex-retargeting mode on the first input, figure by figure (docs/benchmarks.md pastes it).
+``vector_lowpass limited`` is dex-retargeting's default output passed through our command limits (the
+joints' velocity and acceleration limits every stream of ours keeps; quality only): like for like with ours,
+which is limited. ``--markdown`` adds the machine, date and load of the run above the tables and, below
+them, ours against every dex-retargeting mode on the first input, figure by figure (docs/benchmarks.md
+pastes it); the limited default is a column there, not counted in "ours better than".
 """
 
 from __future__ import annotations
@@ -277,11 +280,13 @@ def main() -> int:
                 print(f"side_by_side: {name}, round {i + 1}/{args.rounds}", file=sys.stderr, flush=True)
                 row = {"ours": ours(r, keypoints), **ours_lowpass(r_lowpass, keypoints)}
                 row |= ours_trajectory(r, keypoints)
-                rounds.append(row | dex(keypoints, Path(tmp), args.hand, r.joint_names, args.urdf_dir))
+                runs = dex(keypoints, Path(tmp), args.hand, r.joint_names, args.urdf_dir)
+                rounds.append(row | runs | {LIMITED: {"qpos": limited(r, runs[DEX_DEFAULT]["qpos"])}})
             both = [i for i, joint in enumerate(r.joint_names) if joint in rounds[0]["vector"]["driven"]]
             last = rounds[-1]
             q_alone = run_stream(r_alone, keypoints, frame="wrist")[0].qpos
-            reference = {"vector_lowpass": last["vector"]["qpos"], "dexpilot_lowpass": last["dexpilot"]["qpos"]}
+            reference = {"vector_lowpass": last["vector"]["qpos"], "dexpilot_lowpass": last["dexpilot"]["qpos"],
+                         LIMITED: last["vector"]["qpos"]}  # fmt: skip
             rows = {}
             for lib in rounds[0]:
                 keys = [k for k in ("p50", "p99", "fps", "fps_sequence", "converged", "beta") if k in rounds[0][lib]]
@@ -294,6 +299,15 @@ def main() -> int:
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))
     return 0
+
+
+def limited(r: Retargeter, qpos: np.ndarray) -> np.ndarray:
+    """(T, N) commands through our command limiter (``r``'s velocity and acceleration limits), a frame at 30 fps
+    apart as our streams of these inputs are: what a robot given dex-retargeting's output could follow."""
+    limiter = r.limiter()
+    if limiter is None:
+        return qpos
+    return np.stack([limiter(q, k / 30) for k, q in enumerate(qpos)])
 
 
 def _ms(v: dict, key: str) -> str:
@@ -360,6 +374,7 @@ AGAINST = (  # (figure, how to read it from a row, its format, True where higher
     ("motion lag frames", lambda v: v["motion_lag_frames"], ".2f", False),
 )
 DEX_DEFAULT = "vector_lowpass"  # what a dex-retargeting user gets from its packaged configs
+LIMITED = f"{DEX_DEFAULT} limited"  # its output through our command limits, which it does not apply itself
 
 
 def format_against(report: dict) -> str:
@@ -371,14 +386,15 @@ def format_against(report: dict) -> str:
     lines = []
     for figure, read, spec, higher in AGAINST:
         ours_v, dex_v = read(rows["ours"]), {m: read(rows[m]) for m in DEX_MODES}
+        limited_v = read(rows[LIMITED]) if LIMITED in rows else None
         beaten = [m for m, x in dex_v.items() if ours_v is not None and x is not None and (
             ours_v > x if higher else ours_v < x)]  # fmt: skip
         default = dex_v[DEX_DEFAULT]
         ratio = "" if ours_v is None or not default else f" ({ours_v / default:.3g}× its default)"
         verdict = "every mode" if len(beaten) == len(DEX_MODES) else ", ".join(beaten) or "none"
-        cells = ["—" if x is None else format(x, spec) for x in (ours_v, *dex_v.values())]
+        cells = ["—" if x is None else format(x, spec) for x in (ours_v, *dex_v.values(), limited_v)]
         lines.append([figure, *cells, verdict + ratio])
-    header = ["", "ours", *DEX_MODES, "ours better than"]
+    header = ["", "ours", *DEX_MODES, LIMITED, "ours better than"]
     return f"Ours against dex-retargeting, {name}, the same run:\n\n{table(header, lines)}"
 
 

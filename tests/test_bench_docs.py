@@ -139,7 +139,7 @@ def test_the_side_by_side_region_has_the_script_tables():
     row = {"p50": 0.1, "p99": 0.2, "fps": 300.0, "converged": 1.0, "beta": 1.6, "wrist_tip_mm": (38.0, 72.0),
            "thumb_finger_mm": (24.0, 58.0), "pinch": {"share": 0.0, "human_pinch_pairs": 4}, "jitter": 0.0045,
            "limit_violations": 0, "self_collision_frames": 5, "lag_frames": 3.0, "motion_lag_frames": 2.4}  # fmt: skip
-    libs = ["ours", "ours lowpass", "ours trajectory", *sbs.DEX_MODES]
+    libs = ["ours", "ours lowpass", "ours trajectory", *sbs.DEX_MODES, sbs.LIMITED]
     part = {"beta_ours": 1.6, "joints_compared": 16, "rows": {lib: dict(row) for lib in libs}}
     report = {"recording (621 real frames)": part, "synthetic (360 frames)": part}
     out = sbs.format_markdown(report, Machine())
