@@ -4,13 +4,18 @@ trajectory file."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from dataclasses import replace
+
+import numpy as np
 
 from handretarget.cli.io import read_keypoints, read_readings, write_result
 from handretarget.cli.options import add_config, add_keypoint_options, keypoint_kwargs
 from handretarget.cli.runs import CHUNK, run_batch, run_readings, run_stream
 from handretarget.errors import InvalidInput
 from handretarget.human.devices import DEVICES, DeviceOptions
+from handretarget.retarget.limiter import limit_path, steps_over
 from handretarget.retarget.mappers import load_mapper
 
 
@@ -38,6 +43,15 @@ def add_parser(sub) -> None:
         action="store_true",
         help="the file as one recording: frames coupled by a smoothness term (objective.smoothness), for datasets",
     )
+    p.add_argument(
+        "--fps", type=float, metavar="F",
+        help="the input's frame rate, the command limits' time step (and --stream's clock); default the config's "
+        "filter rate_hz (30)",
+    )  # fmt: skip
+    p.add_argument(
+        "--limit", action="store_true",
+        help="apply the command limits to a batch or --trajectory answer too (a --stream is always limited)",
+    )  # fmt: skip
     p.add_argument("--glove", default=DeviceOptions().glove, help="glove readings: the calibration (models/gloves/)")
     p.set_defaults(run=run)
 
@@ -48,17 +62,26 @@ def run(args: argparse.Namespace) -> int:
     keypoints = read_keypoints(args.input)  # before loading the robot, so a bad file fails fast
     r = load_mapper(args.config)
     kwargs = keypoint_kwargs(args, args.frame)
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise InvalidInput(f"--fps: {args.fps:g} is not a positive frame rate")
+    fps = args.fps or r.config.filter.rate_hz
+    t = np.arange(len(keypoints) if np.ndim(keypoints) == 3 else 1) / fps
     if args.trajectory:
         result = r.retarget_batch(keypoints, trajectory=True, **kwargs)
     elif args.stream:
-        result = run_stream(r, keypoints, **kwargs)[0]
+        clock = {} if args.fps is None else {"t": t}
+        result = run_stream(r, keypoints, **clock, **kwargs)[0]
     else:
         result = run_batch(r, keypoints, **kwargs)
+    limiter = r.limiter()
+    if limiter is not None and args.limit and not args.stream:
+        result = replace(result, qpos=limit_path(limiter, result.qpos, t))
     path = write_result(args.output, r.joint_names, result)
-    print(
-        f"handretarget: {len(result.qpos)} frames, {result.converged.mean():.1%} converged, wrote {path}",
-        file=sys.stderr,
-    )
+    over = "limits off" if limiter is None else (
+        f"{int(steps_over(result.qpos, t, r.velocity_limits[0], max_step_s=r.config.limits.max_step_s).sum())} "
+        f"of {max(len(t) - 1, 0)} steps above the velocity limits at {fps:g} fps")  # fmt: skip
+    print(f"handretarget: {len(result.qpos)} frames, {result.converged.mean():.1%} converged, {over}, wrote {path}",
+          file=sys.stderr)  # fmt: skip
     return 0
 
 

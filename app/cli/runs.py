@@ -28,14 +28,16 @@ def run_batch(r: Mapper, keypoints: np.ndarray, chunk: int | None = None, **kwar
     return BatchResult.concat(parts)
 
 
-def run_stream(r: Mapper, keypoints: np.ndarray, **kwargs) -> tuple[BatchResult, np.ndarray]:
-    """(T, 21, 3) → (BatchResult, seconds per frame (T,)): a new stream, warm-started frame after frame."""
+def run_stream(r: Mapper, keypoints: np.ndarray, *, t: np.ndarray | None = None,
+               **kwargs) -> tuple[BatchResult, np.ndarray]:  # fmt: skip
+    """(T, 21, 3) → (BatchResult, seconds per frame (T,)): a new stream, warm-started frame after frame; ``t``
+    (T,) the frames' times (s), else they are the filter's rate apart."""
     stream, name = Stream.of(r), r.config.name
     results, seconds = [], np.empty(keypoints.shape[0])
-    for t, p in enumerate(tqdm(keypoints, unit="frame", desc="stream")):
+    for k, p in enumerate(tqdm(keypoints, unit="frame", desc="stream")):
         start = time.perf_counter()
-        results.append(stream.solve(name, p, **kwargs))
-        seconds[t] = time.perf_counter() - start
+        results.append(stream.solve(name, p, t=None if t is None else float(t[k]), **kwargs))
+        seconds[k] = time.perf_counter() - start
     return BatchResult.stack(results), seconds
 
 

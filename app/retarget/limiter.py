@@ -133,3 +133,10 @@ def steps_over(qpos: np.ndarray, t: np.ndarray, v_max: np.ndarray, *, max_step_s
     (the step's time capped at ``max_step_s``, as the limiter counts it)."""
     dt = np.minimum(np.diff(t), max_step_s)[:, None]
     return (np.abs(np.diff(qpos, axis=0)) > v_max * np.maximum(dt, 0.0) + tol).any(axis=1)
+
+
+def limit_path(limiter: CommandLimiter, qpos: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(T, N) commands at times (T,) → the same path through ``limiter`` from a reset: what a stream would
+    have commanded, for a batch or trajectory answer."""
+    limiter.reset()
+    return np.stack([limiter(q, float(tk)) for q, tk in zip(np.asarray(qpos, np.float64), t, strict=True)])

@@ -279,3 +279,19 @@ def test_default_input_falls_back_to_the_generated_sequences(tmp_path, monkeypat
     arrays = np.load(FIXTURE)
     np.testing.assert_array_equal(inp.keypoints, np.concatenate([arrays[k] for k in io.SYNTHETIC_KEYS]))
     assert inp.frame == "wrist" and inp.description.startswith("synthetic")
+
+
+def test_retarget_reports_steps_above_the_velocity_limits_and_limit_applies_them(capsys, tmp_path, shared_trajectory):
+    from handretarget.retarget.limiter import limit_path, steps_over
+
+    src, raw, limited = tmp_path / "in.npz", tmp_path / "raw.npz", tmp_path / "limited.npz"
+    np.savez(src, keypoints=shared_trajectory[:90])
+    code, err = _retarget(capsys, src, "-o", raw, "--frame", "wrist")
+    over = int(err.split(" of 89 steps above the velocity limits at 30 fps")[0].rsplit(" ", 1)[1])
+    m = load_mapper("allegro_right")
+    t, q = np.arange(90) / 30, np.load(raw)["qpos"]
+    assert code == 0 and over == int(steps_over(q, t, m.velocity_limits[0]).sum()) > 0
+    code, err = _retarget(capsys, src, "-o", limited, "--frame", "wrist", "--limit", "--fps", "60")
+    assert code == 0 and " 0 of 89 steps above the velocity limits at 60 fps" in err
+    np.testing.assert_array_equal(np.load(limited)["qpos"], limit_path(m.limiter(), q, np.arange(90) / 60))
+    assert _retarget(capsys, src, "-o", limited, "--fps", "-1")[0] == 2
