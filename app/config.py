@@ -30,7 +30,7 @@ from handretarget.errors import ConfigError, UnknownRobot, UrdfMissing
 from handretarget.retarget.filters import FilterParams
 from handretarget.retarget.limiter import LimitParams
 from handretarget.robot.urdf import check_movable_joints
-from handretarget.shipped import model_dirs, shipped_dir
+from handretarget.shipped import find_model, model_names, shipped_dir
 from handretarget.sim.params import SimParams
 from handretarget.yaml_file import read_mapping
 
@@ -68,20 +68,14 @@ class MapperConfig(BaseModel):
 
 
 def available_configs() -> list[str]:
-    return sorted({p.stem for d in model_dirs() for p in d.glob("*.yaml")})
-
-
-def _named(name: str) -> Path:
-    """``NAME.yaml`` in the first of ``model_dirs()`` that has it (the last one's path when none does)."""
-    candidates = [d / f"{name}.yaml" for d in model_dirs()]
-    return next((c for c in candidates if c.is_file()), candidates[-1])
+    return model_names()
 
 
 def _config_path(name_or_path: str | os.PathLike, beside: Path | None = None) -> Path:
     path = Path(name_or_path)
     if not path.suffix:
         near = None if beside is None else beside / f"{name_or_path}.yaml"
-        path = near if near is not None and near.is_file() else _named(str(name_or_path))
+        path = near if near is not None and near.is_file() else find_model(f"{name_or_path}.yaml")
     elif beside is not None and not path.is_absolute():
         path = beside / path
     if not path.is_file():

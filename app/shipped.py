@@ -23,3 +23,15 @@ def model_dirs() -> list[Path]:
     one. Read at each lookup: a server or a test that sets the variable later sees it."""
     given = [Path(p).expanduser() for p in os.environ.get(MODELS_VAR, "").split(os.pathsep) if p.strip()]
     return [*given, shipped_dir("models")]
+
+
+def find_model(relative: str) -> Path:
+    """``relative`` (``NAME.yaml``, ``gloves/NAME.yaml``) in the first of ``model_dirs()`` that has it; the
+    shipped one's path when none does (the caller says it is unknown)."""
+    candidates = [d / relative for d in model_dirs()]
+    return next((c for c in candidates if c.is_file()), candidates[-1])
+
+
+def model_names(folder: str = "") -> list[str]:
+    """The ``*.yaml`` names in ``folder`` (``""``: the configs, ``"gloves"``) of every one of ``model_dirs()``."""
+    return sorted({p.stem for d in model_dirs() for p in (d / folder).glob("*.yaml")})

@@ -34,7 +34,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 from handretarget.errors import ConfigError, InvalidInput
 from handretarget.human.hand_model import JOINT_NAMES, N_JOINTS, TIP_KEYPOINTS, HumanHandModel
 from handretarget.human.state import HandState
-from handretarget.shipped import model_dirs, shipped_dir
+from handretarget.shipped import find_model, model_names, shipped_dir
 from handretarget.yaml_file import read_mapping
 
 SENSORS: tuple[str, ...] = (
@@ -73,16 +73,13 @@ _S_DIRECT = np.array([_S[s] for s in _DIRECT])
 _J_DIRECT = np.array([_J[j] for j in _DIRECT.values()])
 _CLIP_TOL = 1e-9  # rad: raw 0 or 255 lands a rounding error past a range end; that is not a clip worth reporting
 # Glove files live in models/gloves/ because every models/*.yaml is taken for a robot config
-# (handretarget.config.available_configs); a name is looked up in each of model_dirs()'s gloves/, as there.
+# (handretarget.config.available_configs); a name is looked up in each model folder's gloves/, as there
+# (handretarget.shipped.find_model).
 GLOVES_DIR = shipped_dir("models") / "gloves"
 
 
-def _glove_dirs() -> list[Path]:
-    return [d / "gloves" for d in model_dirs()]
-
-
 def available_calibrations() -> list[str]:
-    return sorted({p.stem for d in _glove_dirs() for p in d.glob("*.yaml")})
+    return model_names("gloves")
 
 
 class GloveCalibration(BaseModel):
@@ -116,8 +113,7 @@ class GloveCalibration(BaseModel):
         """``models/gloves/<name>.yaml`` or a YAML path → the calibration; ConfigError names file and field."""
         path = Path(name_or_path)
         if not path.suffix:
-            candidates = [d / f"{name_or_path}.yaml" for d in _glove_dirs()]
-            path = next((c for c in candidates if c.is_file()), candidates[-1])
+            path = find_model(f"gloves/{name_or_path}.yaml")
         if not path.is_file():
             raise ConfigError(
                 f"unknown glove calibration {str(name_or_path)!r}: not a file, and not one of "
