@@ -15,7 +15,7 @@ arrived. The velocity limit always holds; the acceleration limit holds at a stea
 changes from one frame to the next, a stop at a joint limit planned at one length may need more). A step
 longer than ``max_step_s`` counts as ``max_step_s`` long, so after a gap the command moves on as it would at
 that rate instead of jumping; a step of zero or less (a repeated or backwards timestamp), or under
-``MIN_STEP_S``, holds the command. The first command after a reset is the target itself: the limiter does
+``MIN_STEP_S``, or not finite, holds the command. The first command after a reset is the target itself: the limiter does
 not know where the robot is then, and a stream starts from the hand it sees.
 """
 
@@ -80,18 +80,16 @@ class CommandLimiter:
         self._v = np.zeros_like(self.v_max)
         self._t = 0.0
 
-    @property
-    def last(self) -> np.ndarray | None:
-        """The last command given (None after a reset)."""
-        return None if self._q is None else self._q.copy()
-
     def __call__(self, target: np.ndarray, t: float) -> np.ndarray:
         """The command toward ``target`` (N,) at time ``t`` (s): within the joint limits, and one limited step
         from the last command."""
         target = np.clip(np.asarray(target, np.float64), self.lower, self.upper)
-        if self._q is None or not math.isfinite(t):
-            self._q, self._v, self._t = target.copy(), np.zeros_like(self.v_max), t
+        if self._q is None:
+            self._q, self._v = target.copy(), np.zeros_like(self.v_max)
+            self._t = t if math.isfinite(t) else -math.inf  # then the next finite time takes a max_step_s step
             return target.copy()
+        if not math.isfinite(t):  # no time to measure a step by: hold, as for a backwards one
+            return self._q.copy()
         dt = min(t - self._t, self.max_step_s)
         self._t = max(t, self._t)
         if not dt > MIN_STEP_S:  # a repeated, backwards or vanishing step holds (and no 0/0 below)

@@ -82,6 +82,18 @@ def test_a_gap_counts_as_max_step_s_and_a_jump_is_spread_over_frames() -> None:
     assert not steps_over(np.stack([np.zeros(N), q]), np.array([0.0, 100.0]), V).any()
 
 
+def test_a_time_that_is_not_finite_holds_the_command_and_never_restarts_it() -> None:
+    limiter = _limiter()
+    limiter(np.zeros(N), 0.0)
+    for t in (np.nan, np.inf, -np.inf):
+        np.testing.assert_array_equal(limiter(np.ones(N), t), np.zeros(N))  # held, not a first frame again
+    q = limiter(np.ones(N), 1 / 30)
+    assert (np.abs(q) <= V / 30 + 1e-12).all() and (q > 0).all()
+    first = _limiter()
+    np.testing.assert_array_equal(first(np.zeros(N), np.nan), np.zeros(N))  # a first frame passes in any case
+    assert (np.abs(first(np.ones(N), 5.0)) <= V * 0.1 + 1e-12).all()
+
+
 def test_steps_over_finds_the_steps_faster_than_the_limits() -> None:
     q = np.array([[0.0] * N, [0.01] * N, [0.2] * N])  # 0.01 rad in 1/30 s is within every joint's limit
     assert steps_over(q, np.array([0.0, 1 / 30, 2 / 30]), V).tolist() == [False, True]
